@@ -1,0 +1,99 @@
+//! Forward kinematics of the planar arm: points on links, Jacobians and their rates.
+use super::ArmParams;
+use crate::math::{Scalar, c};
+use nalgebra::{Matrix2xX, SMatrix, SVector, Vector2};
+
+/// Absolute link angles θ_i = q_1 + … + q_i.
+pub fn absolute_angles<T: Scalar, const N: usize>(q: &SVector<T, N>) -> SVector<T, N> {
+    let mut theta = *q;
+    for i in 1..N {
+        theta[i] = theta[i - 1] + q[i];
+    }
+    theta
+}
+
+/// Unit vectors along each link, (cos θ_i, sin θ_i).
+fn directions<T: Scalar, const N: usize>(q: &SVector<T, N>) -> [Vector2<T>; N] {
+    let theta = absolute_angles(q);
+    std::array::from_fn(|i| Vector2::new(theta[i].cos(), theta[i].sin()))
+}
+
+/// Position of the point at distance `s` along link `link` (0-based).
+pub fn point<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T, N>, link: usize, s: f64) -> Vector2<T> {
+    let e = directions(q);
+    let mut p = Vector2::zeros();
+    for j in 0..link {
+        p += e[j] * c::<T>(arm.length[j]);
+    }
+    p + e[link] * c::<T>(s)
+}
+
+/// Jacobian ∂p/∂q of the point at distance `s` along link `link`.
+pub fn point_jacobian<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T, N>, link: usize, s: f64) -> SMatrix<T, 2, N> {
+    let e = directions(q);
+    let mut jac = SMatrix::<T, 2, N>::zeros();
+    // Column k collects the perpendicular of every segment from joint k to the point.
+    let mut column = Vector2::new(-e[link].y, e[link].x) * c::<T>(s);
+    for k in (0..=link).rev() {
+        if k < link {
+            column += Vector2::new(-e[k].y, e[k].x) * c::<T>(arm.length[k]);
+        }
+        jac.set_column(k, &column);
+    }
+    jac
+}
+
+/// The velocity-product acceleration J̇ q̇ of the point at distance `s` along link `link`.
+pub fn point_bias_acceleration<T: Scalar, const N: usize>(
+    arm: &ArmParams<N>,
+    q: &SVector<T, N>,
+    dq: &SVector<T, N>,
+    link: usize,
+    s: f64,
+) -> Vector2<T> {
+    let e = directions(q);
+    let omega = absolute_angles(dq);
+    let mut a = -e[link] * (omega[link] * omega[link] * c::<T>(s));
+    for j in 0..link {
+        a -= e[j] * (omega[j] * omega[j] * c::<T>(arm.length[j]));
+    }
+    a
+}
+
+/// Tip position Λ(q).
+pub fn tip<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T, N>) -> Vector2<T> {
+    point(arm, q, N - 1, arm.length[N - 1])
+}
+
+/// Tip Jacobian J(q) = ∂Λ/∂q (2×N).
+pub fn jacobian<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T, N>) -> SMatrix<T, 2, N> {
+    point_jacobian(arm, q, N - 1, arm.length[N - 1])
+}
+
+/// J̇(q, q̇) (2×N): column k is Σ_{j≥k} l_j ω_j (−cos θ_j, −sin θ_j), ω_j the absolute rate.
+pub fn jacobian_rate<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T, N>, dq: &SVector<T, N>) -> SMatrix<T, 2, N> {
+    let e = directions(q);
+    let omega = absolute_angles(dq);
+    let mut jac = SMatrix::<T, 2, N>::zeros();
+    let mut column = Vector2::zeros();
+    for k in (0..N).rev() {
+        column -= e[k] * (omega[k] * c::<T>(arm.length[k]));
+        jac.set_column(k, &column);
+    }
+    jac
+}
+
+/// J̇ q̇ at the tip.
+pub fn tip_bias_acceleration<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T, N>, dq: &SVector<T, N>) -> Vector2<T> {
+    point_bias_acceleration(arm, q, dq, N - 1, arm.length[N - 1])
+}
+
+/// Positions of the joints and the tip (N+1 points, the base first), for drawing the arm.
+pub fn joint_positions<const N: usize>(arm: &ArmParams<N>, q: &SVector<f64, N>) -> Matrix2xX<f64> {
+    let mut points = Matrix2xX::zeros(N + 1);
+    for i in 0..N {
+        let p = point(arm, q, i, arm.length[i]);
+        points.set_column(i + 1, &p);
+    }
+    points
+}

@@ -1,0 +1,557 @@
+//! The FlexArm plant: the planar N-joint arm with any mix of elastic and rigid joints, driven by
+//! motor torques held constant over each communication step (zero-order hold) and integrated
+//! with the adaptive DOPRI5 solver inside doStep.
+//!
+//! The variable table and the value references the unit uses come from one function,
+//! [`table`], so they cannot disagree. Start-value conventions:
+//! - `qm_start_relaxed = true` (default): every elastic joint starts with its spring relaxed,
+//!   motor angle and rate equal to the link's (`qm_start[i]`, `dqm_start[i]` are ignored);
+//!   `false`: the motors start at `qm_start[i]`, `dqm_start[i]`.
+//! - For a rigid joint the motor coordinates are the link's, always.
+//!
+//! State vector inside the solver: an `N × 4` matrix with columns q, q̇, q_m, q̇_m. For a rigid
+//! joint the derivative of (q_m, q̇_m) is copied from the link's, so they stay bit-identical.
+use super::table::{DefaultExperiment, ModelSpec, TableBuilder, UnitDoc, Values, standard_log_categories};
+use super::{LogEntry, Unit, UnitError};
+use crate::arm::{self, ArmParams, ArmState};
+use crate::solver::{Dopri5, RhsError, SolverOptions, State};
+use nalgebra::{SVector, Vector2};
+use serde::{Deserialize, Serialize};
+
+/// Value references of every variable of the plant for a given number of joints; index i of a
+/// per-joint list is joint i+1.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct PlantLayout {
+    pub joints: usize,
+    /// Number of variables in the table (for checking the `Values` handed in).
+    pub variable_count: usize,
+    pub link_length: Vec<u32>,
+    pub link_mass: Vec<u32>,
+    pub link_com: Vec<u32>,
+    pub link_inertia: Vec<u32>,
+    pub elastic: Vec<u32>,
+    pub stiffness: Vec<u32>,
+    pub spring_damping: Vec<u32>,
+    pub motor_inertia: Vec<u32>,
+    pub viscous: Vec<u32>,
+    pub coulomb: Vec<u32>,
+    pub coulomb_velocity: u32,
+    pub gravity: [u32; 2],
+    pub q_start: Vec<u32>,
+    pub dq_start: Vec<u32>,
+    pub qm_start_relaxed: u32,
+    pub qm_start: Vec<u32>,
+    pub dqm_start: Vec<u32>,
+    pub rtol: u32,
+    pub atol: u32,
+    pub max_steps: u32,
+    pub tau: Vec<u32>,
+    pub q: Vec<u32>,
+    pub dq: Vec<u32>,
+    pub qm: Vec<u32>,
+    pub dqm: Vec<u32>,
+    pub tip: [u32; 2],
+    pub tip_velocity: [u32; 2],
+    pub spring_torque: Vec<u32>,
+    pub energy: u32,
+}
+
+/// Default relative joint angles: the thesis start [60°, −120°, 60°] for three joints; in
+/// general 60° for the first joint, then −120°, 60°, −120°, … (a folded, non-singular pose).
+pub fn default_start_angle(joint_index: usize) -> f64 {
+    let degrees = match joint_index {
+        0 => 60.0,
+        i if i % 2 == 1 => -120.0,
+        _ => 60.0,
+    };
+    degrees * std::f64::consts::PI / 180.0
+}
+
+/// Defaults of the solver parameters.
+pub const DEFAULT_RTOL: f64 = 1e-10;
+pub const DEFAULT_ATOL: f64 = 1e-12;
+pub const DEFAULT_MAX_STEPS: i32 = 100_000;
+
+/// The plant's table and the layout of its value references, from one builder run.
+pub fn table(joints: usize) -> (ModelSpec, PlantLayout) {
+    let n = joints;
+    let thesis = ArmParams::<1>::thesis();
+    let mut b = TableBuilder::new();
+    let per_joint = |b: &mut TableBuilder, add: &dyn Fn(&mut TableBuilder, usize) -> u32| -> Vec<u32> { (1..=n).map(|k| add(b, k)).collect() };
+
+    // Links.
+    let mut link_length = Vec::new();
+    let mut link_mass = Vec::new();
+    let mut link_com = Vec::new();
+    let mut link_inertia = Vec::new();
+    for k in 1..=n {
+        link_length.push(b.parameter(format!("link[{k}].length"), Some("m"), thesis.length[0], format!("Length of link {k}")).min(0.0).vr());
+        link_mass.push(b.parameter(format!("link[{k}].mass"), Some("kg"), thesis.mass[0], format!("Mass of link {k}")).min(0.0).vr());
+        link_com.push(
+            b.parameter(format!("link[{k}].com"), Some("m"), thesis.com[0], format!("Distance of the centre of mass of link {k} from joint {k}, along the link")).vr(),
+        );
+        link_inertia.push(
+            b.parameter(format!("link[{k}].inertia"), Some("kg.m2"), thesis.inertia[0], format!("Rotational inertia of link {k} about its centre of mass"))
+                .min(0.0)
+                .vr(),
+        );
+    }
+
+    // Joints and motors.
+    let mut elastic = Vec::new();
+    let mut stiffness = Vec::new();
+    let mut spring_damping = Vec::new();
+    let mut motor_inertia = Vec::new();
+    let mut viscous = Vec::new();
+    let mut coulomb = Vec::new();
+    for k in 1..=n {
+        elastic.push(
+            b.boolean_parameter(format!("joint[{k}].elastic"), true, format!("Joint {k} has a torsional spring between motor and link (false: rigid joint, the motor drives the link directly)"))
+                .vr(),
+        );
+        stiffness.push(
+            b.parameter(format!("joint[{k}].stiffness"), Some("N.m/rad"), thesis.stiffness[0], format!("Stiffness K of the spring of joint {k} (elastic joints)")).min(0.0).vr(),
+        );
+        spring_damping.push(
+            b.parameter(format!("joint[{k}].damping"), Some("N.m.s/rad"), thesis.spring_damping[0], format!("Damping of the spring of joint {k}, in parallel with it (elastic joints)"))
+                .min(0.0)
+                .vr(),
+        );
+        motor_inertia.push(
+            b.parameter(
+                format!("motor[{k}].inertia"),
+                Some("kg.m2"),
+                thesis.motor_inertia[0],
+                format!("Rotor inertia of motor {k}: its own coordinate for an elastic joint, added to the link inertia for a rigid one"),
+            )
+            .min(0.0)
+            .vr(),
+        );
+        viscous.push(
+            b.parameter(format!("joint[{k}].viscous"), Some("N.m.s/rad"), thesis.viscous[0], format!("Viscous friction of joint {k}, on the motor shaft (on the joint if rigid)"))
+                .min(0.0)
+                .vr(),
+        );
+        coulomb.push(
+            b.parameter(
+                format!("joint[{k}].coulomb"),
+                Some("N.m"),
+                thesis.coulomb[0],
+                format!("Coulomb friction torque of joint {k}, on the motor shaft (on the joint if rigid), smoothed by tanh"),
+            )
+            .min(0.0)
+            .vr(),
+        );
+    }
+    let coulomb_velocity = b
+        .parameter(
+            "joint.coulomb_velocity",
+            Some("rad/s"),
+            thesis.coulomb_velocity,
+            "Velocity scale of the Coulomb friction smoothing: friction = coulomb·tanh(rate/coulomb_velocity)",
+        )
+        .min(0.0)
+        .display_unit("deg/s")
+        .vr();
+    let gravity = [
+        b.parameter("gravity[1]", Some("m/s2"), thesis.gravity.x, "Gravity acceleration, x component (0: horizontal arm as in the thesis)").vr(),
+        b.parameter("gravity[2]", Some("m/s2"), thesis.gravity.y, "Gravity acceleration, y component").vr(),
+    ];
+
+    // Start values.
+    let q_start = per_joint(&mut b, &|b, k| {
+        b.parameter(format!("q_start[{k}]"), Some("rad"), default_start_angle(k - 1), format!("Initial angle of link {k} (relative to link {}, or to the x axis for link 1)", k - 1))
+            .display_unit("deg")
+            .vr()
+    });
+    let dq_start = per_joint(&mut b, &|b, k| b.parameter(format!("dq_start[{k}]"), Some("rad/s"), 0.0, format!("Initial rate of joint {k} (link side)")).display_unit("deg/s").vr());
+    let qm_start_relaxed = b
+        .boolean_parameter(
+            "qm_start_relaxed",
+            true,
+            "true: every elastic joint starts with its spring relaxed (motor angle and rate equal to the link's; qm_start and dqm_start are ignored); false: the motors start at qm_start, dqm_start",
+        )
+        .vr();
+    let qm_start = per_joint(&mut b, &|b, k| {
+        b.parameter(format!("qm_start[{k}]"), Some("rad"), default_start_angle(k - 1), format!("Initial motor angle of joint {k} (elastic joint, qm_start_relaxed = false)"))
+            .display_unit("deg")
+            .vr()
+    });
+    let dqm_start = per_joint(&mut b, &|b, k| {
+        b.parameter(format!("dqm_start[{k}]"), Some("rad/s"), 0.0, format!("Initial motor rate of joint {k} (elastic joint, qm_start_relaxed = false)"))
+            .display_unit("deg/s")
+            .vr()
+    });
+
+    // Integrator.
+    let rtol = b.parameter("solver.rtol", None, DEFAULT_RTOL, "Relative tolerance of the DOPRI5 integrator inside doStep").min(0.0).vr();
+    let atol = b.parameter("solver.atol", None, DEFAULT_ATOL, "Absolute tolerance of the integrator (on angles in rad and rates in rad/s alike)").min(0.0).vr();
+    let max_steps = b
+        .integer_parameter("solver.max_steps", DEFAULT_MAX_STEPS, "Most integrator steps (accepted + rejected) in one doStep; more makes the step fail (fmi2Discard)")
+        .min(1.0)
+        .vr();
+
+    // Inputs.
+    let tau = per_joint(&mut b, &|b, k| b.input(format!("tau[{k}]"), Some("N.m"), 0.0, format!("Torque of motor {k} (on the link directly if joint {k} is rigid)")).vr());
+
+    // Outputs.
+    let q = per_joint(&mut b, &|b, k| b.output(format!("q[{k}]"), Some("rad"), format!("Angle of link {k} (relative)")).display_unit("deg").vr());
+    let dq = per_joint(&mut b, &|b, k| b.output(format!("dq[{k}]"), Some("rad/s"), format!("Rate of joint {k} (link side)")).display_unit("deg/s").vr());
+    let qm = per_joint(&mut b, &|b, k| b.output(format!("qm[{k}]"), Some("rad"), format!("Motor angle of joint {k} (equals q[{k}] if rigid)")).display_unit("deg").vr());
+    let dqm = per_joint(&mut b, &|b, k| b.output(format!("dqm[{k}]"), Some("rad/s"), format!("Motor rate of joint {k} (equals dq[{k}] if rigid)")).display_unit("deg/s").vr());
+    let tip = [b.output("tip[1]", Some("m"), "Tip position, x").vr(), b.output("tip[2]", Some("m"), "Tip position, y").vr()];
+    let tip_velocity = [b.output("tip_velocity[1]", Some("m/s"), "Tip velocity, x").vr(), b.output("tip_velocity[2]", Some("m/s"), "Tip velocity, y").vr()];
+    let spring_torque = per_joint(&mut b, &|b, k| {
+        b.output(format!("spring_torque[{k}]"), Some("N.m"), format!("Torque of the spring-damper of joint {k} on its link, K(qm - q) + d(dqm - dq); 0 if rigid")).vr()
+    });
+    let energy = b.output("energy", Some("J"), "Mechanical energy: kinetic (links and rotors) + gravity potential + springs").vr();
+
+    let variables = b.finish();
+    let layout = PlantLayout {
+        joints,
+        variable_count: variables.len(),
+        link_length,
+        link_mass,
+        link_com,
+        link_inertia,
+        elastic,
+        stiffness,
+        spring_damping,
+        motor_inertia,
+        viscous,
+        coulomb,
+        coulomb_velocity,
+        gravity,
+        q_start,
+        dq_start,
+        qm_start_relaxed,
+        qm_start,
+        dqm_start,
+        rtol,
+        atol,
+        max_steps,
+        tau,
+        q,
+        dq,
+        qm,
+        dqm,
+        tip,
+        tip_velocity,
+        spring_torque,
+        energy,
+    };
+    let spec = ModelSpec {
+        model_identifier: "FlexArm".into(),
+        model_name: "FlexArm".into(),
+        description: format!(
+            "Planar {joints}-link arm with elastic (Spong model) or rigid joints, viscous and Coulomb friction and gravity, \
+             driven by motor torques (zero-order hold), integrated by an adaptive Dormand-Prince 5(4) solver inside doStep \
+             (Z. Lin, Dynamic Control of Kinematically Redundant Manipulators, 1993, ch. 3)"
+        ),
+        variables,
+        default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 10.0, tolerance: DEFAULT_RTOL, step_size: 1e-3 },
+        log_categories: standard_log_categories(),
+        doc: documentation(joints),
+    };
+    (spec, layout)
+}
+
+/// The plant's table for `joints` joints.
+pub fn spec(joints: usize) -> ModelSpec {
+    table(joints).0
+}
+
+/// The plant's value references for `joints` joints.
+pub fn layout(joints: usize) -> PlantLayout {
+    table(joints).1
+}
+
+fn documentation(joints: usize) -> UnitDoc {
+    let eq = |label: &str, formula: &str, text: &str| (label.to_string(), formula.to_string(), text.to_string());
+    UnitDoc {
+        summary: format!(
+            "FlexArm is a planar serial arm of {joints} links moving in a vertical or horizontal plane. Each joint is either \
+             elastic (a torsional spring-damper between a motor rotor and the link, Spong's model) or rigid (the motor drives \
+             the link directly, its rotor inertia added to the link's). The inputs are the motor torques, held constant over \
+             each communication step; doStep integrates the equations of motion with an adaptive, error-controlled \
+             Dormand-Prince 5(4) method (tolerances solver.rtol, solver.atol). Outputs are the link and motor angles and rates, \
+             the tip position and velocity, the spring torques and the mechanical energy. Angles are relative: q[1] from the \
+             x axis, q[i] from link i-1."
+        ),
+        equations: vec![
+            eq(
+                "3.2.1",
+                "D(q) q'' + C(q, q') + G(q) = tau_link + J(q)^T F_tip",
+                "Link dynamics. D = sum_i m_i J_ci^T J_ci + I_i (rotation of link i) [+ rotor inertia of rigid joints on the diagonal]; \
+                 C = sum_i m_i J_ci^T (dJ_ci/dt) q'; G = -sum_i m_i J_ci^T g; F_tip = 0 (reserved for the contact surface).",
+            ),
+            eq(
+                "3.5.2",
+                "D_m qm'' + K (qm - q) + d (qm' - q') + F_f(qm') = tau",
+                "Motor dynamics of an elastic joint; its link torque is tau_link = K (qm - q) + d (qm' - q'). For a rigid joint \
+                 tau_link = tau - F_f(q') and qm = q.",
+            ),
+            eq("friction", "F_f(w) = viscous * w + coulomb * tanh(w / coulomb_velocity)", "Viscous and smoothed Coulomb friction."),
+            eq(
+                "3.2.13",
+                "x = sum_j l_j (cos theta_j, sin theta_j),  theta_j = q_1 + ... + q_j;  x' = J(q) q'",
+                "Tip position and velocity (outputs tip, tip_velocity).",
+            ),
+            eq(
+                "energy",
+                "E = 1/2 q'^T D(q) q' + 1/2 sum_elastic D_m qm'^2 - sum_i m_i g . p_ci + 1/2 sum_elastic K (qm - q)^2",
+                "Mechanical energy (output energy); constant without torques, friction and damping.",
+            ),
+        ],
+        example: concat!(
+            "from fmpy import simulate_fmu\n",
+            "result = simulate_fmu('FlexArm.fmu', stop_time=2.0, output_interval=1e-3,\n",
+            "                      start_values={'tau[1]': 1.0, 'joint[2].elastic': False, 'gravity[2]': -9.81},\n",
+            "                      output=['q[1]', 'q[2]', 'tip[1]', 'tip[2]', 'energy'])\n",
+            "print(result['q[1]'][-1])\n",
+        )
+        .to_string(),
+    }
+}
+
+/// The layout, recomputed for a deserialised unit (it is not part of the FMU state).
+#[derive(Clone, Debug)]
+struct Layout<const N: usize>(PlantLayout);
+
+impl<const N: usize> Default for Layout<N> {
+    fn default() -> Self {
+        Self(layout(N))
+    }
+}
+
+/// The FlexArm plant for N joints.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Plant<const N: usize> {
+    arm: ArmParams<N>,
+    state: ArmState<f64, N>,
+    solver: Dopri5,
+    initialized: bool,
+    #[serde(skip)]
+    layout: Layout<N>,
+}
+
+/// The derivative of the packed state (columns q, q̇, q_m, q̇_m).
+pub fn state_derivative<const N: usize>(arm: &ArmParams<N>, y: &State<N, 4>, tau: &SVector<f64, N>, tip_force: &Vector2<f64>) -> Result<State<N, 4>, RhsError> {
+    let state = unpack(y);
+    let (link_acceleration, motor_acceleration) =
+        arm::accelerations(arm, &state, tau, tip_force).ok_or(RhsError("the inertia matrix is not positive definite"))?;
+    let mut derivative = State::<N, 4>::zeros();
+    for i in 0..N {
+        derivative[(i, 0)] = state.dq[i];
+        derivative[(i, 1)] = link_acceleration[i];
+        if arm.elastic[i] {
+            derivative[(i, 2)] = state.dqm[i];
+            derivative[(i, 3)] = motor_acceleration[i];
+        } else {
+            // Mirror the link exactly so that q_m = q, q̇_m = q̇ hold bit for bit.
+            derivative[(i, 2)] = state.dq[i];
+            derivative[(i, 3)] = link_acceleration[i];
+        }
+    }
+    Ok(derivative)
+}
+
+pub fn pack<const N: usize>(state: &ArmState<f64, N>) -> State<N, 4> {
+    let mut y = State::<N, 4>::zeros();
+    y.set_column(0, &state.q);
+    y.set_column(1, &state.dq);
+    y.set_column(2, &state.qm);
+    y.set_column(3, &state.dqm);
+    y
+}
+
+pub fn unpack<const N: usize>(y: &State<N, 4>) -> ArmState<f64, N> {
+    ArmState { q: y.column(0).into_owned(), dq: y.column(1).into_owned(), qm: y.column(2).into_owned(), dqm: y.column(3).into_owned() }
+}
+
+fn invalid(name: &str, value: f64, rule: &str) -> UnitError {
+    UnitError::Error(format!("{name} = {value} is invalid: it must be {rule}"))
+}
+
+impl<const N: usize> Plant<N> {
+    /// The value references of this unit's variables.
+    pub fn layout(&self) -> &PlantLayout {
+        &self.layout.0
+    }
+
+    /// The physical parameters read at initialization.
+    pub fn params(&self) -> &ArmParams<N> {
+        &self.arm
+    }
+
+    /// The mechanical state (link and motor angles and rates).
+    pub fn state(&self) -> &ArmState<f64, N> {
+        &self.state
+    }
+
+    /// The integrator, with its step-size memory.
+    pub fn solver(&self) -> &Dopri5 {
+        &self.solver
+    }
+
+    /// Force on the tip. Zero until the contact surface (thesis ch. 4) is added; it will be
+    /// a function of the tip position and velocity.
+    fn tip_force(&self) -> Vector2<f64> {
+        Vector2::zeros()
+    }
+
+    fn check_table(&self, values: &Values) -> Result<(), UnitError> {
+        if values.0.len() != self.layout.0.variable_count {
+            return Err(UnitError::Error(format!(
+                "the value table has {} entries, the FlexArm plant for {N} joints has {}",
+                values.0.len(),
+                self.layout.0.variable_count
+            )));
+        }
+        Ok(())
+    }
+
+    fn read_params(&self, values: &Values) -> Result<(ArmParams<N>, SolverOptions), UnitError> {
+        let l = &self.layout.0;
+        let read = |vrs: &[u32]| SVector::<f64, N>::from_fn(|i, _| values.get(vrs[i]));
+        let arm = ArmParams {
+            length: read(&l.link_length),
+            mass: read(&l.link_mass),
+            com: read(&l.link_com),
+            inertia: read(&l.link_inertia),
+            elastic: SVector::from_fn(|i, _| values.flag(l.elastic[i])),
+            stiffness: read(&l.stiffness),
+            spring_damping: read(&l.spring_damping),
+            motor_inertia: read(&l.motor_inertia),
+            viscous: read(&l.viscous),
+            coulomb: read(&l.coulomb),
+            coulomb_velocity: values.get(l.coulomb_velocity),
+            gravity: Vector2::new(values.get(l.gravity[0]), values.get(l.gravity[1])),
+        };
+        arm.validate().map_err(UnitError::Error)?;
+
+        let rtol = values.get(l.rtol);
+        let atol = values.get(l.atol);
+        let max_steps = values.get(l.max_steps);
+        if !(rtol.is_finite() && rtol >= 0.0) {
+            return Err(invalid("solver.rtol", rtol, "finite and >= 0"));
+        }
+        if !(atol.is_finite() && atol >= 0.0) {
+            return Err(invalid("solver.atol", atol, "finite and >= 0"));
+        }
+        if rtol == 0.0 && atol == 0.0 {
+            return Err(invalid("solver.atol", atol, "> 0 when solver.rtol = 0"));
+        }
+        if !(max_steps >= 1.0 && max_steps.fract() == 0.0 && max_steps <= i32::MAX as f64) {
+            return Err(invalid("solver.max_steps", max_steps, "an integer >= 1"));
+        }
+        let options = SolverOptions { rtol, atol, max_steps: max_steps as usize, ..SolverOptions::default() };
+        Ok((arm, options))
+    }
+
+    fn read_start(&self, values: &Values, arm: &ArmParams<N>) -> Result<ArmState<f64, N>, UnitError> {
+        let l = &self.layout.0;
+        let read = |vrs: &[u32], name: &str, needed: &dyn Fn(usize) -> bool| -> Result<SVector<f64, N>, UnitError> {
+            let mut v = SVector::<f64, N>::zeros();
+            for i in 0..N {
+                v[i] = values.get(vrs[i]);
+                if needed(i) && !v[i].is_finite() {
+                    return Err(invalid(&format!("{name}[{}]", i + 1), v[i], "finite"));
+                }
+            }
+            Ok(v)
+        };
+        let q = read(&l.q_start, "q_start", &|_| true)?;
+        let dq = read(&l.dq_start, "dq_start", &|_| true)?;
+        let relaxed = values.flag(l.qm_start_relaxed);
+        let given = |i: usize| !relaxed && arm.elastic[i];
+        let qm_given = read(&l.qm_start, "qm_start", &given)?;
+        let dqm_given = read(&l.dqm_start, "dqm_start", &given)?;
+        let qm = SVector::from_fn(|i, _| if given(i) { qm_given[i] } else { q[i] });
+        let dqm = SVector::from_fn(|i, _| if given(i) { dqm_given[i] } else { dq[i] });
+        Ok(ArmState { q, dq, qm, dqm })
+    }
+
+    fn write_outputs(&self, values: &mut Values) {
+        let l = &self.layout.0;
+        let s = &self.state;
+        for i in 0..N {
+            values.set(l.q[i], s.q[i]);
+            values.set(l.dq[i], s.dq[i]);
+            values.set(l.qm[i], s.qm[i]);
+            values.set(l.dqm[i], s.dqm[i]);
+        }
+        let tip = arm::tip(&self.arm, &s.q);
+        let tip_velocity = arm::jacobian(&self.arm, &s.q) * s.dq;
+        let spring = arm::spring_torques(&self.arm, s);
+        for axis in 0..2 {
+            values.set(l.tip[axis], tip[axis]);
+            values.set(l.tip_velocity[axis], tip_velocity[axis]);
+        }
+        for i in 0..N {
+            values.set(l.spring_torque[i], spring[i]);
+        }
+        values.set(l.energy, arm::energy(&self.arm, s));
+    }
+}
+
+impl<const N: usize> Unit for Plant<N> {
+    fn spec() -> ModelSpec {
+        spec(N)
+    }
+
+    fn new() -> Self {
+        Self {
+            arm: ArmParams::thesis(),
+            state: ArmState { q: SVector::zeros(), dq: SVector::zeros(), qm: SVector::zeros(), dqm: SVector::zeros() },
+            solver: Dopri5::new(SolverOptions::default()),
+            initialized: false,
+            layout: Layout::default(),
+        }
+    }
+
+    fn initialize(&mut self, values: &mut Values, _time: f64, _log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+        self.check_table(values)?;
+        let (arm, options) = self.read_params(values)?;
+        let state = self.read_start(values, &arm)?;
+        // The inertia matrix must be invertible at the start (it is for valid parameters).
+        arm::mass_matrix(&arm, &state.q)
+            .cholesky()
+            .ok_or_else(|| UnitError::Error("the inertia matrix is not positive definite at the start configuration".into()))?;
+        self.arm = arm;
+        self.state = state;
+        self.solver = Dopri5::new(options);
+        self.initialized = true;
+        self.write_outputs(values);
+        Ok(())
+    }
+
+    fn step(&mut self, values: &mut Values, time: f64, step_size: f64, _log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+        if !self.initialized {
+            return Err(UnitError::Error("doStep before initialization".into()));
+        }
+        if !(step_size >= 0.0 && step_size.is_finite() && time.is_finite()) {
+            return Err(UnitError::Error(format!("invalid communication step: t = {time}, h = {step_size}")));
+        }
+        let l = &self.layout.0;
+        let mut tau = SVector::<f64, N>::zeros();
+        for i in 0..N {
+            tau[i] = values.get(l.tau[i]);
+            if !tau[i].is_finite() {
+                return Err(UnitError::Error(format!("tau[{}] = {} is invalid: it must be finite", i + 1, tau[i])));
+            }
+        }
+        let tip_force = self.tip_force();
+        let arm = &self.arm;
+        // Work on copies: a failed step leaves the state and the step-size memory untouched.
+        let mut solver = self.solver.clone();
+        let mut y = pack(&self.state);
+        solver
+            .integrate(|_t, y: &State<N, 4>| state_derivative(arm, y, &tau, &tip_force), time, &mut y, time + step_size)
+            .map_err(|e| UnitError::Discard(format!("the step from t = {time} to {} failed: {e}", time + step_size)))?;
+        self.solver = solver;
+        self.state = unpack(&y);
+        self.write_outputs(values);
+        Ok(())
+    }
+}

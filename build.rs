@@ -5,5 +5,8 @@ fn main() {
     println!("cargo:rerun-if-env-changed=FLEXARM_JOINTS");
     if std::env::var("CARGO_CFG_TARGET_OS").as_deref() == Ok("linux") {
         println!("cargo:rustc-cdylib-link-arg=-Wl,--version-script={}", map.display());
+        // rustc's own version script exports every #[no_mangle] symbol of every dependency
+        // (fmi-sys exports `callback_log`); hide all symbols coming from dependency archives.
+        println!("cargo:rustc-cdylib-link-arg=-Wl,--exclude-libs=ALL");
     }
 }

@@ -1,0 +1,89 @@
+//! The only code that knows FMI 2.0 Co-Simulation: the exported C ABI ([`abi`]), the state
+//! machine ([`state`]), the instance ([`instance`]), and the generated `modelDescription.xml`
+//! and documentation page. It sees units only through [`ModelSpec`], [`Values`] and [`Unit`].
+//!
+//! [`Values`]: crate::units::Values
+pub mod abi;
+pub mod docs;
+pub mod guid;
+mod instance;
+pub mod model_description;
+pub mod state;
+
+use std::ffi::CString;
+use std::sync::OnceLock;
+
+use crate::units::{ModelSpec, Unit};
+use instance::DynUnit;
+
+pub use docs::documentation_html;
+pub use guid::guid;
+pub use model_description::model_description_xml;
+
+/// An FMI 2.0 status code.
+pub(crate) type Status = fmi_sys::fmi2::fmi2Status;
+
+/// The units this library can instantiate. Adding a unit is one line here.
+macro_rules! registered_units {
+    ($($unit:ty),* $(,)?) => {
+        fn registered() -> Vec<Entry> {
+            vec![$(Entry::of::<$unit>()),*]
+        }
+    };
+}
+
+registered_units![
+    crate::units::plant::Plant<{ crate::JOINTS }>,
+    crate::units::trajectory::CartesianTrajectory,
+    crate::units::hybrid::HybridCartesianJoint<{ crate::JOINTS }>,
+];
+
+/// A unit compiled into the library, with everything derived from its spec computed once.
+pub(crate) struct Entry {
+    pub spec: ModelSpec,
+    pub guid: String,
+    /// The spec's log category names, ready for the C logger.
+    pub categories: Vec<CString>,
+    pub make: fn() -> Box<dyn DynUnit>,
+}
+
+impl Entry {
+    fn of<U: Unit>() -> Entry {
+        let spec = U::spec();
+        Entry {
+            guid: guid(&spec),
+            categories: spec
+                .log_categories
+                .iter()
+                .map(|(name, _)| CString::new(name.as_str()).unwrap_or_default())
+                .collect(),
+            spec,
+            make: instance::make_unit::<U>,
+        }
+    }
+}
+
+/// Every unit compiled in (an immutable cache: specs are deterministic).
+pub(crate) fn registry() -> &'static [Entry] {
+    static REGISTRY: OnceLock<Vec<Entry>> = OnceLock::new();
+    REGISTRY.get_or_init(registered)
+}
+
+/// GUIDs of the units compiled into this library (for tests and tools).
+pub fn compiled_guids() -> Vec<(String, String)> {
+    registry().iter().map(|e| (e.spec.model_identifier.clone(), e.guid.clone())).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    /// Every unit fmu_build packs must be instantiable: same list, same GUIDs.
+    #[test]
+    fn registry_matches_catalog() {
+        let compiled = super::compiled_guids();
+        let catalog: Vec<(String, String)> = crate::units::catalog(crate::JOINTS)
+            .iter()
+            .map(|s| (s.model_identifier.clone(), super::guid(s)))
+            .collect();
+        assert_eq!(compiled, catalog, "add the unit to registered_units! in src/fmi/mod.rs");
+    }
+}

@@ -5,6 +5,8 @@
 //! and its first three time derivatives is a truncated Taylor series in time (a *jet*), and
 //! arithmetic on it propagates the derivatives exactly (chain rule / Faà di Bruno).
 pub mod jets;
+pub mod linalg;
+pub mod timing;
 
 use nalgebra::RealField;
 use num_dual::DualNum;

@@ -1,0 +1,176 @@
+#!/usr/bin/env python3
+"""S5-line (docs/scenarios.md): all-elastic thesis arm from q = [60, −120, 60] deg (tip (2, 0))
+straight to (1.0, 0.5) with the nonic law over 4 s, hold 2 s; hybrid Cartesian–joint control with
+the thesis' chapter-5 gains and ξ = 0, and the naive baseline (5.5.2).
+
+    python examples/s5_line.py [--dist dist] [--out results/s5_line] [--step 1e-3]
+
+Writes results/<scenario>/{<case>.csv, <case>_*.png, summary.json} and prints a table.
+This module also holds the chapter-5 wiring, metrics and plots that s5_ellipse.py reuses.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _scenario import Model, Simulation, joints_of, save_csv  # noqa: E402
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+DERIVS = ['xd', 'dxd', 'd2xd', 'd3xd', 'd4xd']
+
+
+def ch5_simulation(dist, trajectory, controller, step, plant=None):
+    """FlexArm + CartesianTrajectory + HybridCartesianJoint wired as in scenarios.md."""
+    plant_fmu = os.path.join(dist, 'FlexArm.fmu')
+    n = joints_of(plant_fmu, 'q')
+    models = [
+        Model('traj', os.path.join(dist, 'CartesianTrajectory.fmu'), trajectory),
+        Model('plant', plant_fmu, {'solver.rtol': 1e-11, 'solver.atol': 1e-13, **(plant or {})}),
+        Model('ctrl', os.path.join(dist, 'HybridCartesianJoint.fmu'), controller),
+    ]
+    conn = [(f'traj.{d}[{k}]', f'ctrl.{d}[{k}]') for d in DERIVS for k in (1, 2)]
+    for s in ('q', 'dq', 'qm', 'dqm'):
+        conn += [(f'plant.{s}[{i}]', f'ctrl.{s}[{i}]') for i in range(1, n + 1)]
+    conn += [(f'ctrl.tau[{i}]', f'plant.tau[{i}]') for i in range(1, n + 1)]
+    return Simulation(models, conn, step=step), n
+
+
+def record_list(n):
+    rec = ['traj.xd[1]', 'traj.xd[2]', 'plant.tip[1]', 'plant.tip[2]']
+    for s in ('q', 'dq', 'qm'):
+        rec += [f'plant.{s}[{i}]' for i in range(1, n + 1)]
+    for s in ('tau', 'q_ld', 'q_md'):
+        rec += [f'ctrl.{s}[{i}]' for i in range(1, n + 1)]
+    rec += ['ctrl.e_x[1]', 'ctrl.e_x[2]']
+    return rec
+
+
+def arrays(data, n):
+    """Convenience views: tip error, link, motor and torsion errors (rows = time)."""
+    t = data['time']
+    ex = np.column_stack([data['traj.xd[1]'] - data['plant.tip[1]'], data['traj.xd[2]'] - data['plant.tip[2]']])
+    q = np.column_stack([data[f'plant.q[{i}]'] for i in range(1, n + 1)])
+    qm = np.column_stack([data[f'plant.qm[{i}]'] for i in range(1, n + 1)])
+    q_ld = np.column_stack([data[f'ctrl.q_ld[{i}]'] for i in range(1, n + 1)])
+    q_md = np.column_stack([data[f'ctrl.q_md[{i}]'] for i in range(1, n + 1)])
+    tau = np.column_stack([data[f'ctrl.tau[{i}]'] for i in range(1, n + 1)])
+    return t, ex, q, qm, q_ld, q_md, tau
+
+
+def metrics(data, n):
+    t, ex, q, qm, q_ld, q_md, tau = arrays(data, n)
+    exn = np.linalg.norm(ex, axis=1)
+    link = np.abs(q_ld - q).max(axis=1)
+    return {
+        'max_abs_ex_m': float(exn.max()),
+        'final_abs_ex_m': float(exn[-1]),
+        'max_abs_link_err_rad': float(link.max()),
+        'final_abs_link_err_rad': float(link[-1]),
+        'max_abs_motor_err_rad': float(np.abs(q_md - qm).max()),
+        'max_abs_tau_Nm': [float(x) for x in np.abs(tau).max(axis=0)],
+        'max_abs_torsion_deg': [float(x) for x in np.degrees(np.abs(qm - q)).max(axis=0)],
+    }
+
+
+def plot_case(data, n, out_dir, case, title, snapshot_every=0.5, lengths=None):
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    t, ex, q, qm, q_ld, q_md, tau = arrays(data, n)
+    lengths = np.ones(n) if lengths is None else np.asarray(lengths)
+    # Tip path with arm snapshots (thesis figures 5.9 / 5.29).
+    fig, ax = plt.subplots(figsize=(7, 6))
+    h = t[1] - t[0]
+    every = max(1, int(round(snapshot_every / h)))
+    for k in range(0, len(t), every):
+        theta = np.cumsum(q[k])
+        pts = np.vstack([[0.0, 0.0], np.cumsum(np.column_stack([lengths * np.cos(theta), lengths * np.sin(theta)]), axis=0)])
+        ax.plot(pts[:, 0], pts[:, 1], '-o', color='0.6', lw=0.8, ms=2)
+    ax.plot(data['traj.xd[1]'], data['traj.xd[2]'], 'b--', lw=1, label='desired $x_d$')
+    ax.plot(data['plant.tip[1]'], data['plant.tip[2]'], 'r-', lw=1, label='tip')
+    ax.set_aspect('equal')
+    ax.set_xlabel('x [m]')
+    ax.set_ylabel('y [m]')
+    ax.set_title(f'{title}: tip path and arm every {snapshot_every} s')
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(os.path.join(out_dir, f'{case}_path.png'), dpi=120)
+    plt.close(fig)
+
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
+    axes[0, 0].plot(t, ex[:, 0], label='$e_x$')
+    axes[0, 0].plot(t, ex[:, 1], label='$e_y$')
+    axes[0, 0].set_ylabel('tip error [m]')
+    for i in range(n):
+        axes[0, 1].plot(t, q_ld[:, i] - q[:, i], label=f'joint {i + 1}')
+        axes[1, 0].plot(t, q_md[:, i] - qm[:, i], label=f'joint {i + 1}')
+        axes[1, 1].plot(t, tau[:, i], label=f'joint {i + 1}')
+    axes[0, 1].set_ylabel('link error $q_{ld} - q_l$ [rad]')
+    axes[1, 0].set_ylabel('motor error $q_{md} - q_m$ [rad]')
+    axes[1, 1].set_ylabel('torque [N·m]')
+    for a in axes.flat:
+        a.grid(True, alpha=0.3)
+        a.legend(fontsize=8)
+    for a in axes[1]:
+        a.set_xlabel('t [s]')
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out_dir, f'{case}_errors.png'), dpi=120)
+    plt.close(fig)
+
+
+def print_table(scenario, summary):
+    keys = ['max_abs_ex_m', 'final_abs_ex_m', 'max_abs_link_err_rad', 'final_abs_link_err_rad', 'max_abs_motor_err_rad']
+    print(f"\n{scenario}")
+    print(f"{'case':8s} " + ' '.join(f'{k:>24s}' for k in keys))
+    for case, m in summary.items():
+        print(f"{case:8s} " + ' '.join(f'{m[k]:24.3e}' for k in keys))
+    for case, m in summary.items():
+        print(f"{case:8s} max|tau| [N.m] = {np.round(m['max_abs_tau_Nm'], 3).tolist()}, "
+              f"max|qm - q| [deg] = {np.round(m['max_abs_torsion_deg'], 3).tolist()}")
+
+
+def run_scenario(scenario, trajectory, controllers, t_end, dist, out_dir, step, plots=True, progress=None, csv=True,
+                 snapshot_every=0.5):
+    """Runs every case {name: controller start values}; writes CSV, plots and summary.json."""
+    os.makedirs(out_dir, exist_ok=True)
+    summary = {}
+    for case, controller in controllers.items():
+        sim, n = ch5_simulation(dist, trajectory, controller, step)
+        data = sim.run(t_end, record_list(n), progress=progress, label=f'{scenario} {case}')
+        summary[case] = metrics(data, n)
+        if csv:
+            save_csv(os.path.join(out_dir, f'{case}.csv'), data)
+        if plots:
+            plot_case(data, n, out_dir, case, f'{scenario}, {case}', snapshot_every=snapshot_every)
+    with open(os.path.join(out_dir, 'summary.json'), 'w') as f:
+        json.dump(summary, f, indent=2)
+    return summary
+
+
+LINE_TRAJECTORY = {'shape': 1, 'timing_law': 1, 'duration': 4.0,
+                   'line.start[1]': 2.0, 'line.start[2]': 0.0, 'line.end[1]': 1.0, 'line.end[2]': 0.5}
+LINE_CONTROLLERS = {'hybrid': {'mode': 1, 'criterion': 1}, 'naive': {'mode': 2, 'criterion': 1}}
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument('--dist', default=os.path.join(ROOT, 'dist'))
+    p.add_argument('--out', default=os.path.join(ROOT, 'results', 's5_line'))
+    p.add_argument('--step', type=float, default=1e-3, help='communication step h [s]')
+    p.add_argument('--t-end', type=float, default=6.0)
+    p.add_argument('--no-plots', action='store_true')
+    a = p.parse_args(argv)
+    summary = run_scenario('S5-line', LINE_TRAJECTORY, LINE_CONTROLLERS, a.t_end, a.dist, a.out, a.step, plots=not a.no_plots)
+    print_table(f'S5-line (h = {a.step:g} s)', summary)
+    return summary
+
+
+if __name__ == '__main__':
+    main()

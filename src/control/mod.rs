@@ -1,0 +1,4 @@
+//! Control laws of the thesis and desired trajectories: pure functions of
+//! (model, state, reference, gains).
+pub mod hybrid;
+pub mod trajectory;

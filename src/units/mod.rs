@@ -1,0 +1,60 @@
+//! One module per FMU. A unit owns its variable table and its step; it knows nothing of FMI.
+//! The FMI layer (`crate::fmi`) drives any [`Unit`] through the same state machine.
+pub mod table;
+pub mod plant;
+pub mod trajectory;
+pub mod hybrid;
+
+pub use table::{Causality, DefaultExperiment, Initial, Kind, ModelSpec, TableBuilder, UnitDoc, Values, Variability, Variable};
+
+use serde::{Serialize, de::DeserializeOwned};
+
+/// Why a unit refused a call. The message names the variable or the reason; the FMI layer
+/// logs it and returns `fmi2Error` (`Discard` for a step that could not be taken).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum UnitError {
+    /// Bad parameters or inputs, or a state the unit cannot continue from: fmi2Error.
+    #[error("{0}")]
+    Error(String),
+    /// The step could not be completed (e.g. the integrator could not meet its tolerance with
+    /// the smallest step); the unit's state is unchanged: fmi2Discard.
+    #[error("{0}")]
+    Discard(String),
+}
+
+/// Something a unit wants logged on success (e.g. a contact event), with its log category.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LogEntry {
+    pub category: &'static str,
+    pub message: String,
+}
+
+/// A unit is a co-simulation slave with a fixed variable table.
+///
+/// Contract with the FMI layer:
+/// - `values` holds every variable indexed by value reference; the layer writes parameters and
+///   inputs into it, the unit reads them and writes its outputs (and calculated parameters).
+/// - `initialize` runs at fmi2ExitInitializationMode: validate every parameter (an error names
+///   the variable), set the internal state from the start values, write every output.
+/// - `update_outputs` is called before a getter when inputs changed since the last step or
+///   evaluation: units with direct feedthrough recompute those outputs; others do nothing.
+/// - `step` advances from `time` to `time + step_size`, reading the inputs held in `values`.
+///   On error the unit's state and `values` must be as before the call.
+/// - The unit is `Clone` + serde so that FMU states are copies and serialise pointer-free.
+///   Scratch buffers belong in `#[serde(skip)]` fields.
+pub trait Unit: Clone + Send + Serialize + DeserializeOwned + 'static {
+    /// The table for the compiled number of joints.
+    fn spec() -> ModelSpec;
+    /// A fresh unit (before initialization) for that table.
+    fn new() -> Self;
+    fn initialize(&mut self, values: &mut Values, time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError>;
+    fn update_outputs(&mut self, _values: &mut Values, _time: f64) -> Result<(), UnitError> {
+        Ok(())
+    }
+    fn step(&mut self, values: &mut Values, time: f64, step_size: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError>;
+}
+
+/// The table of every unit for `joints` joints (what `fmu_build` packages).
+pub fn catalog(joints: usize) -> Vec<ModelSpec> {
+    vec![plant::spec(joints), trajectory::spec(joints), hybrid::spec(joints)]
+}

@@ -1,0 +1,251 @@
+//! CartesianTrajectory: the desired tip path x_d(t) and its 1st–4th time derivatives, exact.
+//! No inputs; the outputs are functions of time only (see [`crate::control::trajectory`]).
+use super::{Causality, DefaultExperiment, LogEntry, ModelSpec, TableBuilder, Unit, UnitDoc, UnitError, Values, table::standard_log_categories};
+use crate::control::trajectory::{Path, PathJet};
+use crate::math::timing::TimingLaw;
+use nalgebra::Vector2;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// Value references of the table, kept from the function that builds it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Layout {
+    pub shape: u32,
+    pub timing_law: u32,
+    pub duration: u32,
+    pub line_start: [u32; 2],
+    pub line_end: [u32; 2],
+    pub ellipse_center: [u32; 2],
+    pub ellipse_semi_axis: [u32; 2],
+    pub ellipse_start_angle: u32,
+    pub ellipse_clockwise: u32,
+    pub ellipse_loops: u32,
+    pub ellipse_ramp: u32,
+    pub circle_center: [u32; 2],
+    pub circle_radius: u32,
+    pub circle_omega: u32,
+    pub circle_phase: u32,
+    /// `[x_d, ẋ_d, ẍ_d, x_d⁽³⁾, x_d⁽⁴⁾]`, each (x, y).
+    pub outputs: [[u32; 2]; 5],
+}
+
+const OUTPUT_NAMES: [&str; 5] = ["xd", "dxd", "d2xd", "d3xd", "d4xd"];
+const OUTPUT_UNITS: [&str; 5] = ["m", "m/s", "m/s2", "m/s3", "m/s4"];
+const OUTPUT_WORDS: [&str; 5] = ["desired tip position", "its 1st time derivative", "its 2nd time derivative", "its 3rd time derivative", "its 4th time derivative"];
+
+/// The table and its layout (the trajectory does not depend on the number of joints).
+pub fn build(_joints: usize) -> (ModelSpec, Layout) {
+    let mut b = TableBuilder::new();
+    let shape = b.integer_parameter("shape", 1, "Path: 1 = straight line, 2 = ramped ellipse (S5-ellipse), 3 = circle (4.7.2)").min(1.0).max(3.0).vr();
+    let timing_law = b.integer_parameter("timing_law", 1, "Timing law of the line and of the ellipse's rate ramps: 1 = nonic (C4), 2 = quintic (C2)").min(1.0).max(2.0).vr();
+    let duration = b.parameter("duration", Some("s"), 4.0, "Duration T of the motion; the path holds its end afterwards").min(0.0).vr();
+    let xy = |b: &mut TableBuilder, name: &str, unit: &'static str, start: [f64; 2], what: &str| -> [u32; 2] {
+        std::array::from_fn(|k| b.parameter(format!("{name}[{}]", k + 1), Some(unit), start[k], format!("{what}, {} component", ["x", "y"][k])).vr())
+    };
+    let line_start = xy(&mut b, "line.start", "m", [2.0, 0.0], "Line: start point");
+    let line_end = xy(&mut b, "line.end", "m", [1.0, 0.5], "Line: end point");
+    let ellipse_center = xy(&mut b, "ellipse.center", "m", [1.6, 0.0], "Ellipse: centre");
+    let ellipse_semi_axis = xy(&mut b, "ellipse.semi_axis", "m", [0.4, 0.25], "Ellipse: semi-axis along");
+    let ellipse_start_angle = b.parameter("ellipse.start_angle", Some("rad"), 0.0, "Ellipse: angle φ(0) of the start point, x = c + (a cos φ, b sin φ)").vr();
+    let ellipse_clockwise = b.boolean_parameter("ellipse.clockwise", true, "Ellipse: travel clockwise").vr();
+    let ellipse_loops = b.parameter("ellipse.loops", Some("1"), 2.0, "Ellipse: number of turns within the duration").min(0.0).vr();
+    let ellipse_ramp = b.parameter("ellipse.ramp", Some("s"), 1.0, "Ellipse: the phase rate ramps up over this time and down over the last (timing law), constant between").min(0.0).vr();
+    let circle_center = xy(&mut b, "circle.center", "m", [1.5, 0.5], "Circle (4.7.2): centre");
+    let circle_radius = b.parameter("circle.radius", Some("m"), 0.5 * 2f64.sqrt(), "Circle: radius").min(0.0).vr();
+    let circle_omega = b.parameter("circle.omega", Some("rad/s"), 1.0, "Circle: angular rate ω; x = c + r(cos(ωt + ψ), −sin(ωt + ψ)), clockwise for ω > 0").vr();
+    let circle_phase = b.parameter("circle.phase", Some("rad"), -PI / 4.0, "Circle: phase ψ").vr();
+    let outputs = std::array::from_fn(|d| {
+        std::array::from_fn(|k| {
+            b.output(format!("{}[{}]", OUTPUT_NAMES[d], k + 1), Some(OUTPUT_UNITS[d]), format!("{}, {} component", OUTPUT_WORDS[d], ["x", "y"][k])).vr()
+        })
+    });
+    let layout = Layout {
+        shape,
+        timing_law,
+        duration,
+        line_start,
+        line_end,
+        ellipse_center,
+        ellipse_semi_axis,
+        ellipse_start_angle,
+        ellipse_clockwise,
+        ellipse_loops,
+        ellipse_ramp,
+        circle_center,
+        circle_radius,
+        circle_omega,
+        circle_phase,
+        outputs,
+    };
+    let variables = b.finish();
+    debug_assert!(variables.iter().all(|v| v.causality != Causality::Input));
+    let spec = ModelSpec {
+        model_identifier: "CartesianTrajectory".into(),
+        model_name: "CartesianTrajectory".into(),
+        description: "Desired tip path (line, ramped ellipse, circle) with exact 1st-4th time derivatives".into(),
+        variables,
+        default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 6.0, tolerance: 1e-8, step_size: 1e-3 },
+        log_categories: standard_log_categories(),
+        doc: UnitDoc {
+            summary: "Outputs the desired tip path x_d(t) of a planar arm and its first four time derivatives, \
+                      computed analytically (no differencing), for the reference scenarios of chapter 5 (S5-line, \
+                      S5-ellipse) and the circle of chapter 4. Before t = 0 the path holds its start, after t = T its end. \
+                      Path time is the FMU's time."
+                .into(),
+            equations: vec![
+                ("nonic".into(), "s(τ) = 126τ⁵ − 420τ⁶ + 540τ⁷ − 315τ⁸ + 70τ⁹, τ = t/T ∈ [0, 1]".into(), "derivatives 1–4 vanish at both ends: x_d is C⁴".into()),
+                ("quintic".into(), "s(τ) = 10τ³ − 15τ⁴ + 6τ⁵".into(), "derivatives 1–2 vanish at both ends".into()),
+                ("line".into(), "x_d = a + (b − a) s(t/T),  x_d⁽ᵏ⁾ = (b − a) s⁽ᵏ⁾(t/T)/Tᵏ".into(), "shape = 1".into()),
+                (
+                    "ellipse".into(),
+                    "x_d = c + (r₁ cos φ, r₂ sin φ), φ = φ₀ ∓ θ(t); θ̇ = ω s(t/T_r) on [0, T_r], ω on [T_r, T − T_r], ω s((T − t)/T_r) on [T − T_r, T]; ω = 2π·loops/(T − T_r)".into(),
+                    "shape = 2 (S5-ellipse: c = (1.6, 0), r = (0.4, 0.25), 2 loops clockwise in 10 s, T_r = 1 s, ω = 4π/9 rad/s)".into(),
+                ),
+                ("4.7.2".into(), "x_d = (c₁ + r cos(ωt + ψ), c₂ − r sin(ωt + ψ))".into(), "shape = 3 (thesis: c = (1.5, 0.5), r = 0.5√2, ω = 1 rad/s, ψ = −π/4); holds after T".into()),
+                ("Faà di Bruno".into(), "d⁴/dt⁴ f(φ) = f⁗φ̇⁴ + 6f‴φ̇²φ̈ + f″(3φ̈² + 4φ̇φ⃛) + f′φ⁗".into(), "derivatives of cos φ(t), sin φ(t)".into()),
+            ],
+            example: "import fmpy\n\
+                      r = fmpy.simulate_fmu('CartesianTrajectory.fmu', stop_time=6.0, output_interval=0.01,\n\
+                      \x20   start_values={'shape': 1, 'duration': 4.0}, output=['xd[1]', 'xd[2]', 'd4xd[1]'])"
+                .into(),
+        },
+    };
+    (spec, layout)
+}
+
+pub fn spec(joints: usize) -> ModelSpec {
+    build(joints).0
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct CartesianTrajectory {
+    layout: Layout,
+    path: Option<Path>,
+}
+
+impl CartesianTrajectory {
+    fn read_path(&self, values: &Values) -> Result<Path, UnitError> {
+        let l = &self.layout;
+        let v2 = |vrs: &[u32; 2]| Vector2::new(values.get(vrs[0]), values.get(vrs[1]));
+        let err = |m: String| UnitError::Error(m);
+        let law = match values.get(l.timing_law).round() as i64 {
+            1 => TimingLaw::Nonic,
+            2 => TimingLaw::Quintic,
+            k => return Err(err(format!("timing_law = {k} is invalid: it must be 1 (nonic) or 2 (quintic)"))),
+        };
+        let duration = values.get(l.duration);
+        if !(duration > 0.0 && duration.is_finite()) {
+            return Err(err(format!("duration = {duration} is invalid: it must be finite and > 0")));
+        }
+        let finite = |name: String, v: f64| if v.is_finite() { Ok(v) } else { Err(err(format!("{name} = {v} is invalid: it must be finite"))) };
+        let named = |prefix: &str, vrs: &[u32; 2]| -> Result<Vector2<f64>, UnitError> {
+            for k in 0..2 {
+                finite(format!("{prefix}[{}]", k + 1), values.get(vrs[k]))?;
+            }
+            Ok(v2(vrs))
+        };
+        let path = match values.get(l.shape).round() as i64 {
+            1 => Path::Line { start: named("line.start", &l.line_start)?, end: named("line.end", &l.line_end)?, duration, law },
+            2 => {
+                let axes = named("ellipse.semi_axis", &l.ellipse_semi_axis)?;
+                for k in 0..2 {
+                    if !(axes[k] > 0.0) {
+                        return Err(err(format!("ellipse.semi_axis[{}] = {} is invalid: it must be > 0", k + 1, axes[k])));
+                    }
+                }
+                let loops = finite("ellipse.loops".into(), values.get(l.ellipse_loops))?;
+                if loops < 0.0 {
+                    return Err(err(format!("ellipse.loops = {loops} is invalid: it must be >= 0")));
+                }
+                let ramp = finite("ellipse.ramp".into(), values.get(l.ellipse_ramp))?;
+                if !(ramp >= 0.0 && 2.0 * ramp < duration) {
+                    return Err(err(format!("ellipse.ramp = {ramp} is invalid: it must be >= 0 and less than half the duration ({duration})")));
+                }
+                Path::ellipse(
+                    named("ellipse.center", &l.ellipse_center)?,
+                    axes,
+                    finite("ellipse.start_angle".into(), values.get(l.ellipse_start_angle))?,
+                    values.flag(l.ellipse_clockwise),
+                    loops,
+                    duration,
+                    ramp,
+                    law,
+                )
+            }
+            3 => {
+                let radius = finite("circle.radius".into(), values.get(l.circle_radius))?;
+                if !(radius > 0.0) {
+                    return Err(err(format!("circle.radius = {radius} is invalid: it must be > 0")));
+                }
+                Path::circle(
+                    named("circle.center", &l.circle_center)?,
+                    radius,
+                    finite("circle.omega".into(), values.get(l.circle_omega))?,
+                    finite("circle.phase".into(), values.get(l.circle_phase))?,
+                    duration,
+                )
+            }
+            k => return Err(err(format!("shape = {k} is invalid: it must be 1 (line), 2 (ellipse) or 3 (circle)"))),
+        };
+        path.validate().map_err(err)?;
+        Ok(path)
+    }
+
+    fn write(&self, values: &mut Values, jet: &PathJet) {
+        for d in 0..5 {
+            for k in 0..2 {
+                values.set(self.layout.outputs[d][k], jet[d][k]);
+            }
+        }
+    }
+}
+
+impl Unit for CartesianTrajectory {
+    fn spec() -> ModelSpec {
+        spec(crate::JOINTS)
+    }
+    fn new() -> Self {
+        Self { layout: build(crate::JOINTS).1, path: None }
+    }
+    fn initialize(&mut self, values: &mut Values, time: f64, _log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+        let path = self.read_path(values)?;
+        self.write(values, &path.sample(time));
+        self.path = Some(path);
+        Ok(())
+    }
+    fn step(&mut self, values: &mut Values, time: f64, step_size: f64, _log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+        let path = self.path.as_ref().ok_or_else(|| UnitError::Error("step before initialization".into()))?;
+        let jet = path.sample(time + step_size);
+        self.write(values, &jet);
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_and_outputs() {
+        let (spec, layout) = build(3);
+        assert_eq!(spec.by_name("d4xd[2]").unwrap().value_reference, layout.outputs[4][1]);
+        assert_eq!(spec.by_name("line.end[1]").unwrap().start, Some(1.0));
+        let mut unit = CartesianTrajectory::new();
+        let mut values = spec.start_values();
+        let mut log = Vec::new();
+        unit.initialize(&mut values, 0.0, &mut log).unwrap();
+        assert_eq!(values.get(layout.outputs[0][0]), 2.0);
+        unit.step(&mut values, 0.0, 2.0, &mut log).unwrap();
+        let mid = Path::Line { start: Vector2::new(2.0, 0.0), end: Vector2::new(1.0, 0.5), duration: 4.0, law: TimingLaw::Nonic }.sample(2.0);
+        assert_eq!(values.get(layout.outputs[1][1]), mid[1].y);
+        // Validation names the variable.
+        let mut bad = spec.start_values();
+        bad.set(layout.shape, 2.0);
+        bad.set(layout.ellipse_ramp, 3.0);
+        let e = CartesianTrajectory::new().initialize(&mut bad, 0.0, &mut log).unwrap_err();
+        assert!(format!("{e}").contains("ellipse.ramp"), "{e}");
+        let bytes = postcard::to_allocvec(&unit).unwrap();
+        let back: CartesianTrajectory = postcard::from_bytes(&bytes).unwrap();
+        assert_eq!(postcard::to_allocvec(&back).unwrap(), bytes);
+    }
+}

@@ -1,0 +1,331 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription
+  fmiVersion="2.0"
+  modelName="FlexArm"
+  guid="{ecb5c9b9-4c1c-52e2-b9a1-29730c86bc9b}"
+  description="Planar 3-link arm with elastic (Spong model) or rigid joints, viscous and Coulomb friction and gravity, driven by motor torques (zero-order hold), integrated by an adaptive Dormand-Prince 5(4) solver inside doStep (Z. Lin, Dynamic Control of Kinematically Redundant Manipulators, 1993, ch. 3)"
+  generationTool="flexarm 0.1.0"
+  variableNamingConvention="structured"
+  numberOfEventIndicators="0">
+  <CoSimulation
+    modelIdentifier="FlexArm"
+    needsExecutionTool="false"
+    canHandleVariableCommunicationStepSize="true"
+    canInterpolateInputs="false"
+    maxOutputDerivativeOrder="0"
+    canRunAsynchronuously="false"
+    canBeInstantiatedOnlyOncePerProcess="false"
+    canNotUseMemoryManagementFunctions="true"
+    canGetAndSetFMUstate="true"
+    canSerializeFMUstate="true"
+    providesDirectionalDerivative="false"/>
+  <UnitDefinitions>
+    <Unit name="rad">
+      <BaseUnit rad="1"/>
+      <DisplayUnit name="deg" factor="57.29577951308232"/>
+    </Unit>
+    <Unit name="rad/s">
+      <BaseUnit s="-1" rad="1"/>
+      <DisplayUnit name="deg/s" factor="57.29577951308232"/>
+    </Unit>
+    <Unit name="N.m">
+      <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="m">
+      <BaseUnit m="1"/>
+      <DisplayUnit name="mm" factor="1000.0"/>
+    </Unit>
+    <Unit name="m/s">
+      <BaseUnit m="1" s="-1"/>
+    </Unit>
+    <Unit name="m/s2">
+      <BaseUnit m="1" s="-2"/>
+    </Unit>
+    <Unit name="J">
+      <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="kg">
+      <BaseUnit kg="1"/>
+    </Unit>
+    <Unit name="kg.m2">
+      <BaseUnit kg="1" m="2"/>
+    </Unit>
+    <Unit name="N.m/rad">
+      <BaseUnit kg="1" m="2" s="-2" rad="-1"/>
+    </Unit>
+    <Unit name="N.m.s/rad">
+      <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
+    </Unit>
+  </UnitDefinitions>
+  <LogCategories>
+    <Category name="logStatusError" description="Errors: invalid parameters, non-finite inputs, failed steps"/>
+    <Category name="logStatusWarning" description="Warnings"/>
+    <Category name="logEvents" description="Contact onset and separation, mode switches"/>
+    <Category name="logAll" description="Every call into the FMU"/>
+  </LogCategories>
+  <DefaultExperiment startTime="0.0" stopTime="10.0" tolerance="1e-10" stepSize="0.001"/>
+  <ModelVariables>
+    <ScalarVariable name="link[1].length" valueReference="0" description="Length of link 1" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.0" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="link[1].mass" valueReference="1" description="Mass of link 1" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" min="0.0" start="10.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="link[1].com" valueReference="2" description="Distance of the centre of mass of link 1 from joint 1, along the link" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="link[1].inertia" valueReference="3" description="Rotational inertia of link 1 about its centre of mass" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="link[2].length" valueReference="4" description="Length of link 2" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.0" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="link[2].mass" valueReference="5" description="Mass of link 2" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" min="0.0" start="10.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="link[2].com" valueReference="6" description="Distance of the centre of mass of link 2 from joint 2, along the link" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="link[2].inertia" valueReference="7" description="Rotational inertia of link 2 about its centre of mass" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="link[3].length" valueReference="8" description="Length of link 3" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.0" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="link[3].mass" valueReference="9" description="Mass of link 3" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" min="0.0" start="10.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="link[3].com" valueReference="10" description="Distance of the centre of mass of link 3 from joint 3, along the link" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="link[3].inertia" valueReference="11" description="Rotational inertia of link 3 about its centre of mass" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="joint[1].elastic" valueReference="12" description="Joint 1 has a torsional spring between motor and link (false: rigid joint, the motor drives the link directly)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="joint[1].stiffness" valueReference="13" description="Stiffness K of the spring of joint 1 (elastic joints)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/rad" min="0.0" start="100.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="joint[1].damping" valueReference="14" description="Damping of the spring of joint 1, in parallel with it (elastic joints)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" min="0.0" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="motor[1].inertia" valueReference="15" description="Rotor inertia of motor 1: its own coordinate for an elastic joint, added to the link inertia for a rigid one" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="joint[1].viscous" valueReference="16" description="Viscous friction of joint 1, on the motor shaft (on the joint if rigid)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" min="0.0" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="joint[1].coulomb" valueReference="17" description="Coulomb friction torque of joint 1, on the motor shaft (on the joint if rigid), smoothed by tanh" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" min="0.0" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="joint[2].elastic" valueReference="18" description="Joint 2 has a torsional spring between motor and link (false: rigid joint, the motor drives the link directly)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="joint[2].stiffness" valueReference="19" description="Stiffness K of the spring of joint 2 (elastic joints)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/rad" min="0.0" start="100.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="joint[2].damping" valueReference="20" description="Damping of the spring of joint 2, in parallel with it (elastic joints)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" min="0.0" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="motor[2].inertia" valueReference="21" description="Rotor inertia of motor 2: its own coordinate for an elastic joint, added to the link inertia for a rigid one" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="joint[2].viscous" valueReference="22" description="Viscous friction of joint 2, on the motor shaft (on the joint if rigid)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" min="0.0" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="joint[2].coulomb" valueReference="23" description="Coulomb friction torque of joint 2, on the motor shaft (on the joint if rigid), smoothed by tanh" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" min="0.0" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="joint[3].elastic" valueReference="24" description="Joint 3 has a torsional spring between motor and link (false: rigid joint, the motor drives the link directly)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="joint[3].stiffness" valueReference="25" description="Stiffness K of the spring of joint 3 (elastic joints)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/rad" min="0.0" start="100.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="joint[3].damping" valueReference="26" description="Damping of the spring of joint 3, in parallel with it (elastic joints)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" min="0.0" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="motor[3].inertia" valueReference="27" description="Rotor inertia of motor 3: its own coordinate for an elastic joint, added to the link inertia for a rigid one" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="joint[3].viscous" valueReference="28" description="Viscous friction of joint 3, on the motor shaft (on the joint if rigid)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m.s/rad" min="0.0" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="joint[3].coulomb" valueReference="29" description="Coulomb friction torque of joint 3, on the motor shaft (on the joint if rigid), smoothed by tanh" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m" min="0.0" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="joint.coulomb_velocity" valueReference="30" description="Velocity scale of the Coulomb friction smoothing: friction = coulomb·tanh(rate/coulomb_velocity)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" displayUnit="deg/s" min="0.0" start="0.001"/>
+    </ScalarVariable>
+    <ScalarVariable name="gravity[1]" valueReference="31" description="Gravity acceleration, x component (0: horizontal arm as in the thesis)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s2" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="gravity[2]" valueReference="32" description="Gravity acceleration, y component" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s2" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="q_start[1]" valueReference="33" description="Initial angle of link 1 (relative to link 0, or to the x axis for link 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" displayUnit="deg" start="1.0471975511965976"/>
+    </ScalarVariable>
+    <ScalarVariable name="q_start[2]" valueReference="34" description="Initial angle of link 2 (relative to link 1, or to the x axis for link 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" displayUnit="deg" start="-2.0943951023931953"/>
+    </ScalarVariable>
+    <ScalarVariable name="q_start[3]" valueReference="35" description="Initial angle of link 3 (relative to link 2, or to the x axis for link 1)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" displayUnit="deg" start="1.0471975511965976"/>
+    </ScalarVariable>
+    <ScalarVariable name="dq_start[1]" valueReference="36" description="Initial rate of joint 1 (link side)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" displayUnit="deg/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="dq_start[2]" valueReference="37" description="Initial rate of joint 2 (link side)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" displayUnit="deg/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="dq_start[3]" valueReference="38" description="Initial rate of joint 3 (link side)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" displayUnit="deg/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="qm_start_relaxed" valueReference="39" description="true: every elastic joint starts with its spring relaxed (motor angle and rate equal to the link&apos;s; qm_start and dqm_start are ignored); false: the motors start at qm_start, dqm_start" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="true"/>
+    </ScalarVariable>
+    <ScalarVariable name="qm_start[1]" valueReference="40" description="Initial motor angle of joint 1 (elastic joint, qm_start_relaxed = false)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" displayUnit="deg" start="1.0471975511965976"/>
+    </ScalarVariable>
+    <ScalarVariable name="qm_start[2]" valueReference="41" description="Initial motor angle of joint 2 (elastic joint, qm_start_relaxed = false)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" displayUnit="deg" start="-2.0943951023931953"/>
+    </ScalarVariable>
+    <ScalarVariable name="qm_start[3]" valueReference="42" description="Initial motor angle of joint 3 (elastic joint, qm_start_relaxed = false)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" displayUnit="deg" start="1.0471975511965976"/>
+    </ScalarVariable>
+    <ScalarVariable name="dqm_start[1]" valueReference="43" description="Initial motor rate of joint 1 (elastic joint, qm_start_relaxed = false)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" displayUnit="deg/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="dqm_start[2]" valueReference="44" description="Initial motor rate of joint 2 (elastic joint, qm_start_relaxed = false)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" displayUnit="deg/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="dqm_start[3]" valueReference="45" description="Initial motor rate of joint 3 (elastic joint, qm_start_relaxed = false)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" displayUnit="deg/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="solver.rtol" valueReference="46" description="Relative tolerance of the DOPRI5 integrator inside doStep" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="1e-10"/>
+    </ScalarVariable>
+    <ScalarVariable name="solver.atol" valueReference="47" description="Absolute tolerance of the integrator (on angles in rad and rates in rad/s alike)" causality="parameter" variability="fixed" initial="exact">
+      <Real min="0.0" start="1e-12"/>
+    </ScalarVariable>
+    <ScalarVariable name="solver.max_steps" valueReference="48" description="Most integrator steps (accepted + rejected) in one doStep; more makes the step fail (fmi2Discard)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" start="100000"/>
+    </ScalarVariable>
+    <ScalarVariable name="tau[1]" valueReference="49" description="Torque of motor 1 (on the link directly if joint 1 is rigid)" causality="input" variability="continuous">
+      <Real unit="N.m" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="tau[2]" valueReference="50" description="Torque of motor 2 (on the link directly if joint 2 is rigid)" causality="input" variability="continuous">
+      <Real unit="N.m" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="tau[3]" valueReference="51" description="Torque of motor 3 (on the link directly if joint 3 is rigid)" causality="input" variability="continuous">
+      <Real unit="N.m" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="q[1]" valueReference="52" description="Angle of link 1 (relative)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad" displayUnit="deg"/>
+    </ScalarVariable>
+    <ScalarVariable name="q[2]" valueReference="53" description="Angle of link 2 (relative)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad" displayUnit="deg"/>
+    </ScalarVariable>
+    <ScalarVariable name="q[3]" valueReference="54" description="Angle of link 3 (relative)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad" displayUnit="deg"/>
+    </ScalarVariable>
+    <ScalarVariable name="dq[1]" valueReference="55" description="Rate of joint 1 (link side)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s" displayUnit="deg/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="dq[2]" valueReference="56" description="Rate of joint 2 (link side)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s" displayUnit="deg/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="dq[3]" valueReference="57" description="Rate of joint 3 (link side)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s" displayUnit="deg/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="qm[1]" valueReference="58" description="Motor angle of joint 1 (equals q[1] if rigid)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad" displayUnit="deg"/>
+    </ScalarVariable>
+    <ScalarVariable name="qm[2]" valueReference="59" description="Motor angle of joint 2 (equals q[2] if rigid)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad" displayUnit="deg"/>
+    </ScalarVariable>
+    <ScalarVariable name="qm[3]" valueReference="60" description="Motor angle of joint 3 (equals q[3] if rigid)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad" displayUnit="deg"/>
+    </ScalarVariable>
+    <ScalarVariable name="dqm[1]" valueReference="61" description="Motor rate of joint 1 (equals dq[1] if rigid)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s" displayUnit="deg/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="dqm[2]" valueReference="62" description="Motor rate of joint 2 (equals dq[2] if rigid)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s" displayUnit="deg/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="dqm[3]" valueReference="63" description="Motor rate of joint 3 (equals dq[3] if rigid)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s" displayUnit="deg/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="tip[1]" valueReference="64" description="Tip position, x" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="tip[2]" valueReference="65" description="Tip position, y" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="tip_velocity[1]" valueReference="66" description="Tip velocity, x" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="tip_velocity[2]" valueReference="67" description="Tip velocity, y" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m/s"/>
+    </ScalarVariable>
+    <ScalarVariable name="spring_torque[1]" valueReference="68" description="Torque of the spring-damper of joint 1 on its link, K(qm - q) + d(dqm - dq); 0 if rigid" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="spring_torque[2]" valueReference="69" description="Torque of the spring-damper of joint 2 on its link, K(qm - q) + d(dqm - dq); 0 if rigid" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="spring_torque[3]" valueReference="70" description="Torque of the spring-damper of joint 3 on its link, K(qm - q) + d(dqm - dq); 0 if rigid" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N.m"/>
+    </ScalarVariable>
+    <ScalarVariable name="energy" valueReference="71" description="Mechanical energy: kinetic (links and rotors) + gravity potential + springs" causality="output" variability="continuous" initial="calculated">
+      <Real unit="J"/>
+    </ScalarVariable>
+  </ModelVariables>
+  <ModelStructure>
+    <Outputs>
+      <Unknown index="53" dependencies=""/>
+      <Unknown index="54" dependencies=""/>
+      <Unknown index="55" dependencies=""/>
+      <Unknown index="56" dependencies=""/>
+      <Unknown index="57" dependencies=""/>
+      <Unknown index="58" dependencies=""/>
+      <Unknown index="59" dependencies=""/>
+      <Unknown index="60" dependencies=""/>
+      <Unknown index="61" dependencies=""/>
+      <Unknown index="62" dependencies=""/>
+      <Unknown index="63" dependencies=""/>
+      <Unknown index="64" dependencies=""/>
+      <Unknown index="65" dependencies=""/>
+      <Unknown index="66" dependencies=""/>
+      <Unknown index="67" dependencies=""/>
+      <Unknown index="68" dependencies=""/>
+      <Unknown index="69" dependencies=""/>
+      <Unknown index="70" dependencies=""/>
+      <Unknown index="71" dependencies=""/>
+      <Unknown index="72" dependencies=""/>
+    </Outputs>
+    <InitialUnknowns>
+      <Unknown index="53"/>
+      <Unknown index="54"/>
+      <Unknown index="55"/>
+      <Unknown index="56"/>
+      <Unknown index="57"/>
+      <Unknown index="58"/>
+      <Unknown index="59"/>
+      <Unknown index="60"/>
+      <Unknown index="61"/>
+      <Unknown index="62"/>
+      <Unknown index="63"/>
+      <Unknown index="64"/>
+      <Unknown index="65"/>
+      <Unknown index="66"/>
+      <Unknown index="67"/>
+      <Unknown index="68"/>
+      <Unknown index="69"/>
+      <Unknown index="70"/>
+      <Unknown index="71"/>
+      <Unknown index="72"/>
+    </InitialUnknowns>
+  </ModelStructure>
+</fmiModelDescription>

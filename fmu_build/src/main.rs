@@ -116,6 +116,13 @@ fn run(args: Args) -> Result<(), String> {
                 .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
             println!("wrote {}", path.display());
         }
+        let readme_path = root.join("README.md");
+        let readme = std::fs::read_to_string(&readme_path).map_err(|e| format!("cannot read {}: {e}", readme_path.display()))?;
+        let specs = flexarm::units::catalog(DEFAULT_JOINTS);
+        let updated = flexarm::fmi::readme_with_tables(&readme, &specs)
+            .ok_or_else(|| format!("{} lacks the generated-table markers", readme_path.display()))?;
+        std::fs::write(&readme_path, updated).map_err(|e| format!("cannot write {}: {e}", readme_path.display()))?;
+        println!("wrote the variable tables into {}", readme_path.display());
     }
     let library_path = build_library(&root, args.joints)?;
     let library = std::fs::read(&library_path).map_err(|e| format!("cannot read {}: {e}", library_path.display()))?;

@@ -102,6 +102,41 @@ pub fn documentation_html(spec: &ModelSpec) -> String {
     h
 }
 
+/// The variable table as Markdown (for the README): one section per unit.
+pub fn variables_markdown(specs: &[ModelSpec]) -> String {
+    let mut md = String::new();
+    for spec in specs {
+        let _ = writeln!(md, "#### {} ({} variables)\n", spec.model_identifier, spec.variables.len());
+        md.push_str("| name | vr | causality | variability | unit | start | description |\n|---|---|---|---|---|---|---|\n");
+        for v in &spec.variables {
+            let _ = writeln!(
+                md,
+                "| `{}` | {} | {} | {} | {} | {} | {} |",
+                v.name,
+                v.value_reference,
+                causality_name(v.causality),
+                variability_name(v.variability),
+                v.unit.unwrap_or(""),
+                cell_value(v, v.start),
+                v.description.replace('|', "\\|"),
+            );
+        }
+        md.push('\n');
+    }
+    md
+}
+
+/// Markers of the generated block in README.md.
+pub const README_BEGIN: &str = "<!-- BEGIN GENERATED VARIABLE TABLES (cargo run --release -p fmu_build -- --write-model-descriptions) -->";
+pub const README_END: &str = "<!-- END GENERATED VARIABLE TABLES -->";
+
+/// `readme` with its generated block replaced by the tables of `specs`; `None` without markers.
+pub fn readme_with_tables(readme: &str, specs: &[ModelSpec]) -> Option<String> {
+    let begin = readme.find(README_BEGIN)? + README_BEGIN.len();
+    let end = readme[begin..].find(README_END)? + begin;
+    Some(format!("{}\n\n{}{}", &readme[..begin], variables_markdown(specs), &readme[end..]))
+}
+
 /// Escaping for `<pre>` content: keeps newlines as they are.
 fn escape_pre(text: &str) -> String {
     text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
@@ -118,5 +153,17 @@ mod tests {
             }
             assert_eq!(html, super::documentation_html(&spec));
         }
+    }
+
+    /// The README's variable tables are generated from the same specs and must be current.
+    #[test]
+    fn readme_variable_tables_are_current() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md");
+        let readme = std::fs::read_to_string(&path).expect("README.md");
+        let regenerated = super::readme_with_tables(&readme, &crate::units::catalog(3)).expect("README.md lacks the generated-table markers");
+        assert!(
+            regenerated == readme,
+            "README.md variable tables are stale: run `cargo run --release -p fmu_build -- --write-model-descriptions`"
+        );
     }
 }

@@ -16,7 +16,7 @@ use std::sync::OnceLock;
 use crate::units::{ModelSpec, Unit};
 use instance::DynUnit;
 
-pub use docs::documentation_html;
+pub use docs::{documentation_html, readme_with_tables, variables_markdown};
 pub use guid::guid;
 pub use model_description::model_description_xml;
 

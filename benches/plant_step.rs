@@ -12,7 +12,7 @@ fn measure(label: &str, rigid: bool) {
     let layout = plant.layout().clone();
     for i in 0..3 {
         if rigid {
-            values.set(layout.elastic[i], 0.0);
+            values.set(layout.arm.elastic[i], 0.0);
         }
     }
     plant.initialize(&mut values, 0.0, &mut Vec::new()).expect("initialize");

@@ -104,20 +104,20 @@ fn random_state<const N: usize>(rng: &mut Random, arm: &ArmParams<N>) -> ArmStat
 /// Writes the parameters of `arm` and a start state into a plant's value table.
 fn set_arm<const N: usize>(values: &mut Values, l: &PlantLayout, arm: &ArmParams<N>) {
     for i in 0..N {
-        values.set(l.link_length[i], arm.length[i]);
-        values.set(l.link_mass[i], arm.mass[i]);
-        values.set(l.link_com[i], arm.com[i]);
-        values.set(l.link_inertia[i], arm.inertia[i]);
-        values.set(l.elastic[i], if arm.elastic[i] { 1.0 } else { 0.0 });
-        values.set(l.stiffness[i], arm.stiffness[i]);
-        values.set(l.spring_damping[i], arm.spring_damping[i]);
-        values.set(l.motor_inertia[i], arm.motor_inertia[i]);
-        values.set(l.viscous[i], arm.viscous[i]);
-        values.set(l.coulomb[i], arm.coulomb[i]);
+        values.set(l.arm.length[i], arm.length[i]);
+        values.set(l.arm.mass[i], arm.mass[i]);
+        values.set(l.arm.com[i], arm.com[i]);
+        values.set(l.arm.inertia[i], arm.inertia[i]);
+        values.set(l.arm.elastic[i], if arm.elastic[i] { 1.0 } else { 0.0 });
+        values.set(l.arm.stiffness[i], arm.stiffness[i]);
+        values.set(l.arm.damping[i], arm.spring_damping[i]);
+        values.set(l.arm.motor_inertia[i], arm.motor_inertia[i]);
+        values.set(l.arm.viscous[i], arm.viscous[i]);
+        values.set(l.arm.coulomb[i], arm.coulomb[i]);
     }
-    values.set(l.coulomb_velocity, arm.coulomb_velocity);
-    values.set(l.gravity[0], arm.gravity.x);
-    values.set(l.gravity[1], arm.gravity.y);
+    values.set(l.arm.coulomb_velocity.unwrap(), arm.coulomb_velocity);
+    values.set(l.arm.gravity.unwrap()[0], arm.gravity.x);
+    values.set(l.arm.gravity.unwrap()[1], arm.gravity.y);
 }
 
 fn set_start<const N: usize>(values: &mut Values, l: &PlantLayout, state: &ArmState<f64, N>) {
@@ -636,8 +636,8 @@ fn initialization_writes_outputs_and_rejects_bad_values() {
             other => panic!("expected an error, got {other:?}"),
         }
     };
-    assert_eq!(error_of(&|v, l| v.set(l.link_length[1], -1.0)), "link[2].length = -1 is invalid: it must be finite and > 0");
-    assert!(error_of(&|v, l| v.set(l.stiffness[0], 0.0)).starts_with("joint[1].stiffness = 0"));
+    assert_eq!(error_of(&|v, l| v.set(l.arm.length[1], -1.0)), "link[2].length = -1 is invalid: it must be finite and > 0");
+    assert!(error_of(&|v, l| v.set(l.arm.stiffness[0], 0.0)).starts_with("joint[1].stiffness = 0"));
     assert!(error_of(&|v, l| v.set(l.q_start[2], f64::NAN)).starts_with("q_start[3] = NaN"));
     assert!(error_of(&|v, l| v.set(l.dq_start[0], f64::INFINITY)).starts_with("dq_start[1] = inf"));
     assert!(error_of(&|v, l| {
@@ -647,11 +647,11 @@ fn initialization_writes_outputs_and_rejects_bad_values() {
     .starts_with("qm_start[2] = NaN"));
     assert!(error_of(&|v, l| v.set(l.rtol, -1.0)).starts_with("solver.rtol"));
     assert!(error_of(&|v, l| v.set(l.max_steps, 0.0)).starts_with("solver.max_steps"));
-    assert!(error_of(&|v, l| v.set(l.gravity[1], f64::NAN)).starts_with("gravity[2]"));
+    assert!(error_of(&|v, l| v.set(l.arm.gravity.unwrap()[1], f64::NAN)).starts_with("gravity[2]"));
     // qm_start of a rigid joint is ignored.
     let (plant, _) = initialised::<3>(|v, l| {
         v.set(l.qm_start_relaxed, 0.0);
-        v.set(l.elastic[1], 0.0);
+        v.set(l.arm.elastic[1], 0.0);
         v.set(l.qm_start[1], f64::NAN);
         v.set(l.qm_start[0], 1.0);
     });
@@ -699,10 +699,10 @@ fn fmu_state_restores_bit_for_bit() {
     let (mut plant, mut values) = initialised::<3>(|v, l| {
         v.set(l.tau[0], 1.5);
         v.set(l.tau[2], -0.5);
-        v.set(l.gravity[1], -9.81);
-        v.set(l.elastic[1], 0.0);
-        v.set(l.viscous[0], 0.1);
-        v.set(l.coulomb[2], 0.3);
+        v.set(l.arm.gravity.unwrap()[1], -9.81);
+        v.set(l.arm.elastic[1], 0.0);
+        v.set(l.arm.viscous[0], 0.1);
+        v.set(l.arm.coulomb[2], 0.3);
     });
     run(&mut plant, &mut values, 0.0, 1e-3, 123);
     let saved = postcard::to_allocvec(&plant).unwrap();
@@ -729,11 +729,11 @@ fn do_step_does_not_allocate() {
         let (mut plant, mut values) = initialised::<3>(|v, l| {
             v.set(l.tau[0], 1.0);
             v.set(l.tau[1], -2.0);
-            v.set(l.coulomb[1], 0.2);
-            v.set(l.gravity[1], -9.81);
+            v.set(l.arm.coulomb[1], 0.2);
+            v.set(l.arm.gravity.unwrap()[1], -9.81);
             if rigid {
                 for i in 0..3 {
-                    v.set(l.elastic[i], 0.0);
+                    v.set(l.arm.elastic[i], 0.0);
                 }
             }
         });
@@ -754,7 +754,7 @@ fn do_step_does_not_allocate() {
 fn seven_joint_plant_runs() {
     let (mut plant, mut values) = initialised::<7>(|v, l| {
         v.set(l.tau[0], 1.0);
-        v.set(l.elastic[3], 0.0);
+        v.set(l.arm.elastic[3], 0.0);
     });
     let l = plant.layout().clone();
     let e0 = values.get(l.energy);

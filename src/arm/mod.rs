@@ -64,11 +64,12 @@ impl<const N: usize> ArmParams<N> {
         self
     }
 
-    /// Checks physical validity; the error names the offending variable in the FMU's naming.
-    pub fn validate(&self) -> Result<(), String> {
-        fn check(ok: bool, name: String, value: f64, rule: &str) -> Result<(), String> {
-            if ok && value.is_finite() { Ok(()) } else { Err(format!("{name} = {value} is invalid: it must be {rule}")) }
-        }
+    /// Checks physical validity; the error names the offending variable in the FMU's naming,
+    /// after `prefix` (e.g. "model." for a controller's copy).
+    pub fn validate(&self, prefix: &str) -> Result<(), String> {
+        let check = |ok: bool, name: String, value: f64, rule: &str| -> Result<(), String> {
+            if ok && value.is_finite() { Ok(()) } else { Err(format!("{prefix}{name} = {value} is invalid: it must be {rule}")) }
+        };
         for i in 0..N {
             let k = i + 1;
             check(self.length[i] > 0.0, format!("link[{k}].length"), self.length[i], "finite and > 0")?;

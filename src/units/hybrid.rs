@@ -10,7 +10,9 @@
 //! At the end of a step the outputs are recomputed with the held inputs, so that a getter that
 //! follows a step without new inputs sees consistent values.
 use super::{DefaultExperiment, LogEntry, ModelSpec, TableBuilder, Unit, UnitDoc, UnitError, Values, table::standard_log_categories};
-use crate::arm::{ArmParams, ArmState};
+use super::arm_table::{ArmRole, ArmRow, ArmTable};
+use super::checks::{choice, finite_nonneg, finite_positive};
+use crate::arm::ArmState;
 use crate::control::hybrid::{Command, Criterion, Gains, HybridLaw, Mode, integrate_generator};
 use nalgebra::{SVector, Vector2};
 use serde::{Deserialize, Serialize};
@@ -28,13 +30,8 @@ pub struct Layout {
     pub lambda: u32,
     pub mode: u32,
     pub max_step: u32,
-    pub length: Vec<u32>,
-    pub mass: Vec<u32>,
-    pub com: Vec<u32>,
-    pub inertia: Vec<u32>,
-    pub stiffness: Vec<u32>,
-    pub motor_inertia: Vec<u32>,
-    pub gravity: [u32; 2],
+    /// The controller's own copy of the arm (`model.*`).
+    pub model: ArmTable,
     pub q: Vec<u32>,
     pub dq: Vec<u32>,
     pub qm: Vec<u32>,
@@ -49,6 +46,13 @@ pub struct Layout {
     pub dq_md: Vec<u32>,
     pub d2q_md: Vec<u32>,
 }
+
+/// The arm parameters the law uses; the model has no spring damping or friction and every
+/// joint elastic (the missing rows take [`crate::arm::ArmParams::thesis`]).
+const MODEL_ROWS: &[&[ArmRow]] = {
+    use ArmRow::*;
+    &[&[Length], &[Mass], &[Com], &[Inertia], &[Stiffness], &[MotorInertia], &[Gravity]]
+};
 
 /// Default link angles of the input start values: the thesis' [60°, −120°, 60°], 0 beyond.
 fn start_angle(i: usize) -> f64 {
@@ -73,16 +77,7 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
     let lambda = b.parameter("lambda", Some("1/s2"), 0.2, "Gain λ of the joint-range criterion (criterion = 2)").min(0.0).vr();
     let mode = b.integer_parameter("mode", 1, "mode: 1 = hybrid (5.5.5), 2 = naive (5.5.2, kappa_p = kappa_v = 0)").min(1.0).max(2.0).vr();
     let max_step = b.parameter("generator.max_step", Some("s"), 2.5e-4, "Largest RK4 substep of the desired-link-motion integration inside doStep").min(0.0).vr();
-    let thesis = |name: &str, unit: &'static str, value: f64, what: &str, b: &mut TableBuilder| -> Vec<u32> {
-        (1..=n).map(|k| b.parameter(format!("model.{}", name.replace("{}", &k.to_string())), Some(unit), value, format!("Controller model: {what} {k}")).vr()).collect()
-    };
-    let length = thesis("link[{}].length", "m", 1.0, "length of link", &mut b);
-    let mass = thesis("link[{}].mass", "kg", 10.0, "mass of link", &mut b);
-    let com = thesis("link[{}].com", "m", 1.0, "distance of the centre of mass from its joint, link", &mut b);
-    let inertia = thesis("link[{}].inertia", "kg.m2", 0.0, "rotational inertia about the centre of mass, link", &mut b);
-    let stiffness = thesis("joint[{}].stiffness", "N.m/rad", 100.0, "spring stiffness K of joint", &mut b);
-    let motor_inertia = thesis("motor[{}].inertia", "kg.m2", 1.0, "rotor inertia D_m of motor", &mut b);
-    let gravity = std::array::from_fn(|k| b.parameter(format!("model.gravity[{}]", k + 1), Some("m/s2"), 0.0, format!("Controller model: gravity, {} component", ["x", "y"][k])).vr());
+    let model = ArmTable::add(&mut b, n, "model.", ArmRole::Model, MODEL_ROWS);
 
     let per_joint = |b: &mut TableBuilder, name: &str, unit: &'static str, start: &dyn Fn(usize) -> f64, what: &str| -> Vec<u32> {
         (0..n).map(|i| b.input(format!("{name}[{}]", i + 1), Some(unit), start(i), format!("{what} {}", i + 1)).vr()).collect()
@@ -129,7 +124,7 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
 
     let layout = Layout {
         beta_p, beta_v, kappa_p, kappa_v, k_pm, k_vm, criterion, lambda, mode, max_step,
-        length, mass, com, inertia, stiffness, motor_inertia, gravity,
+        model,
         q, dq, qm, dqm, xd, tau, e_x, q_ld, dq_ld, q_md, dq_md, d2q_md,
     };
     let eq = |n: &str, f: &str, e: &str| (n.to_string(), f.to_string(), e.to_string());
@@ -188,48 +183,25 @@ pub struct HybridCartesianJoint<const N: usize> {
 impl<const N: usize> HybridCartesianJoint<N> {
     fn read_law(&self, values: &Values) -> Result<(HybridLaw<N>, f64), UnitError> {
         let l = &self.layout;
-        let err = |m: String| UnitError::Error(m);
-        let nonneg = |name: &str, vr: u32| -> Result<f64, UnitError> {
-            let v = values.get(vr);
-            if v.is_finite() && v >= 0.0 { Ok(v) } else { Err(err(format!("{name} = {v} is invalid: it must be finite and >= 0"))) }
-        };
         let gains = Gains {
-            beta_p: nonneg("beta_p", l.beta_p)?,
-            beta_v: nonneg("beta_v", l.beta_v)?,
-            kappa_p: nonneg("kappa_p", l.kappa_p)?,
-            kappa_v: nonneg("kappa_v", l.kappa_v)?,
-            k_pm: nonneg("K_pm", l.k_pm)?,
-            k_vm: nonneg("K_vm", l.k_vm)?,
+            beta_p: finite_nonneg(values, l.beta_p, "beta_p")?,
+            beta_v: finite_nonneg(values, l.beta_v, "beta_v")?,
+            kappa_p: finite_nonneg(values, l.kappa_p, "kappa_p")?,
+            kappa_v: finite_nonneg(values, l.kappa_v, "kappa_v")?,
+            k_pm: finite_nonneg(values, l.k_pm, "K_pm")?,
+            k_vm: finite_nonneg(values, l.k_vm, "K_vm")?,
         };
-        let lambda = nonneg("lambda", l.lambda)?;
-        let criterion = match values.get(l.criterion).round() as i64 {
+        let lambda = finite_nonneg(values, l.lambda, "lambda")?;
+        let criterion = match choice(values, l.criterion, "criterion", &[(1, "minimum acceleration"), (2, "joint range")])? {
             1 => Criterion::MinimumAcceleration,
-            2 => Criterion::JointRange { lambda },
-            k => return Err(err(format!("criterion = {k} is invalid: it must be 1 (minimum acceleration) or 2 (joint range)"))),
+            _ => Criterion::JointRange { lambda },
         };
-        let mode = match values.get(l.mode).round() as i64 {
+        let mode = match choice(values, l.mode, "mode", &[(1, "hybrid"), (2, "naive")])? {
             1 => Mode::Hybrid,
-            2 => Mode::Naive,
-            k => return Err(err(format!("mode = {k} is invalid: it must be 1 (hybrid) or 2 (naive)"))),
+            _ => Mode::Naive,
         };
-        let max_step = values.get(l.max_step);
-        if !(max_step > 0.0 && max_step.is_finite()) {
-            return Err(err(format!("generator.max_step = {max_step} is invalid: it must be finite and > 0")));
-        }
-        let mut model = ArmParams::<N>::thesis();
-        let v = |vrs: &[u32]| SVector::<f64, N>::from_fn(|i, _| values.get(vrs[i]));
-        model.length = v(&l.length);
-        model.mass = v(&l.mass);
-        model.com = v(&l.com);
-        model.inertia = v(&l.inertia);
-        model.stiffness = v(&l.stiffness);
-        model.motor_inertia = v(&l.motor_inertia);
-        model.gravity = Vector2::new(values.get(l.gravity[0]), values.get(l.gravity[1]));
-        model.elastic = SVector::repeat(true);
-        model.spring_damping = SVector::zeros();
-        model.viscous = SVector::zeros();
-        model.coulomb = SVector::zeros();
-        model.validate().map_err(|e| err(format!("model.{e}")))?;
+        let max_step = finite_positive(values, l.max_step, "generator.max_step")?;
+        let model = l.model.read::<N>(values)?;
         Ok((HybridLaw { model, gains, criterion, mode }, max_step))
     }
 
@@ -378,7 +350,7 @@ mod tests {
         assert_eq!(postcard::to_allocvec(&back).unwrap(), bytes);
 
         let mut bad = spec.start_values();
-        bad.set(l.mass[1], -1.0);
+        bad.set(l.model.mass[1], -1.0);
         let e = HybridCartesianJoint::<3>::new().initialize(&mut bad, 0.0, &mut log).unwrap_err();
         assert!(format!("{e}").contains("model.link[2].mass"), "{e}");
         let mut bad = spec.start_values();

@@ -1,6 +1,8 @@
 //! One module per FMU. A unit owns its variable table and its step; it knows nothing of FMI.
 //! The FMI layer (`crate::fmi`) drives any [`Unit`] through the same state machine.
 pub mod table;
+pub mod checks;
+pub mod arm_table;
 pub mod plant;
 pub mod trajectory;
 pub mod hybrid;

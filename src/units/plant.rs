@@ -11,6 +11,8 @@
 //!
 //! State vector inside the solver: an `N × 4` matrix with columns q, q̇, q_m, q̇_m. For a rigid
 //! joint the derivative of (q_m, q̇_m) is copied from the link's, so they stay bit-identical.
+use super::arm_table::{ArmRole, ArmTable, PLANT_ROWS};
+use super::checks::{finite_nonneg, invalid};
 use super::table::{DefaultExperiment, ModelSpec, TableBuilder, UnitDoc, Values, standard_log_categories};
 use super::{LogEntry, Unit, UnitError};
 use crate::arm::{self, ArmParams, ArmState};
@@ -25,18 +27,8 @@ pub struct PlantLayout {
     pub joints: usize,
     /// Number of variables in the table (for checking the `Values` handed in).
     pub variable_count: usize,
-    pub link_length: Vec<u32>,
-    pub link_mass: Vec<u32>,
-    pub link_com: Vec<u32>,
-    pub link_inertia: Vec<u32>,
-    pub elastic: Vec<u32>,
-    pub stiffness: Vec<u32>,
-    pub spring_damping: Vec<u32>,
-    pub motor_inertia: Vec<u32>,
-    pub viscous: Vec<u32>,
-    pub coulomb: Vec<u32>,
-    pub coulomb_velocity: u32,
-    pub gravity: [u32; 2],
+    /// Every row of the arm parameters, unprefixed.
+    pub arm: ArmTable,
     pub q_start: Vec<u32>,
     pub dq_start: Vec<u32>,
     pub qm_start_relaxed: u32,
@@ -75,88 +67,10 @@ pub const DEFAULT_MAX_STEPS: i32 = 100_000;
 /// The plant's table and the layout of its value references, from one builder run.
 pub fn table(joints: usize) -> (ModelSpec, PlantLayout) {
     let n = joints;
-    let thesis = ArmParams::<1>::thesis();
     let mut b = TableBuilder::new();
     let per_joint = |b: &mut TableBuilder, add: &dyn Fn(&mut TableBuilder, usize) -> u32| -> Vec<u32> { (1..=n).map(|k| add(b, k)).collect() };
 
-    // Links.
-    let mut link_length = Vec::new();
-    let mut link_mass = Vec::new();
-    let mut link_com = Vec::new();
-    let mut link_inertia = Vec::new();
-    for k in 1..=n {
-        link_length.push(b.parameter(format!("link[{k}].length"), Some("m"), thesis.length[0], format!("Length of link {k}")).min(0.0).vr());
-        link_mass.push(b.parameter(format!("link[{k}].mass"), Some("kg"), thesis.mass[0], format!("Mass of link {k}")).min(0.0).vr());
-        link_com.push(
-            b.parameter(format!("link[{k}].com"), Some("m"), thesis.com[0], format!("Distance of the centre of mass of link {k} from joint {k}, along the link")).vr(),
-        );
-        link_inertia.push(
-            b.parameter(format!("link[{k}].inertia"), Some("kg.m2"), thesis.inertia[0], format!("Rotational inertia of link {k} about its centre of mass"))
-                .min(0.0)
-                .vr(),
-        );
-    }
-
-    // Joints and motors.
-    let mut elastic = Vec::new();
-    let mut stiffness = Vec::new();
-    let mut spring_damping = Vec::new();
-    let mut motor_inertia = Vec::new();
-    let mut viscous = Vec::new();
-    let mut coulomb = Vec::new();
-    for k in 1..=n {
-        elastic.push(
-            b.boolean_parameter(format!("joint[{k}].elastic"), true, format!("Joint {k} has a torsional spring between motor and link (false: rigid joint, the motor drives the link directly)"))
-                .vr(),
-        );
-        stiffness.push(
-            b.parameter(format!("joint[{k}].stiffness"), Some("N.m/rad"), thesis.stiffness[0], format!("Stiffness K of the spring of joint {k} (elastic joints)")).min(0.0).vr(),
-        );
-        spring_damping.push(
-            b.parameter(format!("joint[{k}].damping"), Some("N.m.s/rad"), thesis.spring_damping[0], format!("Damping of the spring of joint {k}, in parallel with it (elastic joints)"))
-                .min(0.0)
-                .vr(),
-        );
-        motor_inertia.push(
-            b.parameter(
-                format!("motor[{k}].inertia"),
-                Some("kg.m2"),
-                thesis.motor_inertia[0],
-                format!("Rotor inertia of motor {k}: its own coordinate for an elastic joint, added to the link inertia for a rigid one"),
-            )
-            .min(0.0)
-            .vr(),
-        );
-        viscous.push(
-            b.parameter(format!("joint[{k}].viscous"), Some("N.m.s/rad"), thesis.viscous[0], format!("Viscous friction of joint {k}, on the motor shaft (on the joint if rigid)"))
-                .min(0.0)
-                .vr(),
-        );
-        coulomb.push(
-            b.parameter(
-                format!("joint[{k}].coulomb"),
-                Some("N.m"),
-                thesis.coulomb[0],
-                format!("Coulomb friction torque of joint {k}, on the motor shaft (on the joint if rigid), smoothed by tanh"),
-            )
-            .min(0.0)
-            .vr(),
-        );
-    }
-    let coulomb_velocity = b
-        .parameter(
-            "joint.coulomb_velocity",
-            Some("rad/s"),
-            thesis.coulomb_velocity,
-            "Velocity scale of the Coulomb friction smoothing: friction = coulomb·tanh(rate/coulomb_velocity)",
-        )
-        .min(0.0)
-        .display_unit("deg/s")
-        .vr();
-    let gravity = [
-        b.parameter("gravity[1]", Some("m/s2"), thesis.gravity.x, "Gravity acceleration, x component (0: horizontal arm as in the thesis)").vr(),
-        b.parameter("gravity[2]", Some("m/s2"), thesis.gravity.y, "Gravity acceleration, y component").vr(),
-    ];
+    let arm = ArmTable::add(&mut b, n, "", ArmRole::Plant, PLANT_ROWS);
 
     // Start values.
     let q_start = per_joint(&mut b, &|b, k| {
@@ -210,18 +124,7 @@ pub fn table(joints: usize) -> (ModelSpec, PlantLayout) {
     let layout = PlantLayout {
         joints,
         variable_count: variables.len(),
-        link_length,
-        link_mass,
-        link_com,
-        link_inertia,
-        elastic,
-        stiffness,
-        spring_damping,
-        motor_inertia,
-        viscous,
-        coulomb,
-        coulomb_velocity,
-        gravity,
+        arm,
         q_start,
         dq_start,
         qm_start_relaxed,
@@ -369,10 +272,6 @@ pub fn unpack<const N: usize>(y: &State<N, 4>) -> ArmState<f64, N> {
     ArmState { q: y.column(0).into_owned(), dq: y.column(1).into_owned(), qm: y.column(2).into_owned(), dqm: y.column(3).into_owned() }
 }
 
-fn invalid(name: &str, value: f64, rule: &str) -> UnitError {
-    UnitError::Error(format!("{name} = {value} is invalid: it must be {rule}"))
-}
-
 impl<const N: usize> Plant<N> {
     /// The value references of this unit's variables.
     pub fn layout(&self) -> &PlantLayout {
@@ -413,32 +312,11 @@ impl<const N: usize> Plant<N> {
 
     fn read_params(&self, values: &Values) -> Result<(ArmParams<N>, SolverOptions), UnitError> {
         let l = &self.layout.0;
-        let read = |vrs: &[u32]| SVector::<f64, N>::from_fn(|i, _| values.get(vrs[i]));
-        let arm = ArmParams {
-            length: read(&l.link_length),
-            mass: read(&l.link_mass),
-            com: read(&l.link_com),
-            inertia: read(&l.link_inertia),
-            elastic: SVector::from_fn(|i, _| values.flag(l.elastic[i])),
-            stiffness: read(&l.stiffness),
-            spring_damping: read(&l.spring_damping),
-            motor_inertia: read(&l.motor_inertia),
-            viscous: read(&l.viscous),
-            coulomb: read(&l.coulomb),
-            coulomb_velocity: values.get(l.coulomb_velocity),
-            gravity: Vector2::new(values.get(l.gravity[0]), values.get(l.gravity[1])),
-        };
-        arm.validate().map_err(UnitError::Error)?;
+        let arm = l.arm.read::<N>(values)?;
 
-        let rtol = values.get(l.rtol);
-        let atol = values.get(l.atol);
+        let rtol = finite_nonneg(values, l.rtol, "solver.rtol")?;
+        let atol = finite_nonneg(values, l.atol, "solver.atol")?;
         let max_steps = values.get(l.max_steps);
-        if !(rtol.is_finite() && rtol >= 0.0) {
-            return Err(invalid("solver.rtol", rtol, "finite and >= 0"));
-        }
-        if !(atol.is_finite() && atol >= 0.0) {
-            return Err(invalid("solver.atol", atol, "finite and >= 0"));
-        }
         if rtol == 0.0 && atol == 0.0 {
             return Err(invalid("solver.atol", atol, "> 0 when solver.rtol = 0"));
         }

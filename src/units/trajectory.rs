@@ -1,6 +1,7 @@
 //! CartesianTrajectory: the desired tip path x_d(t) and its 1st–4th time derivatives, exact.
 //! No inputs; the outputs are functions of time only (see [`crate::control::trajectory`]).
 use super::{Causality, DefaultExperiment, LogEntry, ModelSpec, TableBuilder, Unit, UnitDoc, UnitError, Values, table::standard_log_categories};
+use super::checks::{choice, finite, finite_positive, invalid};
 use crate::control::trajectory::{Path, PathJet};
 use crate::math::timing::TimingLaw;
 use nalgebra::Vector2;
@@ -127,44 +128,38 @@ impl CartesianTrajectory {
     fn read_path(&self, values: &Values) -> Result<Path, UnitError> {
         let l = &self.layout;
         let v2 = |vrs: &[u32; 2]| Vector2::new(values.get(vrs[0]), values.get(vrs[1]));
-        let err = |m: String| UnitError::Error(m);
-        let law = match values.get(l.timing_law).round() as i64 {
+        let law = match choice(values, l.timing_law, "timing_law", &[(1, "nonic"), (2, "quintic")])? {
             1 => TimingLaw::Nonic,
-            2 => TimingLaw::Quintic,
-            k => return Err(err(format!("timing_law = {k} is invalid: it must be 1 (nonic) or 2 (quintic)"))),
+            _ => TimingLaw::Quintic,
         };
-        let duration = values.get(l.duration);
-        if !(duration > 0.0 && duration.is_finite()) {
-            return Err(err(format!("duration = {duration} is invalid: it must be finite and > 0")));
-        }
-        let finite = |name: String, v: f64| if v.is_finite() { Ok(v) } else { Err(err(format!("{name} = {v} is invalid: it must be finite"))) };
+        let duration = finite_positive(values, l.duration, "duration")?;
         let named = |prefix: &str, vrs: &[u32; 2]| -> Result<Vector2<f64>, UnitError> {
             for k in 0..2 {
-                finite(format!("{prefix}[{}]", k + 1), values.get(vrs[k]))?;
+                finite(values, vrs[k], &format!("{prefix}[{}]", k + 1))?;
             }
             Ok(v2(vrs))
         };
-        let path = match values.get(l.shape).round() as i64 {
+        let path = match choice(values, l.shape, "shape", &[(1, "line"), (2, "ellipse"), (3, "circle")])? {
             1 => Path::Line { start: named("line.start", &l.line_start)?, end: named("line.end", &l.line_end)?, duration, law },
             2 => {
                 let axes = named("ellipse.semi_axis", &l.ellipse_semi_axis)?;
                 for k in 0..2 {
                     if !(axes[k] > 0.0) {
-                        return Err(err(format!("ellipse.semi_axis[{}] = {} is invalid: it must be > 0", k + 1, axes[k])));
+                        return Err(invalid(&format!("ellipse.semi_axis[{}]", k + 1), axes[k], "> 0"));
                     }
                 }
-                let loops = finite("ellipse.loops".into(), values.get(l.ellipse_loops))?;
+                let loops = finite(values, l.ellipse_loops, "ellipse.loops")?;
                 if loops < 0.0 {
-                    return Err(err(format!("ellipse.loops = {loops} is invalid: it must be >= 0")));
+                    return Err(invalid("ellipse.loops", loops, ">= 0"));
                 }
-                let ramp = finite("ellipse.ramp".into(), values.get(l.ellipse_ramp))?;
+                let ramp = finite(values, l.ellipse_ramp, "ellipse.ramp")?;
                 if !(ramp >= 0.0 && 2.0 * ramp < duration) {
-                    return Err(err(format!("ellipse.ramp = {ramp} is invalid: it must be >= 0 and less than half the duration ({duration})")));
+                    return Err(invalid("ellipse.ramp", ramp, &format!(">= 0 and less than half the duration ({duration})")));
                 }
                 Path::ellipse(
                     named("ellipse.center", &l.ellipse_center)?,
                     axes,
-                    finite("ellipse.start_angle".into(), values.get(l.ellipse_start_angle))?,
+                    finite(values, l.ellipse_start_angle, "ellipse.start_angle")?,
                     values.flag(l.ellipse_clockwise),
                     loops,
                     duration,
@@ -173,21 +168,21 @@ impl CartesianTrajectory {
                 )
             }
             3 => {
-                let radius = finite("circle.radius".into(), values.get(l.circle_radius))?;
+                let radius = finite(values, l.circle_radius, "circle.radius")?;
                 if !(radius > 0.0) {
-                    return Err(err(format!("circle.radius = {radius} is invalid: it must be > 0")));
+                    return Err(invalid("circle.radius", radius, "> 0"));
                 }
                 Path::circle(
                     named("circle.center", &l.circle_center)?,
                     radius,
-                    finite("circle.omega".into(), values.get(l.circle_omega))?,
-                    finite("circle.phase".into(), values.get(l.circle_phase))?,
+                    finite(values, l.circle_omega, "circle.omega")?,
+                    finite(values, l.circle_phase, "circle.phase")?,
                     duration,
                 )
             }
-            k => return Err(err(format!("shape = {k} is invalid: it must be 1 (line), 2 (ellipse) or 3 (circle)"))),
+            _ => unreachable!("choice admits 1, 2, 3 only"),
         };
-        path.validate().map_err(err)?;
+        path.validate().map_err(UnitError::Error)?;
         Ok(path)
     }
 

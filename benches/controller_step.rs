@@ -1,6 +1,6 @@
 //! Cost of one HybridCartesianJoint communication step as the master loop drives it:
-//! update_outputs (τ from the inputs, exact jets) + step (RK4 of q_ld, 4 substeps at h = 1 ms,
-//! then the outputs again). Prints the median over many repetitions.
+//! update_outputs (τ from the inputs, exact jets) + step (RK4 of q_ld, 4 substeps at h = 1 ms).
+//! Prints the median over many repetitions.
 use flexarm::units::hybrid::{HybridCartesianJoint, build};
 use flexarm::units::Unit;
 use std::time::Instant;

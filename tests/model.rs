@@ -777,3 +777,33 @@ fn solver_is_usable_on_its_own() {
     assert!((y[0] + 1.0).abs() < 1e-11 && y[1].abs() < 1e-11);
     assert!(solver.next_step().is_some());
 }
+
+#[test]
+fn controller_and_trajectory_steps_do_not_allocate() {
+    use flexarm::units::hybrid::{self, HybridCartesianJoint};
+    use flexarm::units::trajectory::CartesianTrajectory;
+    let (spec, layout) = hybrid::build(3);
+    let mut values = spec.start_values();
+    let mut controller = HybridCartesianJoint::<3>::new();
+    let mut log = Vec::new();
+    controller.initialize(&mut values, 0.0, &mut log).unwrap();
+    // A moving reference and a deflected motor so that the law does real work.
+    values.set(layout.xd[1][0], -0.2);
+    values.set(layout.qm[1], values.get(layout.qm[1]) + 0.01);
+    let mut trajectory = CartesianTrajectory::new();
+    let mut path_values = CartesianTrajectory::spec().start_values();
+    trajectory.initialize(&mut path_values, 0.0, &mut log).unwrap();
+
+    let before = allocations();
+    let h = 1e-3;
+    for k in 0..500 {
+        let t = k as f64 * h;
+        controller.update_outputs(&mut values, t).unwrap();
+        controller.step(&mut values, t, h, &mut log).unwrap();
+        trajectory.update_outputs(&mut path_values, t).unwrap();
+        trajectory.step(&mut path_values, t, h, &mut log).unwrap();
+    }
+    let counted = allocations() - before;
+    assert_eq!(counted, 0, "controller/trajectory steps allocated {counted} times");
+    assert!(values.get(layout.tau[0]).abs() > 0.0);
+}

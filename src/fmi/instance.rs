@@ -501,7 +501,9 @@ impl Component {
             Ok(()) => {
                 std::mem::swap(&mut self.scratch, &mut self.core.values);
                 self.core.clock = next;
-                self.core.dirty = false;
+                // Outputs with direct feedthrough are computed lazily, from the inputs the
+                // master sets next, so a step never evaluates them with stale inputs.
+                self.core.dirty = true;
                 Ok(())
             }
             Err(UnitError::Discard(message)) => {

@@ -7,8 +7,8 @@
 //! (⌈h / generator.max_step⌉ substeps); inside the step the reference is the Taylor polynomial
 //! of x_d built from the sampled x_d … x_d⁽⁴⁾ at the step's start (x_d error O(h⁵)): the inputs
 //! are only known at communication points and the trajectory supplies the derivatives exactly.
-//! At the end of a step the outputs are recomputed with the held inputs, so that a getter that
-//! follows a step without new inputs sees consistent values.
+//! After a step the FMI layer asks for `update_outputs` before the next getter, so the outputs
+//! are computed once per communication point, from the inputs the master has just set.
 use super::{DefaultExperiment, LogEntry, ModelSpec, TableBuilder, Unit, UnitDoc, UnitError, Values, table::standard_log_categories};
 use super::arm_table::{ArmRole, ArmRow, ArmTable};
 use super::checks::{choice, finite_nonneg, finite_positive};
@@ -300,20 +300,9 @@ impl<const N: usize> Unit for HybridCartesianJoint<N> {
         if !(q_ld.iter().chain(dq_ld.iter()).all(|x| x.is_finite())) {
             return Err(UnitError::Error("the desired link motion q_ld became non-finite".into()));
         }
-        let (old_q, old_dq) = (self.q_ld, self.dq_ld);
         self.q_ld = q_ld;
         self.dq_ld = dq_ld;
-        match self.command(values) {
-            Ok(cmd) => {
-                self.write(values, &cmd);
-                Ok(())
-            }
-            Err(e) => {
-                self.q_ld = old_q;
-                self.dq_ld = old_dq;
-                Err(e)
-            }
-        }
+        Ok(())
     }
 }
 

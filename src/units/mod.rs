@@ -38,8 +38,9 @@ pub struct LogEntry {
 ///   inputs into it, the unit reads them and writes its outputs (and calculated parameters).
 /// - `initialize` runs at fmi2ExitInitializationMode: validate every parameter (an error names
 ///   the variable), set the internal state from the start values, write every output.
-/// - `update_outputs` is called before a getter when inputs changed since the last step or
-///   evaluation: units with direct feedthrough recompute those outputs; others do nothing.
+/// - `update_outputs` is called before a getter after an input was set or a step was taken:
+///   units with direct feedthrough compute those outputs there (and `step` need not); others
+///   write every output in `step` and do nothing here.
 /// - `step` advances from `time` to `time + step_size`, reading the inputs held in `values`.
 ///   On error the unit's state and `values` must be as before the call.
 /// - The unit is `Clone` + serde so that FMU states are copies and serialise pointer-free.

@@ -656,3 +656,114 @@ check_signatures! {
     fmi2GetBooleanStatus: fmi2GetBooleanStatusTYPE,
     fmi2GetStringStatus: fmi2GetStringStatusTYPE,
 }
+
+#[cfg(test)]
+mod tests {
+    //! Panic containment with a unit that panics on demand: no unit of the project can be made to
+    //! panic from outside, so this one stands in for a bug.
+    use super::*;
+    use crate::units::{DefaultExperiment, LogEntry, ModelSpec, TableBuilder, Unit, UnitDoc, UnitError, Values};
+    use serde::{Deserialize, Serialize};
+    use std::sync::Mutex;
+    use sys::{fmi2ComponentEnvironment, fmi2Status};
+
+    #[derive(Clone, Serialize, Deserialize)]
+    struct PanickingUnit;
+
+    impl Unit for PanickingUnit {
+        fn spec() -> ModelSpec {
+            let mut table = TableBuilder::new();
+            table.input("u", None, 0.0, "a positive value makes the next step panic");
+            table.output("y", None, "copy of u");
+            ModelSpec {
+                model_identifier: "Panicking".into(),
+                model_name: "Panicking".into(),
+                description: "test unit".into(),
+                variables: table.finish(),
+                default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 1.0, tolerance: 1e-6, step_size: 1e-3 },
+                log_categories: crate::units::table::standard_log_categories(),
+                doc: UnitDoc::default(),
+            }
+        }
+        fn new() -> Self {
+            PanickingUnit
+        }
+        fn initialize(&mut self, _: &mut Values, _: f64, _: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+            Ok(())
+        }
+        fn step(&mut self, values: &mut Values, _: f64, _: f64, _: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+            assert!(values.get(0) <= 0.0, "deliberate panic in a unit");
+            values.set(1, values.get(0));
+            Ok(())
+        }
+    }
+
+    /// The messages of one test, reached through componentEnvironment.
+    type Messages = Mutex<Vec<String>>;
+
+    // The layer always calls the logger as (…, "%s", text): on x86-64 SysV a non-variadic
+    // function with that one extra argument receives it correctly.
+    unsafe extern "C" fn record(
+        environment: fmi2ComponentEnvironment,
+        _instance: fmi2String,
+        _status: fmi2Status,
+        _category: fmi2String,
+        _format: fmi2String,
+        text: *const std::ffi::c_char,
+    ) {
+        // SAFETY: the environment is the test's `Messages`, the text a C string from the layer.
+        let messages = unsafe { &*(environment as *const Messages) };
+        let text = unsafe { CStr::from_ptr(text) }.to_string_lossy().into_owned();
+        messages.lock().unwrap().push(text);
+    }
+
+    unsafe extern "C" fn allocate(count: usize, size: usize) -> *mut std::ffi::c_void {
+        unsafe { libc_calloc(count, size) }
+    }
+    unsafe extern "C" fn release(pointer: *mut std::ffi::c_void) {
+        unsafe { libc_free(pointer) }
+    }
+    unsafe extern "C" {
+        #[link_name = "calloc"]
+        fn libc_calloc(count: usize, size: usize) -> *mut std::ffi::c_void;
+        #[link_name = "free"]
+        fn libc_free(pointer: *mut std::ffi::c_void);
+    }
+
+    #[test]
+    fn a_panicking_unit_gives_an_error_and_the_error_state() {
+        let entry: &'static super::super::Entry = Box::leak(Box::new(super::super::Entry::of::<PanickingUnit>()));
+        let messages: Messages = Mutex::new(Vec::new());
+        let functions = fmi2CallbackFunctions {
+            // SAFETY: see `record`: same ABI for the "%s" calls the layer makes.
+            logger: Some(unsafe {
+                std::mem::transmute::<
+                    unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, *const std::ffi::c_char),
+                    unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...),
+                >(record)
+            }),
+            allocateMemory: Some(allocate),
+            freeMemory: Some(release),
+            stepFinished: None,
+            componentEnvironment: &messages as *const Messages as fmi2ComponentEnvironment,
+        };
+        let component = Box::into_raw(Component::new(entry, c"panicking".into(), &functions, false)) as fmi2Component;
+        unsafe {
+            assert_eq!(fmi2SetupExperiment(component, 0, 0.0, 0.0, 0, 0.0), OK);
+            assert_eq!(fmi2EnterInitializationMode(component), OK);
+            assert_eq!(fmi2ExitInitializationMode(component), OK);
+            assert_eq!(fmi2DoStep(component, 0.0, 1e-3, 1), OK);
+            let (u, y) = (0u32, 1u32);
+            assert_eq!(fmi2SetReal(component, &u, 1, &2.0), OK);
+            assert_eq!(fmi2DoStep(component, 1e-3, 1e-3, 1), ERROR, "a panic must come back as fmi2Error");
+            assert!(messages.lock().unwrap().iter().any(|m| m.contains("panic")), "{:?}", messages.lock().unwrap());
+            // Error state: no more steps, but the last good values can still be read.
+            assert_eq!(fmi2DoStep(component, 1e-3, 1e-3, 1), ERROR);
+            assert!(messages.lock().unwrap().iter().any(|m| m.contains("illegal call in state Error")));
+            let mut value = f64::NAN;
+            assert_eq!(fmi2GetReal(component, &y, 1, &mut value), OK);
+            assert_eq!(value, 0.0);
+            fmi2FreeInstance(component);
+        }
+    }
+}

@@ -143,7 +143,15 @@ impl Snapshot {
 
 /// Magic bytes and format version of serialised FMU states.
 const STATE_MAGIC: &[u8; 8] = b"FLXARMS\0";
-const STATE_FORMAT: u32 = 1;
+/// Version 2: the body is followed by a checksum, so a damaged state is refused as a whole
+/// instead of decoding into plausible but wrong values.
+const STATE_FORMAT: u32 = 2;
+const CHECKSUM_BYTES: usize = 8;
+
+/// FNV-1a, 64 bit: detects accidental damage (not an authentication code).
+fn checksum(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |hash, &byte| (hash ^ u64::from(byte)).wrapping_mul(0x0000_0100_0000_01b3))
+}
 
 /// The pointer-free form of a snapshot (everything but the header).
 #[derive(Serialize, Deserialize)]
@@ -559,6 +567,8 @@ impl Component {
             self.error(format!("fmi2SerializeFMUstate: cannot encode the state: {e}"));
             sys::fmi2Status_fmi2Error
         })?;
+        let sum = checksum(&bytes[STATE_MAGIC.len() + 4..]);
+        bytes.extend_from_slice(&sum.to_le_bytes());
         Ok(bytes)
     }
 
@@ -578,8 +588,16 @@ impl Component {
         if version != STATE_FORMAT {
             return Err(fail(format!("state format version {version}, expected {STATE_FORMAT}")));
         }
-        let body: SerialSnapshot =
-            postcard::from_bytes(&bytes[header..]).map_err(|e| fail(format!("corrupt state: {e}")))?;
+        if bytes.len() < header + CHECKSUM_BYTES {
+            return Err(fail("truncated state".into()));
+        }
+        let (payload, stored) = bytes[header..].split_at(bytes.len() - header - CHECKSUM_BYTES);
+        let mut sum = [0u8; CHECKSUM_BYTES];
+        sum.copy_from_slice(stored);
+        if u64::from_le_bytes(sum) != checksum(payload) {
+            return Err(fail("corrupt state (checksum mismatch)".into()));
+        }
+        let body: SerialSnapshot = postcard::from_bytes(payload).map_err(|e| fail(format!("corrupt state: {e}")))?;
         if body.guid != self.entry.guid {
             return Err(fail(format!("state of model {}, this is {}", body.guid, self.entry.guid)));
         }
@@ -590,8 +608,16 @@ impl Component {
                 self.entry.spec.variables.len()
             )));
         }
-        if body.state == State::StartAndEnd {
-            return Err(fail("state StartAndEnd cannot be restored".into()));
+        // Only states fmi2GetFMUstate can capture (not StartAndEnd, not Fatal).
+        if !body.state.allowed(super::state::mask::FMU_STATE) {
+            return Err(fail(format!("state {} cannot be restored", body.state.name())));
+        }
+        // fmi2GetStatus hands this back to the master: it must be an fmi2Status.
+        if !(sys::fmi2Status_fmi2OK..=sys::fmi2Status_fmi2Pending).contains(&body.last_step_status) {
+            return Err(fail(format!("corrupt state: last step status {}", body.last_step_status)));
+        }
+        if !body.clock.time().is_finite() {
+            return Err(fail(format!("corrupt state: time {}", body.clock.time())));
         }
         let unit = self.core.unit.decode_same(&body.unit).map_err(|e| fail(format!("corrupt unit state: {e}")))?;
         Ok(Snapshot {

@@ -170,9 +170,19 @@ pub fn spec(joints: usize) -> ModelSpec {
     build(joints).0
 }
 
+fn layout_for<const N: usize>() -> Layout {
+    build(N).1
+}
+
+/// Most generator substeps in one doStep (a larger step is discarded).
+const MAX_SUBSTEPS: usize = 100_000;
+
 /// The controller unit for N joints.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct HybridCartesianJoint<const N: usize> {
+    /// Derived from the table, so never part of a saved state (a corrupted copy could not
+    /// then redirect reads and writes).
+    #[serde(skip, default = "layout_for::<N>")]
     layout: Layout,
     law: Option<HybridLaw<N>>,
     max_step: f64,
@@ -271,7 +281,7 @@ impl<const N: usize> Unit for HybridCartesianJoint<N> {
         spec(N)
     }
     fn new() -> Self {
-        Self { layout: build(N).1, law: None, max_step: 2.5e-4, q_ld: SVector::zeros(), dq_ld: SVector::zeros() }
+        Self { layout: layout_for::<N>(), law: None, max_step: 2.5e-4, q_ld: SVector::zeros(), dq_ld: SVector::zeros() }
     }
     fn initialize(&mut self, values: &mut Values, _time: f64, _log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         let (law, max_step) = self.read_law(values)?;
@@ -294,7 +304,15 @@ impl<const N: usize> Unit for HybridCartesianJoint<N> {
     fn step(&mut self, values: &mut Values, _time: f64, step_size: f64, _log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         let (_, xd) = self.read_inputs(values)?;
         let law = self.law()?;
-        let substeps = ((step_size / self.max_step).ceil() as usize).max(1);
+        // Bounded, so that a tiny generator.max_step or a huge step cannot hang doStep.
+        let substeps = (step_size / self.max_step).ceil();
+        if !(substeps <= MAX_SUBSTEPS as f64) {
+            return Err(UnitError::Discard(format!(
+                "a step of {step_size} s needs {substeps} substeps of generator.max_step = {} s, more than {MAX_SUBSTEPS}",
+                self.max_step
+            )));
+        }
+        let substeps = (substeps as usize).max(1);
         let (q_ld, dq_ld) = integrate_generator(law, &self.q_ld, &self.dq_ld, &xd, step_size, substeps)
             .ok_or_else(|| UnitError::Error(format!("singular configuration of the desired links q_ld = {:?}", self.q_ld.as_slice())))?;
         if !(q_ld.iter().chain(dq_ld.iter()).all(|x| x.is_finite())) {

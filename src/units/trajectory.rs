@@ -118,8 +118,14 @@ pub fn spec(joints: usize) -> ModelSpec {
     build(joints).0
 }
 
+fn default_layout() -> Layout {
+    build(crate::JOINTS).1
+}
+
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct CartesianTrajectory {
+    /// Derived from the table, so never part of a saved state.
+    #[serde(skip, default = "default_layout")]
     layout: Layout,
     path: Option<Path>,
 }
@@ -200,7 +206,7 @@ impl Unit for CartesianTrajectory {
         spec(crate::JOINTS)
     }
     fn new() -> Self {
-        Self { layout: build(crate::JOINTS).1, path: None }
+        Self { layout: default_layout(), path: None }
     }
     fn initialize(&mut self, values: &mut Values, time: f64, _log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         let path = self.read_path(values)?;

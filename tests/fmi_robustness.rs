@@ -1,0 +1,1073 @@
+//! Robustness of the FMI 2.0 Co-Simulation C ABI, calling the exported `fmi2*` functions
+//! directly as Rust functions of the rlib (no FMU packing, no dlopen): error and discard
+//! paths, bad arguments, NULL pointers, garbage FMU states, debug logging, panic containment
+//! and a deterministic random call sequence checked against a model of the state machine.
+//!
+//! Every instance gets its own log (a `Mutex<Vec<Msg>>`) routed through the
+//! componentEnvironment pointer, so tests running in parallel never see each other's messages.
+use std::ffi::{CStr, CString, c_char, c_void};
+use std::ptr;
+use std::sync::Mutex;
+
+use flexarm::fmi::abi::*;
+use flexarm::units::{Causality, Kind, ModelSpec, Variability};
+use fmi_sys::fmi2 as sys;
+
+const OK: sys::fmi2Status = sys::fmi2Status_fmi2OK;
+const WARNING: sys::fmi2Status = sys::fmi2Status_fmi2Warning;
+const DISCARD: sys::fmi2Status = sys::fmi2Status_fmi2Discard;
+const ERROR: sys::fmi2Status = sys::fmi2Status_fmi2Error;
+const FATAL: sys::fmi2Status = sys::fmi2Status_fmi2Fatal;
+const PENDING: sys::fmi2Status = sys::fmi2Status_fmi2Pending;
+
+const PLANT: usize = 0;
+const TRAJECTORY: usize = 1;
+const HYBRID: usize = 2;
+
+fn specs() -> &'static [ModelSpec] {
+    static SPECS: std::sync::OnceLock<Vec<ModelSpec>> = std::sync::OnceLock::new();
+    SPECS.get_or_init(|| flexarm::units::catalog(flexarm::JOINTS))
+}
+
+fn guid(unit: usize) -> CString {
+    CString::new(flexarm::fmi::guid(&specs()[unit])).unwrap()
+}
+
+fn vr(unit: usize, name: &str) -> u32 {
+    specs()[unit].by_name(name).unwrap_or_else(|| panic!("no variable {name}")).value_reference
+}
+
+fn vrs_of(unit: usize, causality: Causality, kind: Kind) -> Vec<u32> {
+    specs()[unit].variables.iter().filter(|v| v.causality == causality && v.kind == kind).map(|v| v.value_reference).collect()
+}
+
+// ---------------------------------------------------------------- per-instance log
+
+#[derive(Clone, Debug)]
+struct Msg {
+    status: sys::fmi2Status,
+    category: String,
+    message: String,
+}
+
+#[derive(Default)]
+struct Log(Mutex<Vec<Msg>>);
+
+fn string(p: *const c_char) -> String {
+    if p.is_null() { "<NULL>".into() } else { unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned() }
+}
+
+/// The logger. The layer always calls it as `logger(env, name, status, category, "%s", message)`,
+/// so instead of a C-variadic definition (unstable in Rust) it is a non-variadic function with
+/// the one extra `*const c_char` argument, transmuted to the variadic `fmi2CallbackLogger` type.
+/// That is sound for this call pattern on x86-64 System V (and AArch64 Linux): the variadic
+/// caller passes the first six integer/pointer arguments in the same registers as a
+/// non-variadic call, and the callee reads exactly those. It must never unwind (extern "C").
+unsafe extern "C" fn logger(
+    env: sys::fmi2ComponentEnvironment,
+    _instance: sys::fmi2String,
+    status: sys::fmi2Status,
+    category: sys::fmi2String,
+    format: sys::fmi2String,
+    arg: *const c_char,
+) {
+    if env.is_null() {
+        return;
+    }
+    let log = unsafe { &*(env as *const Log) };
+    let format = string(format);
+    let message = if format == "%s" { string(arg) } else { format };
+    if let Ok(mut v) = log.0.lock() {
+        v.push(Msg { status, category: string(category), message });
+    }
+}
+
+type PlainLogger = unsafe extern "C" fn(
+    sys::fmi2ComponentEnvironment,
+    sys::fmi2String,
+    sys::fmi2Status,
+    sys::fmi2String,
+    sys::fmi2String,
+    *const c_char,
+);
+
+fn variadic_logger() -> sys::fmi2CallbackLogger {
+    // SAFETY: see `logger`; same ABI for the calls the layer makes.
+    Some(unsafe { std::mem::transmute::<PlainLogger, unsafe extern "C" fn(sys::fmi2ComponentEnvironment, sys::fmi2String, sys::fmi2Status, sys::fmi2String, sys::fmi2String, ...)>(logger) })
+}
+
+unsafe extern "C" fn alloc(n: usize, size: usize) -> *mut c_void {
+    unsafe { libc_calloc(n, size) }
+}
+unsafe extern "C" fn free(p: *mut c_void) {
+    unsafe { libc_free(p) }
+}
+unsafe extern "C" {
+    #[link_name = "calloc"]
+    fn libc_calloc(n: usize, size: usize) -> *mut c_void;
+    #[link_name = "free"]
+    fn libc_free(p: *mut c_void);
+}
+
+fn callbacks(log: &Log) -> sys::fmi2CallbackFunctions {
+    sys::fmi2CallbackFunctions {
+        logger: variadic_logger(),
+        allocateMemory: Some(alloc),
+        freeMemory: Some(free),
+        stepFinished: None,
+        componentEnvironment: log as *const Log as *mut c_void,
+    }
+}
+
+// ---------------------------------------------------------------- instance helper
+
+/// One instance with its own log; freed on drop.
+struct Fmu {
+    c: sys::fmi2Component,
+    unit: usize,
+    log: Box<Log>,
+}
+
+impl Fmu {
+    fn new(unit: usize, logging_on: bool) -> Fmu {
+        let log = Box::<Log>::default();
+        let functions = callbacks(&log);
+        let name = CString::new(format!("{}-test", specs()[unit].model_identifier)).unwrap();
+        let c = unsafe {
+            fmi2Instantiate(name.as_ptr(), sys::fmi2Type_fmi2CoSimulation, guid(unit).as_ptr(), c"file:///tmp".as_ptr(), &functions, 0, logging_on as i32)
+        };
+        assert!(!c.is_null(), "instantiate {}: {:?}", specs()[unit].model_identifier, log.0.lock().unwrap());
+        Fmu { c, unit, log }
+    }
+
+    /// Instantiated, set up at t = 0, initialized: in StepComplete.
+    fn started(unit: usize) -> Fmu {
+        let f = Fmu::new(unit, false);
+        f.start();
+        f
+    }
+
+    fn start(&self) {
+        assert_eq!(unsafe { fmi2SetupExperiment(self.c, 0, 0.0, 0.0, 0, 0.0) }, OK, "{:?}", self.messages());
+        assert_eq!(unsafe { fmi2EnterInitializationMode(self.c) }, OK, "{:?}", self.messages());
+        assert_eq!(unsafe { fmi2ExitInitializationMode(self.c) }, OK, "{:?}", self.messages());
+    }
+
+    fn messages(&self) -> Vec<Msg> {
+        self.log.0.lock().unwrap().clone()
+    }
+    fn clear(&self) {
+        self.log.0.lock().unwrap().clear();
+    }
+    /// Asserts that a message containing every needle was logged (since the last clear).
+    fn assert_logged(&self, status: sys::fmi2Status, needles: &[&str]) {
+        let m = self.messages();
+        assert!(
+            m.iter().any(|m| m.status == status && needles.iter().all(|n| m.message.contains(n))),
+            "no message with status {status} containing {needles:?}; got {m:#?}"
+        );
+    }
+    /// Asserts the last call returned `expected` and, for an error, logged a message with the needles.
+    fn expect(&self, got: sys::fmi2Status, expected: sys::fmi2Status, needles: &[&str]) {
+        assert_eq!(got, expected, "log: {:#?}", self.messages());
+        if expected == ERROR {
+            self.assert_logged(ERROR, needles);
+        }
+        self.clear();
+    }
+
+    fn get_real(&self, vrs: &[u32]) -> Result<Vec<f64>, sys::fmi2Status> {
+        let mut out = vec![f64::NAN; vrs.len()];
+        match unsafe { fmi2GetReal(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) } {
+            OK => Ok(out),
+            s => Err(s),
+        }
+    }
+    fn set_real(&self, vrs: &[u32], values: &[f64]) -> sys::fmi2Status {
+        assert_eq!(vrs.len(), values.len());
+        unsafe { fmi2SetReal(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+    }
+    fn set_integer(&self, vrs: &[u32], values: &[i32]) -> sys::fmi2Status {
+        unsafe { fmi2SetInteger(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+    }
+    fn do_step(&self, t: f64, h: f64) -> sys::fmi2Status {
+        unsafe { fmi2DoStep(self.c, t, h, 0) }
+    }
+    fn time(&self) -> f64 {
+        let mut t = f64::NAN;
+        assert_eq!(unsafe { fmi2GetRealStatus(self.c, sys::fmi2StatusKind_fmi2LastSuccessfulTime, &mut t) }, OK, "{:?}", self.messages());
+        t
+    }
+    fn outputs(&self) -> Vec<f64> {
+        self.get_real(&vrs_of(self.unit, Causality::Output, Kind::Real)).expect("get outputs")
+    }
+    fn get_state(&self) -> sys::fmi2FMUstate {
+        let mut s: sys::fmi2FMUstate = ptr::null_mut();
+        assert_eq!(unsafe { fmi2GetFMUstate(self.c, &mut s) }, OK, "{:?}", self.messages());
+        assert!(!s.is_null());
+        s
+    }
+    fn free_state(&self, mut s: sys::fmi2FMUstate) {
+        assert_eq!(unsafe { fmi2FreeFMUstate(self.c, &mut s) }, OK, "{:?}", self.messages());
+        assert!(s.is_null());
+    }
+    fn serialize(&self, s: sys::fmi2FMUstate) -> Vec<u8> {
+        let mut size = 0usize;
+        assert_eq!(unsafe { fmi2SerializedFMUstateSize(self.c, s, &mut size) }, OK, "{:?}", self.messages());
+        let mut bytes = vec![0u8; size];
+        assert_eq!(unsafe { fmi2SerializeFMUstate(self.c, s, bytes.as_mut_ptr() as *mut sys::fmi2Byte, size) }, OK);
+        bytes
+    }
+    fn deserialize(&self, bytes: &[u8]) -> Result<sys::fmi2FMUstate, sys::fmi2Status> {
+        let mut s: sys::fmi2FMUstate = ptr::null_mut();
+        match unsafe { fmi2DeSerializeFMUstate(self.c, bytes.as_ptr() as *const sys::fmi2Byte, bytes.len(), &mut s) } {
+            OK => Ok(s),
+            e => Err(e),
+        }
+    }
+}
+
+impl Drop for Fmu {
+    fn drop(&mut self) {
+        unsafe { fmi2FreeInstance(self.c) };
+    }
+}
+
+fn all_of(unit: usize, kind: Kind) -> Vec<u32> {
+    specs()[unit].variables.iter().filter(|v| v.kind == kind).map(|v| v.value_reference).collect()
+}
+
+// ---------------------------------------------------------------- 1. unit error -> Error state
+
+#[test]
+fn unit_error_moves_to_error_state_and_keeps_last_good_values() {
+    let f = Fmu::started(PLANT);
+    let tau = vrs_of(PLANT, Causality::Input, Kind::Real);
+    let mut t = 0.0;
+    for k in 0..5 {
+        assert_eq!(f.set_real(&tau, &vec![0.1 * k as f64; tau.len()]), OK);
+        assert_eq!(f.do_step(t, 1e-3), OK);
+        t += 1e-3;
+    }
+    let saved = f.get_state();
+    let before = f.outputs();
+    let time_before = f.time();
+    let inputs_before = f.get_real(&tau).unwrap();
+
+    let tau1 = vr(PLANT, "tau[1]");
+    assert_eq!(f.set_real(&[tau1], &[f64::NAN]), OK);
+    f.clear();
+    f.expect(f.do_step(t, 1e-3), ERROR, &["tau[1]"]);
+
+    // The last good values are still readable, bit for bit.
+    let after = f.outputs();
+    assert_eq!(before.iter().map(|x| x.to_bits()).collect::<Vec<_>>(), after.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+    // Everything that needs a working instance is refused.
+    f.expect(f.do_step(t, 1e-3), ERROR, &["fmi2DoStep", "illegal call in state Error"]);
+    f.expect(f.set_real(&[tau1], &[0.0]), ERROR, &["fmi2SetReal", "illegal call in state Error"]);
+    f.expect(unsafe { fmi2Terminate(f.c) }, ERROR, &["illegal call in state Error"]);
+
+    // FMU states still work: get one in Error, restore the one saved before the failure.
+    let in_error = f.get_state();
+    assert_eq!(unsafe { fmi2SetFMUstate(f.c, saved) }, OK, "{:?}", f.messages());
+    assert_eq!(f.time(), time_before);
+    assert_eq!(f.get_real(&tau).unwrap(), inputs_before);
+    assert_eq!(f.do_step(t, 1e-3), OK, "{:?}", f.messages());
+    assert_eq!(f.time(), t + 1e-3);
+
+    // Restoring the Error state puts the instance back in Error.
+    assert_eq!(unsafe { fmi2SetFMUstate(f.c, in_error) }, OK);
+    f.clear();
+    f.expect(f.do_step(t, 1e-3), ERROR, &["illegal call in state Error"]);
+
+    // fmi2Reset from Error: back to Instantiated, and a new run works.
+    assert_eq!(unsafe { fmi2Reset(f.c) }, OK);
+    f.start();
+    assert_eq!(f.do_step(0.0, 1e-3), OK, "{:?}", f.messages());
+    f.free_state(saved);
+    f.free_state(in_error);
+}
+
+#[test]
+fn exit_initialization_error_names_the_parameter() {
+    let f = Fmu::new(PLANT, false);
+    assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, OK);
+    assert_eq!(f.set_real(&[vr(PLANT, "solver.rtol")], &[-1.0]), OK);
+    f.expect(unsafe { fmi2ExitInitializationMode(f.c) }, ERROR, &["solver.rtol"]);
+    f.expect(f.do_step(0.0, 1e-3), ERROR, &["illegal call in state Error"]);
+    assert_eq!(unsafe { fmi2Reset(f.c) }, OK);
+    f.start();
+}
+
+// ---------------------------------------------------------------- 2. discard
+
+#[test]
+fn discarded_step_leaves_state_and_time_unchanged() {
+    let f = Fmu::new(PLANT, false);
+    assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, OK);
+    assert_eq!(f.set_integer(&[vr(PLANT, "solver.max_steps")], &[50]), OK);
+    assert_eq!(unsafe { fmi2ExitInitializationMode(f.c) }, OK, "{:?}", f.messages());
+    let tau = vrs_of(PLANT, Causality::Input, Kind::Real);
+    assert_eq!(f.set_real(&tau, &vec![1.0; tau.len()]), OK);
+    assert_eq!(f.do_step(0.0, 1e-3), OK, "{:?}", f.messages());
+    let t = f.time();
+    let before = f.outputs();
+    let bytes_before = {
+        let s = f.get_state();
+        let b = f.serialize(s);
+        f.free_state(s);
+        b
+    };
+    f.clear();
+    assert_eq!(f.do_step(t, 100.0), DISCARD, "{:?}", f.messages());
+    f.assert_logged(DISCARD, &["fmi2DoStep", "discarded"]);
+    let mut status = OK;
+    assert_eq!(unsafe { fmi2GetStatus(f.c, sys::fmi2StatusKind_fmi2DoStepStatus, &mut status) }, OK);
+    assert_eq!(status, DISCARD);
+    assert_eq!(f.time(), t);
+    assert_eq!(f.outputs(), before);
+    // The whole FMU state is unchanged except the recorded status of the last step.
+    let s = f.get_state();
+    let bytes_after = f.serialize(s);
+    f.free_state(s);
+    assert_eq!(bytes_before.len(), bytes_after.len());
+    // (the trailing 8 bytes are the checksum, which follows the status byte)
+    let body = bytes_before.len() - 8;
+    let changed = bytes_before[..body].iter().zip(&bytes_after[..body]).filter(|(a, b)| a != b).count();
+    assert!(changed <= 1, "state changed by a discarded step");
+    // A smaller step from the same time works.
+    assert_eq!(f.do_step(t, 1e-3), OK, "{:?}", f.messages());
+    assert_eq!(f.time(), t + 1e-3);
+    assert_eq!(unsafe { fmi2GetStatus(f.c, sys::fmi2StatusKind_fmi2DoStepStatus, &mut status) }, OK);
+    assert_eq!(status, OK);
+}
+
+// ---------------------------------------------------------------- 3. doStep arguments and time
+
+#[test]
+fn bad_do_step_arguments_are_errors() {
+    let f = Fmu::started(TRAJECTORY);
+    let mut t = 0.0;
+    for _ in 0..1000 {
+        assert_eq!(f.do_step(t, 1e-3), OK);
+        t += 1e-3;
+    }
+    let now = f.time();
+    assert_eq!(now, 1.0);
+    f.expect(f.do_step(now + 1e-6, 1e-3), ERROR, &["currentCommunicationPoint"]);
+    f.expect(f.do_step(now - 1e-6, 1e-3), ERROR, &["currentCommunicationPoint"]);
+    f.expect(f.do_step(f64::NAN, 1e-3), ERROR, &["currentCommunicationPoint"]);
+    f.expect(f.do_step(f64::INFINITY, 1e-3), ERROR, &["currentCommunicationPoint"]);
+    for h in [0.0, -0.0, -1e-3, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+        f.expect(f.do_step(now, h), ERROR, &["communicationStepSize"]);
+    }
+    assert_eq!(f.time(), now, "a refused step must not move the time");
+    // Within the tolerance (1e-12 relative) is accepted.
+    assert_eq!(f.do_step(now * (1.0 + 1e-12), 1e-3), OK, "{:?}", f.messages());
+    assert_eq!(f.do_step(f.time() * (1.0 - 1e-12), 1e-3), OK, "{:?}", f.messages());
+    // Bad arguments do not break the instance (they are refused before anything changes).
+    assert_eq!(f.do_step(f.time(), 1e-3), OK);
+}
+
+#[test]
+fn a_million_uniform_steps_do_not_drift() {
+    let f = Fmu::started(TRAJECTORY);
+    for k in 0..1_000_000u32 {
+        let s = f.do_step(k as f64 * 1e-3, 1e-3);
+        if s != OK {
+            panic!("step {k}: {s} {:?}", f.messages());
+        }
+    }
+    assert!((f.time() - 1000.0).abs() <= 1e-9, "t = {:?}", f.time());
+    // The master's exact time is accepted; one off by 1e-5 (10x the tolerance at t = 1000) is not.
+    f.expect(f.do_step(1000.0 + 1e-5, 1e-3), ERROR, &["currentCommunicationPoint"]);
+    assert_eq!(f.do_step(1000.0, 1e-3), OK);
+}
+
+// ---------------------------------------------------------------- 4. debug logging
+
+fn set_debug_logging(f: &Fmu, on: bool, categories: &[&CStr]) -> sys::fmi2Status {
+    let pointers: Vec<sys::fmi2String> = categories.iter().map(|c| c.as_ptr()).collect();
+    unsafe { fmi2SetDebugLogging(f.c, on as i32, pointers.len(), if pointers.is_empty() { ptr::null() } else { pointers.as_ptr() }) }
+}
+
+fn log_all_count(f: &Fmu) -> usize {
+    f.messages().iter().filter(|m| m.category == "logAll").count()
+}
+
+#[test]
+fn debug_logging_categories() {
+    let f = Fmu::new(PLANT, false);
+    assert_eq!(log_all_count(&f), 0, "loggingOn = false must not trace fmi2Instantiate");
+    f.expect(set_debug_logging(&f, true, &[c"logNoSuchThing"]), ERROR, &["logNoSuchThing"]);
+    f.expect(set_debug_logging(&f, true, &[c"logAll", c"bogus"]), ERROR, &["bogus"]);
+    // The refused call changed nothing: still no tracing.
+    f.start();
+    assert_eq!(log_all_count(&f), 0);
+
+    assert_eq!(set_debug_logging(&f, true, &[c"logAll"]), OK);
+    assert_eq!(f.do_step(0.0, 1e-3), OK);
+    let _ = f.outputs();
+    let m = f.messages();
+    assert!(m.iter().any(|m| m.category == "logAll" && m.message.contains("fmi2DoStep")), "{m:#?}");
+    assert!(m.iter().any(|m| m.category == "logAll" && m.message.contains("fmi2GetReal")), "{m:#?}");
+    assert!(m.iter().filter(|m| m.category == "logAll").all(|m| m.status == OK));
+
+    assert_eq!(set_debug_logging(&f, false, &[]), OK);
+    f.clear(); // (the call that switches tracing off is itself still traced)
+    assert_eq!(f.do_step(1e-3, 1e-3), OK);
+    let _ = f.outputs();
+    assert_eq!(log_all_count(&f), 0, "{:#?}", f.messages());
+    // Errors are logged whatever the settings.
+    f.expect(f.do_step(5.0, 1e-3), ERROR, &["currentCommunicationPoint"]);
+
+    // loggingOn = true at instantiation enables everything.
+    let g = Fmu::new(TRAJECTORY, true);
+    assert!(g.messages().iter().any(|m| m.category == "logAll" && m.message.contains("fmi2Instantiate")), "{:#?}", g.messages());
+    // NULL category pointer with n > 0.
+    g.expect(unsafe { fmi2SetDebugLogging(g.c, 1, 1, ptr::null()) }, ERROR, &["categories"]);
+    let null: [sys::fmi2String; 1] = [ptr::null()];
+    g.expect(unsafe { fmi2SetDebugLogging(g.c, 1, 1, null.as_ptr()) }, ERROR, &["NULL"]);
+}
+
+// ---------------------------------------------------------------- 5. garbage FMU states
+
+#[test]
+fn deserializing_garbage_is_an_error_never_a_crash() {
+    for unit in [PLANT, TRAJECTORY, HYBRID] {
+        let f = Fmu::started(unit);
+        assert_eq!(f.do_step(0.0, 1e-3), OK);
+        let s = f.get_state();
+        let good = f.serialize(s);
+        f.free_state(s);
+        f.clear();
+
+        // Sanity: the good bytes round-trip.
+        let back = f.deserialize(&good).expect("good state");
+        assert_eq!(f.serialize(back), good);
+        f.free_state(back);
+
+        let refused = |bytes: &[u8], needle: &str| {
+            f.clear();
+            let r = f.deserialize(bytes);
+            assert!(matches!(r, Err(ERROR)), "{needle}: {r:?}");
+            f.assert_logged(ERROR, &["fmi2DeSerializeFMUstate", needle]);
+        };
+        // Empty, with a NULL pointer and with a valid one.
+        f.clear();
+        let mut h: sys::fmi2FMUstate = ptr::null_mut();
+        f.expect(unsafe { fmi2DeSerializeFMUstate(f.c, ptr::null(), 0, &mut h) }, ERROR, &["magic"]);
+        refused(&[], "magic");
+        // Every truncation.
+        for n in 1..good.len() {
+            refused(&good[..n], "");
+        }
+        let mut bad = good.clone();
+        bad[0] ^= 0x20;
+        refused(&bad, "magic");
+        let mut bad = good.clone();
+        bad[8] = 99;
+        refused(&bad, "version 99");
+        // A state of another unit.
+        let other = Fmu::started((unit + 1) % 3);
+        let s = other.get_state();
+        let foreign = other.serialize(s);
+        refused(&foreign, "state of model");
+        // ... and the handle itself is refused too.
+        f.clear();
+        f.expect(unsafe { fmi2SetFMUstate(f.c, s) }, ERROR, &["another model"]);
+        let mut size = 0;
+        f.expect(unsafe { fmi2SerializedFMUstateSize(f.c, s, &mut size) }, ERROR, &["another model"]);
+        other.free_state(s);
+
+        // Flipped bits: one per byte, rotating through the bit positions. The checksum must
+        // refuse every one; should one decode, it must still be usable without crashing.
+        let mut decoded = 0;
+        for i in 0..good.len() {
+            let mut bad = good.clone();
+            bad[i] ^= 1 << (i % 8);
+            f.clear();
+            match f.deserialize(&bad) {
+                Err(e) => {
+                    assert_eq!(e, ERROR);
+                    assert!(f.messages().iter().any(|m| m.status == ERROR && !m.message.is_empty()), "byte {i}: no message");
+                }
+                Ok(h) => {
+                    decoded += 1;
+                    exercise_state(&f, h);
+                    f.free_state(h);
+                    // Back to a sane instance for the next round.
+                    assert_eq!(unsafe { fmi2Reset(f.c) }, OK);
+                    f.start();
+                }
+            }
+        }
+        assert_eq!(decoded, 0, "a damaged state was accepted");
+
+        // Serialisation with too small a buffer, NULL buffer, NULL size.
+        let s = f.get_state();
+        let mut size = 0usize;
+        assert_eq!(unsafe { fmi2SerializedFMUstateSize(f.c, s, &mut size) }, OK);
+        let mut buffer = vec![0u8; size];
+        f.clear();
+        f.expect(unsafe { fmi2SerializeFMUstate(f.c, s, buffer.as_mut_ptr() as *mut sys::fmi2Byte, size - 1) }, ERROR, &["buffer"]);
+        f.expect(unsafe { fmi2SerializeFMUstate(f.c, s, buffer.as_mut_ptr() as *mut sys::fmi2Byte, 0) }, ERROR, &["buffer"]);
+        f.expect(unsafe { fmi2SerializeFMUstate(f.c, s, ptr::null_mut(), size) }, ERROR, &["serializedState"]);
+        f.expect(unsafe { fmi2SerializedFMUstateSize(f.c, s, ptr::null_mut()) }, ERROR, &["size"]);
+        // A larger buffer is fine.
+        let mut big = vec![0u8; size + 10];
+        assert_eq!(unsafe { fmi2SerializeFMUstate(f.c, s, big.as_mut_ptr() as *mut sys::fmi2Byte, size + 10) }, OK);
+        f.free_state(s);
+    }
+}
+
+fn valid_status(s: sys::fmi2Status) -> bool {
+    [OK, WARNING, DISCARD, ERROR, FATAL, PENDING].contains(&s)
+}
+
+/// Restores `h` and drives the instance a little; every status must be valid.
+fn exercise_state(f: &Fmu, h: sys::fmi2FMUstate) {
+    let s = unsafe { fmi2SetFMUstate(f.c, h) };
+    assert!(s == OK || s == ERROR, "{s}");
+    let mut t = f64::NAN;
+    let _ = unsafe { fmi2GetRealStatus(f.c, sys::fmi2StatusKind_fmi2LastSuccessfulTime, &mut t) };
+    let mut status: sys::fmi2Status = 99;
+    if unsafe { fmi2GetStatus(f.c, sys::fmi2StatusKind_fmi2DoStepStatus, &mut status) } == OK {
+        assert!(valid_status(status), "fmi2GetStatus gave {status}");
+    }
+    for _ in 0..2 {
+        let s = f.do_step(t, 1e-3);
+        assert!(valid_status(s), "{s}");
+        t += 1e-3;
+    }
+    let all = all_of(f.unit, Kind::Real);
+    let mut out = vec![0.0; all.len()];
+    let s = unsafe { fmi2GetReal(f.c, all.as_ptr(), all.len(), out.as_mut_ptr()) };
+    assert!(valid_status(s));
+    let mut again: sys::fmi2FMUstate = ptr::null_mut();
+    if unsafe { fmi2GetFMUstate(f.c, &mut again) } == OK {
+        f.free_state(again);
+    }
+}
+
+// ---------------------------------------------------------------- 6. NULL and invalid pointers
+
+#[test]
+fn null_component_is_an_error_everywhere() {
+    let n: sys::fmi2Component = ptr::null_mut();
+    let vr = [0u32];
+    let mut real = [0.0];
+    let mut int = [0];
+    let mut string: [sys::fmi2String; 1] = [ptr::null()];
+    let mut state: sys::fmi2FMUstate = ptr::null_mut();
+    let mut size = 0usize;
+    let mut status = OK;
+    let mut event = std::mem::MaybeUninit::<sys::fmi2EventInfo>::zeroed();
+    unsafe {
+        let results = [
+            fmi2SetDebugLogging(n, 1, 0, ptr::null()),
+            fmi2SetupExperiment(n, 0, 0.0, 0.0, 0, 0.0),
+            fmi2EnterInitializationMode(n),
+            fmi2ExitInitializationMode(n),
+            fmi2Terminate(n),
+            fmi2Reset(n),
+            fmi2GetReal(n, vr.as_ptr(), 1, real.as_mut_ptr()),
+            fmi2GetInteger(n, vr.as_ptr(), 1, int.as_mut_ptr()),
+            fmi2GetBoolean(n, vr.as_ptr(), 1, int.as_mut_ptr()),
+            fmi2GetString(n, vr.as_ptr(), 1, string.as_mut_ptr()),
+            fmi2SetReal(n, vr.as_ptr(), 1, real.as_ptr()),
+            fmi2SetInteger(n, vr.as_ptr(), 1, int.as_ptr()),
+            fmi2SetBoolean(n, vr.as_ptr(), 1, int.as_ptr()),
+            fmi2SetString(n, vr.as_ptr(), 1, string.as_ptr()),
+            fmi2GetFMUstate(n, &mut state),
+            fmi2SetFMUstate(n, state),
+            fmi2FreeFMUstate(n, &mut state),
+            fmi2SerializedFMUstateSize(n, state, &mut size),
+            fmi2SerializeFMUstate(n, state, ptr::null_mut(), 0),
+            fmi2DeSerializeFMUstate(n, ptr::null(), 0, &mut state),
+            fmi2GetDirectionalDerivative(n, vr.as_ptr(), 1, vr.as_ptr(), 1, real.as_ptr(), real.as_mut_ptr()),
+            fmi2SetRealInputDerivatives(n, vr.as_ptr(), 1, int.as_ptr(), real.as_ptr()),
+            fmi2GetRealOutputDerivatives(n, vr.as_ptr(), 1, int.as_ptr(), real.as_mut_ptr()),
+            fmi2DoStep(n, 0.0, 1e-3, 0),
+            fmi2CancelStep(n),
+            fmi2GetStatus(n, sys::fmi2StatusKind_fmi2DoStepStatus, &mut status),
+            fmi2GetRealStatus(n, sys::fmi2StatusKind_fmi2LastSuccessfulTime, real.as_mut_ptr()),
+            fmi2GetIntegerStatus(n, sys::fmi2StatusKind_fmi2DoStepStatus, int.as_mut_ptr()),
+            fmi2GetBooleanStatus(n, sys::fmi2StatusKind_fmi2Terminated, int.as_mut_ptr()),
+            fmi2GetStringStatus(n, sys::fmi2StatusKind_fmi2PendingStatus, string.as_mut_ptr()),
+            fmi2EnterEventMode(n),
+            fmi2NewDiscreteStates(n, event.as_mut_ptr()),
+            fmi2EnterContinuousTimeMode(n),
+            fmi2CompletedIntegratorStep(n, 0, int.as_mut_ptr(), int.as_mut_ptr()),
+            fmi2SetTime(n, 0.0),
+            fmi2SetContinuousStates(n, real.as_ptr(), 1),
+            fmi2GetDerivatives(n, real.as_mut_ptr(), 1),
+            fmi2GetEventIndicators(n, real.as_mut_ptr(), 1),
+            fmi2GetContinuousStates(n, real.as_mut_ptr(), 1),
+            fmi2GetNominalsOfContinuousStates(n, real.as_mut_ptr(), 1),
+        ];
+        for (i, s) in results.iter().enumerate() {
+            assert_eq!(*s, ERROR, "function #{i} with a NULL component");
+        }
+        fmi2FreeInstance(n); // a no-op
+        assert!(state.is_null());
+        assert_eq!(CStr::from_ptr(fmi2GetVersion()).to_str().unwrap(), "2.0");
+        assert_eq!(CStr::from_ptr(fmi2GetTypesPlatform()).to_str().unwrap(), "default");
+    }
+}
+
+#[test]
+fn instantiate_refuses_null_arguments() {
+    let log = Log::default();
+    let good = callbacks(&log);
+    let g = guid(PLANT);
+    let inst = |name: *const c_char, ty: sys::fmi2Type, guid: *const c_char, functions: *const sys::fmi2CallbackFunctions| unsafe {
+        fmi2Instantiate(name, ty, guid, ptr::null(), functions, 0, 0)
+    };
+    let cs = sys::fmi2Type_fmi2CoSimulation;
+    let last = || log.0.lock().unwrap().last().cloned();
+    assert!(inst(ptr::null(), cs, g.as_ptr(), &good).is_null());
+    assert!(last().unwrap().message.contains("instanceName"));
+    assert!(inst(c"".as_ptr(), cs, g.as_ptr(), &good).is_null());
+    assert!(inst(c"x".as_ptr(), cs, ptr::null(), &good).is_null());
+    assert!(last().unwrap().message.contains("fmuGUID"));
+    assert!(inst(c"x".as_ptr(), cs, c"{not-a-guid}".as_ptr(), &good).is_null());
+    assert!(last().unwrap().message.contains("{not-a-guid}"));
+    assert!(inst(c"x".as_ptr(), sys::fmi2Type_fmi2ModelExchange, g.as_ptr(), &good).is_null());
+    assert!(last().unwrap().message.contains("Co-Simulation"));
+    assert!(inst(c"x".as_ptr(), cs, g.as_ptr(), ptr::null()).is_null());
+    let mut no_logger = good;
+    no_logger.logger = None;
+    assert!(inst(c"x".as_ptr(), cs, g.as_ptr(), &no_logger).is_null());
+    let mut no_alloc = good;
+    no_alloc.allocateMemory = None;
+    assert!(inst(c"x".as_ptr(), cs, g.as_ptr(), &no_alloc).is_null());
+    assert!(last().unwrap().message.contains("allocateMemory"));
+    assert!(log.0.lock().unwrap().iter().all(|m| m.status == ERROR));
+    // The same arguments, valid, work.
+    let c = inst(c"x".as_ptr(), cs, g.as_ptr(), &good);
+    assert!(!c.is_null());
+    unsafe { fmi2FreeInstance(c) };
+}
+
+#[test]
+fn null_arrays_and_state_pointers_are_errors() {
+    let f = Fmu::started(PLANT);
+    let out = vrs_of(PLANT, Causality::Output, Kind::Real);
+    let mut buf = vec![0.0; out.len()];
+    let mut ints = vec![0; 1];
+    unsafe {
+        f.expect(fmi2GetReal(f.c, ptr::null(), 2, buf.as_mut_ptr()), ERROR, &["vr", "NULL"]);
+        f.expect(fmi2GetReal(f.c, out.as_ptr(), out.len(), ptr::null_mut()), ERROR, &["value", "NULL"]);
+        f.expect(fmi2SetReal(f.c, out.as_ptr(), 1, ptr::null()), ERROR, &["value", "NULL"]);
+        f.expect(fmi2SetReal(f.c, ptr::null(), 1, buf.as_ptr()), ERROR, &["vr", "NULL"]);
+        f.expect(fmi2GetInteger(f.c, ptr::null(), 1, ints.as_mut_ptr()), ERROR, &["vr"]);
+        f.expect(fmi2SetBoolean(f.c, ptr::null(), 1, ints.as_ptr()), ERROR, &["vr"]);
+        f.expect(fmi2GetString(f.c, out.as_ptr(), 1, ptr::null_mut()), ERROR, &["value"]);
+        // nvr = 0 with NULL arrays is a valid no-op.
+        assert_eq!(fmi2GetReal(f.c, ptr::null(), 0, ptr::null_mut()), OK);
+        assert_eq!(fmi2SetReal(f.c, ptr::null(), 0, ptr::null()), OK);
+        // FMU-state pointers.
+        f.expect(fmi2GetFMUstate(f.c, ptr::null_mut()), ERROR, &["FMUstate"]);
+        f.expect(fmi2SetFMUstate(f.c, ptr::null_mut()), ERROR, &["FMUstate"]);
+        f.expect(fmi2FreeFMUstate(f.c, ptr::null_mut()), ERROR, &["FMUstate"]);
+        let mut null_state: sys::fmi2FMUstate = ptr::null_mut();
+        assert_eq!(fmi2FreeFMUstate(f.c, &mut null_state), OK, "freeing a NULL state is a no-op");
+        let mut size = 0usize;
+        f.expect(fmi2SerializedFMUstateSize(f.c, ptr::null_mut(), &mut size), ERROR, &["FMUstate"]);
+        f.expect(fmi2SerializeFMUstate(f.c, ptr::null_mut(), ptr::null_mut(), 0), ERROR, &["FMUstate"]);
+        let s = f.get_state();
+        let bytes = f.serialize(s);
+        f.expect(fmi2DeSerializeFMUstate(f.c, bytes.as_ptr() as *const sys::fmi2Byte, bytes.len(), ptr::null_mut()), ERROR, &["FMUstate"]);
+        f.expect(fmi2DeSerializeFMUstate(f.c, ptr::null(), bytes.len(), &mut null_state), ERROR, &["serializedState"]);
+        // A pointer that is no FMU state (aligned, readable, wrong magic).
+        let mut fake = [0u64; 64];
+        let fake_state = fake.as_mut_ptr() as sys::fmi2FMUstate;
+        f.expect(fmi2SetFMUstate(f.c, fake_state), ERROR, &["FMUstate"]);
+        // Status queries with NULL results.
+        f.expect(fmi2GetStatus(f.c, sys::fmi2StatusKind_fmi2DoStepStatus, ptr::null_mut()), ERROR, &["value"]);
+        f.expect(fmi2GetRealStatus(f.c, sys::fmi2StatusKind_fmi2LastSuccessfulTime, ptr::null_mut()), ERROR, &["value"]);
+        f.expect(fmi2GetBooleanStatus(f.c, sys::fmi2StatusKind_fmi2Terminated, ptr::null_mut()), ERROR, &["value"]);
+        f.free_state(s);
+    }
+    // Nothing above broke the instance.
+    assert_eq!(f.do_step(0.0, 1e-3), OK);
+}
+
+#[test]
+fn wrong_references_types_and_causalities_name_the_variable() {
+    let f = Fmu::started(PLANT);
+    let real = vr(PLANT, "q[1]");
+    let int = vr(PLANT, "solver.max_steps");
+    let boolean = specs()[PLANT].variables.iter().find(|v| v.kind == Kind::Boolean).expect("a Boolean").clone();
+    let fixed = specs()[PLANT]
+        .variables
+        .iter()
+        .find(|v| v.causality == Causality::Parameter && v.variability == Variability::Fixed && v.kind == Kind::Real)
+        .unwrap()
+        .clone();
+    let mut r = [0.0];
+    let mut i = [0];
+    unsafe {
+        f.expect(fmi2GetReal(f.c, [999_999].as_ptr(), 1, r.as_mut_ptr()), ERROR, &["unknown value reference 999999"]);
+        f.expect(fmi2SetReal(f.c, [vr(PLANT, "tau[1]"), 999_999].as_ptr(), 2, [0.0, 0.0].as_ptr()), ERROR, &["999999"]);
+        f.expect(fmi2GetBoolean(f.c, [real].as_ptr(), 1, i.as_mut_ptr()), ERROR, &["q[1]", "Real", "not Boolean"]);
+        f.expect(fmi2GetInteger(f.c, [real].as_ptr(), 1, i.as_mut_ptr()), ERROR, &["q[1]", "not Integer"]);
+        f.expect(fmi2GetReal(f.c, [int].as_ptr(), 1, r.as_mut_ptr()), ERROR, &["solver.max_steps", "not Real"]);
+        f.expect(fmi2SetInteger(f.c, [boolean.value_reference].as_ptr(), 1, [1].as_ptr()), ERROR, &[&boolean.name, "not Integer"]);
+        f.expect(fmi2GetString(f.c, [real].as_ptr(), 1, [ptr::null()].as_mut_ptr()), ERROR, &["q[1]", "String"]);
+        f.expect(fmi2SetString(f.c, [999_999].as_ptr(), 1, [c"x".as_ptr()].as_ptr()), ERROR, &["999999"]);
+        // Outputs cannot be set; fixed parameters not after initialization.
+        f.expect(fmi2SetReal(f.c, [real].as_ptr(), 1, [1.0].as_ptr()), ERROR, &["q[1]", "output"]);
+        f.expect(fmi2SetReal(f.c, [fixed.value_reference].as_ptr(), 1, [1.0].as_ptr()), ERROR, &[&fixed.name, "fixed parameter"]);
+        f.expect(fmi2SetInteger(f.c, [int].as_ptr(), 1, [7].as_ptr()), ERROR, &["solver.max_steps", "fixed"]);
+    }
+    // All or nothing: a good vr next to a bad one changes nothing.
+    let tau1 = vr(PLANT, "tau[1]");
+    assert_eq!(f.set_real(&[tau1], &[0.5]), OK);
+    assert_eq!(f.set_real(&[tau1, real], &[9.0, 9.0]), ERROR);
+    assert_eq!(f.get_real(&[tau1]).unwrap(), vec![0.5]);
+}
+
+// ---------------------------------------------------------------- 7. random call sequences
+
+struct XorShift(u64);
+
+impl XorShift {
+    fn next(&mut self) -> u64 {
+        let mut x = self.0;
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        self.0 = x;
+        x
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n as u64) as usize
+    }
+    fn chance(&mut self, percent: u64) -> bool {
+        self.next() % 100 < percent
+    }
+    fn pick<T: Copy>(&mut self, items: &[T]) -> T {
+        items[self.below(items.len())]
+    }
+}
+
+/// The states the model of the state machine distinguishes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum M {
+    Instantiated,
+    Init,
+    StepComplete,
+    Terminated,
+    Error,
+}
+
+struct Slot {
+    fmu: Fmu,
+    state: M,
+    /// The instance time as the model knows it.
+    time: f64,
+    /// Whether a stop time was defined: a warning may then come back from fmi2DoStep.
+    stop_defined: bool,
+}
+
+struct SavedState {
+    unit: usize,
+    handle: sys::fmi2FMUstate,
+    state: M,
+    time: f64,
+}
+
+const WILD: [f64; 14] = [0.0, -0.0, 1.0, -1.0, 0.5, 1e-300, -1e-300, 1e300, -1e300, f64::MAX, f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 3.0];
+
+/// A value to set: mostly near the start value, sometimes wild. Knobs that trade accuracy for
+/// work (solver limits, generator step) get only benign values, so that a run stays fast; the
+/// step-size knob is exercised with wild values in `hybrid_tiny_generator_step_does_not_hang`.
+fn random_value(rng: &mut XorShift, unit: usize, vr: u32) -> f64 {
+    let v = &specs()[unit].variables[vr as usize];
+    let start = v.start.unwrap_or(0.0);
+    if v.name.starts_with("solver.") || v.name.contains("max_step") {
+        return rng.pick(&[start, start, start * 2.0, start * 0.5]);
+    }
+    match rng.below(10) {
+        0..=5 => start + (rng.below(1000) as f64 - 500.0) * 1e-3,
+        6 => start,
+        _ => rng.pick(&WILD),
+    }
+}
+
+fn fmi_state(m: M) -> &'static str {
+    match m {
+        M::Instantiated => "Instantiated",
+        M::Init => "InitializationMode",
+        M::StepComplete => "StepComplete",
+        M::Terminated => "Terminated",
+        M::Error => "Error",
+    }
+}
+
+/// Whether the layer lets `variable` be set in `state` (FMI 2.0 table, as the layer applies it).
+fn settable(unit: usize, vr: u32, state: M) -> bool {
+    let Some(v) = specs()[unit].variable(vr) else { return false };
+    let before_init = matches!(state, M::Instantiated | M::Init);
+    let set_state = matches!(state, M::Instantiated | M::Init | M::StepComplete);
+    match (v.causality, v.variability) {
+        (_, Variability::Constant) => false,
+        (Causality::Parameter, Variability::Fixed) => before_init,
+        (Causality::Parameter, _) | (Causality::Input, _) => set_state,
+        _ => false,
+    }
+}
+
+#[test]
+fn random_call_sequences_follow_the_state_machine() {
+    let mut rng = XorShift(0x9e37_79b9_7f4a_7c15);
+    let mut slots: Vec<Option<Slot>> = (0..6).map(|_| None).collect();
+    let mut saved: Vec<SavedState> = Vec::new();
+    let mut bytes_pool: Vec<(usize, Vec<u8>, M, f64)> = Vec::new();
+    let mut counts = [0usize; 16];
+    // One instance per unit to free states whose instance may be gone (a state can only be
+    // freed through an instance of its own unit).
+    let spare: Vec<Fmu> = (0..3).map(|u| Fmu::new(u, false)).collect();
+    let mut steps_ok = 0usize;
+
+    for call in 0..20_000usize {
+        let i = rng.below(slots.len());
+        let Some(slot) = slots[i].as_mut() else {
+            let unit = rng.below(3);
+            let fmu = Fmu::new(unit, rng.chance(10));
+            slots[i] = Some(Slot { fmu, state: M::Instantiated, time: 0.0, stop_defined: false });
+            continue;
+        };
+        let f = &slot.fmu;
+        let unit = f.unit;
+        let nvars = specs()[unit].variables.len() as u32;
+        let ctx = |what: &str| format!("call {call}, slot {i}, {} in {:?}: {what}; log {:#?}", specs()[unit].model_identifier, slot.state, f.messages());
+        // Weighted so that instances get far enough to simulate: mostly steps, get and set.
+        const OPS: [usize; 32] = [0, 1, 2, 0, 1, 2, 3, 3, 3, 3, 3, 4, 4, 4, 4, 4, 5, 5, 5, 6, 6, 7, 7, 8, 9, 10, 11, 12, 13, 14, 15, 5];
+        let op = rng.pick(&OPS);
+        counts[op] += 1;
+        f.clear();
+        match op {
+            0 => {
+                let (start, stop) = (rng.pick(&[0.0, 0.0, 1.0, -5.0, f64::NAN, 1e300]), rng.pick(&[10.0, 0.5, -10.0, f64::NAN]));
+                let stop_defined = rng.chance(50);
+                let s = unsafe { fmi2SetupExperiment(f.c, rng.chance(50) as i32, rng.pick(&WILD), start, stop_defined as i32, stop) };
+                let args_ok = start.is_finite() && (!stop_defined || stop >= start);
+                let expected = if slot.state == M::Instantiated && args_ok { OK } else { ERROR };
+                assert_eq!(s, expected, "{}", ctx("fmi2SetupExperiment"));
+                if s == OK {
+                    slot.time = start;
+                    slot.stop_defined = stop_defined;
+                }
+            }
+            1 => {
+                let s = unsafe { fmi2EnterInitializationMode(f.c) };
+                assert_eq!(s, if slot.state == M::Instantiated { OK } else { ERROR }, "{}", ctx("enter"));
+                if s == OK {
+                    slot.state = M::Init;
+                }
+            }
+            2 => {
+                let s = unsafe { fmi2ExitInitializationMode(f.c) };
+                if slot.state == M::Init {
+                    assert!(s == OK || s == ERROR, "{}", ctx("exit"));
+                    slot.state = if s == OK { M::StepComplete } else { M::Error };
+                } else {
+                    assert_eq!(s, ERROR, "{}", ctx("exit"));
+                }
+            }
+            3 | 4 => {
+                let t = if rng.chance(90) { slot.time } else { rng.pick(&[slot.time + 1e-3, f64::NAN, -1.0]) };
+                let h = if rng.chance(90) { rng.pick(&[1e-3, 1e-3, 2e-3, 1e-4, 0.05]) } else { rng.pick(&[0.0, -1e-3, f64::NAN, f64::INFINITY, 1e-300]) };
+                let s = f.do_step(t, h);
+                assert!(valid_status(s), "{}", ctx("doStep"));
+                let tol = 1e-9 * slot.time.abs().max(1.0);
+                let args_ok = t.is_finite() && (t - slot.time).abs() <= tol && h > 0.0 && h.is_finite();
+                if slot.state != M::StepComplete || !args_ok {
+                    assert_eq!(s, ERROR, "{}", ctx(&format!("doStep({t}, {h}) must be refused")));
+                    if slot.state != M::StepComplete {
+                        f.assert_logged(ERROR, &["illegal call in state", fmi_state(slot.state)]);
+                    }
+                } else {
+                    match s {
+                        OK | WARNING => {
+                            steps_ok += 1;
+                            let now = f.time();
+                            assert!((now - (slot.time + h)).abs() <= 1e-9 * now.abs().max(1.0), "{}", ctx(&format!("time {now}")));
+                            assert!(s == OK || slot.stop_defined, "{}", ctx("warning without a stop time"));
+                            slot.time = now;
+                        }
+                        DISCARD => assert_eq!(f.time(), slot.time, "{}", ctx("discard moved the time")),
+                        ERROR => slot.state = M::Error,
+                        _ => panic!("{}", ctx(&format!("doStep gave {s}"))),
+                    }
+                }
+            }
+            5 => {
+                // Get of random (possibly invalid) references of a random type.
+                let kind = rng.pick(&[Kind::Real, Kind::Integer, Kind::Boolean]);
+                let n = rng.below(4);
+                let vrs: Vec<u32> = (0..n).map(|_| if rng.chance(95) { rng.below(nvars as usize) as u32 } else { nvars + 7 }).collect();
+                let valid = vrs.iter().all(|&vr| specs()[unit].variable(vr).is_some_and(|v| v.kind == kind));
+                let mut r = vec![0.0; n];
+                let mut x = vec![0; n];
+                let s = unsafe {
+                    match kind {
+                        Kind::Real => fmi2GetReal(f.c, vrs.as_ptr(), n, r.as_mut_ptr()),
+                        Kind::Integer => fmi2GetInteger(f.c, vrs.as_ptr(), n, x.as_mut_ptr()),
+                        Kind::Boolean => fmi2GetBoolean(f.c, vrs.as_ptr(), n, x.as_mut_ptr()),
+                    }
+                };
+                let state_ok = matches!(slot.state, M::Init | M::StepComplete | M::Terminated | M::Error);
+                if !state_ok || !valid {
+                    assert_eq!(s, ERROR, "{}", ctx("get must be refused"));
+                } else if slot.state == M::StepComplete && n > 0 {
+                    // Outputs with direct feedthrough are computed here and may fail on bad inputs.
+                    assert!(s == OK || s == ERROR, "{}", ctx("get"));
+                    if s == ERROR {
+                        assert!(f.messages().iter().any(|m| m.status == ERROR), "{}", ctx("silent error"));
+                    }
+                } else {
+                    assert_eq!(s, OK, "{}", ctx("get"));
+                }
+            }
+            6 | 7 => {
+                // Set a random variable with a matching setter (sometimes a mismatching one).
+                let vr = if rng.chance(97) { rng.below(nvars as usize) as u32 } else { nvars + 3 };
+                let var_kind = specs()[unit].variable(vr).map(|v| v.kind).unwrap_or(Kind::Real);
+                let kind = if rng.chance(90) { var_kind } else { rng.pick(&[Kind::Real, Kind::Integer, Kind::Boolean]) };
+                let value = random_value(&mut rng, unit, vr.min(nvars - 1));
+                let s = unsafe {
+                    match kind {
+                        Kind::Real => fmi2SetReal(f.c, &vr, 1, &value),
+                        Kind::Integer => fmi2SetInteger(f.c, &vr, 1, &(value as i32)),
+                        Kind::Boolean => fmi2SetBoolean(f.c, &vr, 1, &((value != 0.0) as i32)),
+                    }
+                };
+                let expected = if kind == var_kind && settable(unit, vr, slot.state) { OK } else { ERROR };
+                assert_eq!(s, expected, "{}", ctx(&format!("set vr {vr} = {value} as {kind:?}")));
+                if s == ERROR {
+                    assert!(f.messages().iter().any(|m| m.status == ERROR && !m.message.is_empty()), "{}", ctx("no message"));
+                }
+            }
+            8 => {
+                let s = unsafe { fmi2Terminate(f.c) };
+                assert_eq!(s, if slot.state == M::StepComplete { OK } else { ERROR }, "{}", ctx("terminate"));
+                if s == OK {
+                    slot.state = M::Terminated;
+                }
+            }
+            9 => {
+                assert_eq!(unsafe { fmi2Reset(f.c) }, OK, "{}", ctx("reset"));
+                slot.state = M::Instantiated;
+                slot.time = 0.0;
+                slot.stop_defined = false;
+            }
+            10 => {
+                let mut h: sys::fmi2FMUstate = ptr::null_mut();
+                assert_eq!(unsafe { fmi2GetFMUstate(f.c, &mut h) }, OK, "{}", ctx("get state"));
+                saved.push(SavedState { unit, handle: h, state: slot.state, time: slot.time });
+                if saved.len() > 20 {
+                    let mut old = saved.remove(0);
+                    assert_eq!(unsafe { fmi2FreeFMUstate(spare[old.unit].c, &mut old.handle) }, OK, "{}", ctx("free state"));
+                }
+            }
+            11 if !saved.is_empty() => {
+                let k = rng.below(saved.len());
+                let s = unsafe { fmi2SetFMUstate(f.c, saved[k].handle) };
+                if saved[k].unit == unit {
+                    assert_eq!(s, OK, "{}", ctx("set state"));
+                    slot.state = saved[k].state;
+                    slot.time = saved[k].time;
+                    slot.stop_defined = true; // unknown: allow warnings
+                } else {
+                    assert_eq!(s, ERROR, "{}", ctx("state of another unit"));
+                }
+            }
+            12 if !saved.is_empty() => {
+                let k = rng.below(saved.len());
+                let mut size = 0usize;
+                let s = unsafe { fmi2SerializedFMUstateSize(f.c, saved[k].handle, &mut size) };
+                if saved[k].unit != unit {
+                    assert_eq!(s, ERROR, "{}", ctx("size of a foreign state"));
+                    continue;
+                }
+                assert_eq!(s, OK, "{}", ctx("size"));
+                let short = rng.chance(10) && size > 0;
+                let mut bytes = vec![0u8; size];
+                let n = if short { rng.below(size) } else { size };
+                let s = unsafe { fmi2SerializeFMUstate(f.c, saved[k].handle, bytes.as_mut_ptr() as *mut sys::fmi2Byte, n) };
+                assert_eq!(s, if short { ERROR } else { OK }, "{}", ctx("serialize"));
+                if !short {
+                    bytes_pool.push((unit, bytes, saved[k].state, saved[k].time));
+                    if bytes_pool.len() > 20 {
+                        bytes_pool.remove(0);
+                    }
+                }
+            }
+            13 if !bytes_pool.is_empty() => {
+                let k = rng.below(bytes_pool.len());
+                let (from, mut bytes, state, time) = bytes_pool[k].clone();
+                let corrupt = rng.chance(20);
+                if corrupt {
+                    let at = rng.below(bytes.len());
+                    bytes[at] ^= 1 << rng.below(8);
+                }
+                let mut h: sys::fmi2FMUstate = ptr::null_mut();
+                let s = unsafe { fmi2DeSerializeFMUstate(f.c, bytes.as_ptr() as *const sys::fmi2Byte, bytes.len(), &mut h) };
+                if from != unit {
+                    assert_eq!(s, ERROR, "{}", ctx("deserialize a foreign state"));
+                } else if corrupt {
+                    assert!(s == OK || s == ERROR, "{}", ctx("deserialize corrupt"));
+                    if s == OK {
+                        assert_eq!(unsafe { fmi2FreeFMUstate(f.c, &mut h) }, OK);
+                    }
+                } else {
+                    assert_eq!(s, OK, "{}", ctx("deserialize"));
+                    saved.push(SavedState { unit, handle: h, state, time });
+                }
+            }
+            14 => {
+                slots[i] = None; // fmi2FreeInstance in Drop
+            }
+            _ => {
+                let on = rng.chance(50);
+                let category = rng.pick(&[c"logAll", c"logStatusError", c"logEvents", c"nope"]);
+                let s = set_debug_logging(f, on, &[category]);
+                assert_eq!(s, if category == c"nope" { ERROR } else { OK }, "{}", ctx("set debug logging"));
+            }
+        }
+    }
+    // Free what is left (states through any instance of their unit, then instances).
+    for mut s in saved {
+        assert_eq!(unsafe { fmi2FreeFMUstate(spare[s.unit].c, &mut s.handle) }, OK);
+    }
+    assert!(steps_ok > 500, "the sequence must actually simulate: {steps_ok} good steps; op counts {counts:?}");
+}
+
+// ---------------------------------------------------------------- 8. panic containment
+// No unit can be made to panic from outside any more (value-reference layouts are not part of
+// saved states, and damaged states fail their checksum); the layer's catch_unwind is tested with
+// a deliberately panicking unit in src/fmi/abi.rs.
+
+/// Without a size limit, a tiny generator step made one doStep run ~1e297 substeps (a hang).
+#[test]
+fn hybrid_tiny_generator_step_does_not_hang() {
+    let f = Fmu::new(HYBRID, false);
+    assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, OK);
+    assert_eq!(f.set_real(&[vr(HYBRID, "generator.max_step")], &[1e-300]), OK);
+    assert_eq!(unsafe { fmi2ExitInitializationMode(f.c) }, OK, "{:?}", f.messages());
+    let started = std::time::Instant::now();
+    let s = f.do_step(0.0, 1e-3);
+    assert!(started.elapsed().as_secs_f64() < 5.0, "doStep took {:?}", started.elapsed());
+    assert!(s == DISCARD || s == ERROR, "{s}: {:?}", f.messages());
+    f.assert_logged(s, &["generator.max_step"]);
+    // With a huge communication step and the default generator step too.
+    let g = Fmu::started(HYBRID);
+    let started = std::time::Instant::now();
+    let s = g.do_step(0.0, 1e300);
+    assert!(started.elapsed().as_secs_f64() < 5.0, "doStep took {:?}", started.elapsed());
+    assert!(valid_status(s));
+}

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""S5-ellipse (docs/scenarios.md): ellipse centre (1.6, 0), semi-axes 0.4 × 0.25, from (2, 0),
+"""S5-ellipse (shared/design/scenarios.md): ellipse centre (1.6, 0), semi-axes 0.4 × 0.25, from (2, 0),
 clockwise, 2 loops in 10 s (phase rate ramps up over 1 s and down over the last 1 s with nonic
 ramps, 4π/9 rad/s between), hold 2 s; hybrid with ξ = −λq, λ = 0.2 s⁻², and the naive baseline
 with the same ξ (self-motion drift, thesis figure 5.2).
@@ -8,12 +8,11 @@ with the same ξ (self-motion drift, thesis figure 5.2).
 """
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from s5_line import ROOT, print_table, run_scenario  # noqa: E402
+from s5_line import scenario_main  # noqa: E402
 
 ELLIPSE_TRAJECTORY = {'shape': 2, 'timing_law': 1, 'duration': 10.0,
                       'ellipse.center[1]': 1.6, 'ellipse.center[2]': 0.0,
@@ -25,17 +24,7 @@ ELLIPSE_CONTROLLERS = {'hybrid': {'mode': 1, 'criterion': 2, 'lambda': 0.2},
 
 
 def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument('--dist', default=os.path.join(ROOT, 'dist'))
-    p.add_argument('--out', default=os.path.join(ROOT, 'results', 's5_ellipse'))
-    p.add_argument('--step', type=float, default=1e-3, help='communication step h [s]')
-    p.add_argument('--t-end', type=float, default=12.0)
-    p.add_argument('--no-plots', action='store_true')
-    a = p.parse_args(argv)
-    summary = run_scenario('S5-ellipse', ELLIPSE_TRAJECTORY, ELLIPSE_CONTROLLERS, a.t_end, a.dist, a.out, a.step,
-                           plots=not a.no_plots, snapshot_every=0.5)
-    print_table(f'S5-ellipse (h = {a.step:g} s)', summary)
-    return summary
+    return scenario_main('S5-ellipse', ELLIPSE_TRAJECTORY, ELLIPSE_CONTROLLERS, 12.0, argv, snapshot_every=0.5)
 
 
 if __name__ == '__main__':

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""S5-line (docs/scenarios.md): all-elastic thesis arm from q = [60, −120, 60] deg (tip (2, 0))
+"""S5-line (shared/design/scenarios.md): all-elastic thesis arm from q = [60, −120, 60] deg (tip (2, 0))
 straight to (1.0, 0.5) with the nonic law over 4 s, hold 2 s; hybrid Cartesian–joint control with
 the thesis' chapter-5 gains and ξ = 0, and the naive baseline (5.5.2).
 
@@ -159,17 +159,23 @@ LINE_TRAJECTORY = {'shape': 1, 'timing_law': 1, 'duration': 4.0,
 LINE_CONTROLLERS = {'hybrid': {'mode': 1, 'criterion': 1}, 'naive': {'mode': 2, 'criterion': 1}}
 
 
-def main(argv=None):
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def scenario_main(name, trajectory, controllers, t_end, argv=None, **options):
+    """Command line shared by the chapter-5 scenario scripts."""
+    slug = name.lower().replace('-', '_')
+    p = argparse.ArgumentParser(description=f'{name}: hybrid Cartesian-joint control vs the naive baseline')
     p.add_argument('--dist', default=os.path.join(ROOT, 'dist'))
-    p.add_argument('--out', default=os.path.join(ROOT, 'results', 's5_line'))
+    p.add_argument('--out', default=os.path.join(ROOT, 'results', slug))
     p.add_argument('--step', type=float, default=1e-3, help='communication step h [s]')
-    p.add_argument('--t-end', type=float, default=6.0)
+    p.add_argument('--t-end', type=float, default=t_end)
     p.add_argument('--no-plots', action='store_true')
     a = p.parse_args(argv)
-    summary = run_scenario('S5-line', LINE_TRAJECTORY, LINE_CONTROLLERS, a.t_end, a.dist, a.out, a.step, plots=not a.no_plots)
-    print_table(f'S5-line (h = {a.step:g} s)', summary)
+    summary = run_scenario(name, trajectory, controllers, a.t_end, a.dist, a.out, a.step, plots=not a.no_plots, **options)
+    print_table(f'{name} (h = {a.step:g} s)', summary)
     return summary
+
+
+def main(argv=None):
+    return scenario_main('S5-line', LINE_TRAJECTORY, LINE_CONTROLLERS, 6.0, argv)
 
 
 if __name__ == '__main__':

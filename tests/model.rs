@@ -392,41 +392,34 @@ fn conservative<const N: usize>(mut arm: ArmParams<N>) -> ArmParams<N> {
     arm
 }
 
-#[test]
-fn energy_is_conserved_by_the_free_elastic_arm() {
-    let arm = conservative(ArmParams::<3>::thesis());
-    let q = deg([60.0, -120.0, 60.0]);
-    let start = ArmState { q, dq: SVector::from([0.3, -0.5, 0.8]), qm: q + SVector::from([0.05, -0.1, 0.07]), dqm: SVector::from([-0.2, 0.4, 0.1]) };
+/// Relative energy drift over 10 s of the free arm from `start`, as given and then with
+/// gravity, distributed masses and link inertias.
+fn assert_energy_conserved(arm: ArmParams<3>, start: ArmState<f64, 3>, label: &str) {
     let drift = energy_drift(&arm, &start);
-    println!("elastic thesis arm, 10 s: relative energy drift {drift:.3e}");
+    println!("{label} thesis arm, 10 s: relative energy drift {drift:.3e}");
     assert!(drift < 1e-9, "drift {drift}");
 
-    // With gravity, distributed masses and link inertias.
     let mut arm = arm;
     arm.gravity = Vector2::new(0.0, -9.81);
     arm.com = SVector::from([0.5, 0.4, 0.6]);
     arm.inertia = SVector::from([0.8, 0.5, 0.3]);
     let drift = energy_drift(&arm, &start);
-    println!("elastic arm with gravity, 10 s: relative energy drift {drift:.3e}");
+    println!("{label} arm with gravity, 10 s: relative energy drift {drift:.3e}");
     assert!(drift < 1e-9, "drift {drift}");
 }
 
 #[test]
+fn energy_is_conserved_by_the_free_elastic_arm() {
+    let q = deg([60.0, -120.0, 60.0]);
+    let start = ArmState { q, dq: SVector::from([0.3, -0.5, 0.8]), qm: q + SVector::from([0.05, -0.1, 0.07]), dqm: SVector::from([-0.2, 0.4, 0.1]) };
+    assert_energy_conserved(conservative(ArmParams::<3>::thesis()), start, "elastic");
+}
+
+#[test]
 fn energy_is_conserved_by_the_free_rigid_arm() {
-    let arm = conservative(ArmParams::<3>::thesis().rigid());
     let q = deg([60.0, -120.0, 60.0]);
     let start = ArmState { q, dq: SVector::from([0.3, -0.5, 0.8]), qm: q, dqm: SVector::from([0.3, -0.5, 0.8]) };
-    let drift = energy_drift(&arm, &start);
-    println!("rigid thesis arm, 10 s: relative energy drift {drift:.3e}");
-    assert!(drift < 1e-9, "drift {drift}");
-
-    let mut arm = arm;
-    arm.gravity = Vector2::new(0.0, -9.81);
-    arm.com = SVector::from([0.5, 0.4, 0.6]);
-    arm.inertia = SVector::from([0.8, 0.5, 0.3]);
-    let drift = energy_drift(&arm, &start);
-    println!("rigid arm with gravity, 10 s: relative energy drift {drift:.3e}");
-    assert!(drift < 1e-9, "drift {drift}");
+    assert_energy_conserved(conservative(ArmParams::<3>::thesis().rigid()), start, "rigid");
 }
 
 /// dE/dt = Σ τ·ω_driven − Σ friction·ω_driven − Σ d (q̇m − q̇)², ω_driven the motor rate of an

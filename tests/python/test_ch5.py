@@ -146,7 +146,7 @@ def test_s5_line_error_proportional_to_h(line_summaries):
 
 
 def test_s5_ellipse(dist, tmp_path):
-    s = s5_ellipse.run_scenario("S5-ellipse", s5_ellipse.ELLIPSE_TRAJECTORY, s5_ellipse.ELLIPSE_CONTROLLERS, 12.0, str(dist),
+    s = s5_line.run_scenario("S5-ellipse", s5_ellipse.ELLIPSE_TRAJECTORY, s5_ellipse.ELLIPSE_CONTROLLERS, 12.0, str(dist),
                                 str(tmp_path), 1e-3, plots=True, progress=False)
     assert s["hybrid"]["final_abs_link_err_rad"] <= 1e-6, s["hybrid"]
     assert s["naive"]["final_abs_link_err_rad"] >= 0.1, s["naive"]

@@ -800,3 +800,27 @@ fn controller_and_trajectory_steps_do_not_allocate() {
     assert_eq!(counted, 0, "controller/trajectory steps allocated {counted} times");
     assert!(values.get(layout.tau[0]).abs() > 0.0);
 }
+
+#[test]
+fn ignored_motor_start_values_are_reported() {
+    let mut plant = <Plant<3> as Unit>::new();
+    let layout = plant.layout().clone();
+    let mut values = <Plant<3> as Unit>::spec().start_values();
+    let mut log = Vec::new();
+    plant.initialize(&mut values, 0.0, &mut log).unwrap();
+    assert!(log.is_empty(), "{log:?}");
+
+    values.set(layout.qm_start[1], 0.3);
+    plant.initialize(&mut values, 0.0, &mut log).unwrap();
+    assert_eq!(log.len(), 1, "{log:?}");
+    assert_eq!(log[0].category, "logStatusWarning");
+    assert!(log[0].message.contains("qm_start[2]"), "{}", log[0].message);
+    // The spring still starts relaxed, as documented.
+    assert_eq!(values.get(layout.qm[1]), values.get(layout.q[1]));
+
+    log.clear();
+    values.set(layout.qm_start_relaxed, 0.0);
+    plant.initialize(&mut values, 0.0, &mut log).unwrap();
+    assert!(log.is_empty());
+    assert_eq!(values.get(layout.qm[1]), 0.3);
+}

@@ -297,7 +297,8 @@ impl Component {
         for entry in &entries {
             if self.category_enabled(entry.category) {
                 let category = CString::new(entry.category).unwrap_or_else(|_| c"logEvents".into());
-                self.emit(sys::fmi2Status_fmi2OK, &category, &entry.message);
+                let status = if entry.category == "logStatusWarning" { sys::fmi2Status_fmi2Warning } else { sys::fmi2Status_fmi2OK };
+                self.emit(status, &category, &entry.message);
             }
         }
         // Keep the allocation for the next step.

@@ -299,6 +299,26 @@ impl<const N: usize> Plant<N> {
         Vector2::zeros()
     }
 
+    /// A motor start value set while `qm_start_relaxed` is true has no effect: say so rather
+    /// than let the user believe the spring starts deflected.
+    fn warn_ignored_motor_start(&self, values: &Values, arm: &ArmParams<N>, log: &mut Vec<LogEntry>) {
+        let l = &self.layout.0;
+        if !values.flag(l.qm_start_relaxed) {
+            return;
+        }
+        for i in (0..N).filter(|&i| arm.elastic[i]) {
+            if values.get(l.qm_start[i]) != default_start_angle(i) || values.get(l.dqm_start[i]) != 0.0 {
+                log.push(LogEntry {
+                    category: "logStatusWarning",
+                    message: format!(
+                        "qm_start[{k}] / dqm_start[{k}] are ignored because qm_start_relaxed = true: motor {k} starts at the link's angle and rate",
+                        k = i + 1
+                    ),
+                });
+            }
+        }
+    }
+
     fn check_table(&self, values: &Values) -> Result<(), UnitError> {
         if values.0.len() != self.layout.0.variable_count {
             return Err(UnitError::Error(format!(
@@ -388,10 +408,11 @@ impl<const N: usize> Unit for Plant<N> {
         }
     }
 
-    fn initialize(&mut self, values: &mut Values, _time: f64, _log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+    fn initialize(&mut self, values: &mut Values, _time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         self.check_table(values)?;
         let (arm, options) = self.read_params(values)?;
         let state = self.read_start(values, &arm)?;
+        self.warn_ignored_motor_start(values, &arm, log);
         // The inertia matrix must be invertible at the start (it is for valid parameters).
         arm::mass_matrix(&arm, &state.q)
             .cholesky()

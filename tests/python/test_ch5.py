@@ -154,3 +154,20 @@ def test_s5_ellipse(dist, tmp_path):
         assert s[case]["max_abs_ex_m"] <= 1e-4, s[case]
     assert (tmp_path / "summary.json").is_file()
     assert (tmp_path / "hybrid_path.png").is_file()
+
+
+def test_seven_joint_closed_loop_tracks(dist):
+    """The arm-size-dependent FMUs built with --joints 7 close the loop: a 0.58 m line from the
+    7-joint arm's start tip, hybrid law with the joint-range criterion."""
+    q = np.radians([60, -120, 60, -120, 60, -120, 60])  # the plant's default start for 7 joints
+    theta = np.cumsum(q)
+    tip = np.array([np.cos(theta).sum(), np.sin(theta).sum()])
+    trajectory = {"shape": 1, "timing_law": 1, "duration": 4.0, "line.start[1]": tip[0], "line.start[2]": tip[1],
+                  "line.end[1]": tip[0] - 0.5, "line.end[2]": tip[1] + 0.3}
+    sim, n = s5_line.ch5_simulation(str(dist / "joints7"), trajectory, {"mode": 1, "criterion": 2, "lambda": 0.2}, 1e-3)
+    assert n == 7
+    m = s5_line.metrics(sim.run(5.0, s5_line.record_list(n)), n)
+    print(m)
+    assert m["max_abs_ex_m"] <= 1e-4
+    assert m["final_abs_ex_m"] <= 1e-6
+    assert m["final_abs_link_err_rad"] <= 1e-5

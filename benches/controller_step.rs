@@ -22,7 +22,7 @@ fn main() {
     for k in 0..20000 {
         let t = k as f64 * h;
         let start = Instant::now();
-        unit.update_outputs(&mut values, t).unwrap();
+        unit.update_outputs(&mut values, t, &mut Vec::new()).unwrap();
         unit.step(&mut values, t, h, &mut log).unwrap();
         samples.push(start.elapsed().as_nanos() as f64);
         sink += values.get(layout.tau[0]);
@@ -37,7 +37,7 @@ fn main() {
     let mut only = Vec::with_capacity(20000);
     for k in 0..20000 {
         let start = Instant::now();
-        unit.update_outputs(&mut values, k as f64 * h).unwrap();
+        unit.update_outputs(&mut values, k as f64 * h, &mut Vec::new()).unwrap();
         only.push(start.elapsed().as_nanos() as f64);
     }
     only.sort_by(|a, b| a.partial_cmp(b).unwrap());

@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="CartesianTrajectory"
-  guid="{16c89d4b-7db2-5570-b9cc-376821e60d7a}"
+  guid="{75ced14f-f642-5fe8-a8b7-bef832f12037}"
   description="Desired tip path (line, ramped ellipse, circle) with exact 1st-4th time derivatives"
   generationTool="flexarm 0.1.0"
   variableNamingConvention="structured"
@@ -52,9 +52,9 @@
     </Unit>
   </UnitDefinitions>
   <LogCategories>
-    <Category name="logStatusError" description="Errors: invalid parameters, non-finite inputs, failed steps"/>
-    <Category name="logStatusWarning" description="Warnings"/>
-    <Category name="logEvents" description="Contact onset and separation, mode switches"/>
+    <Category name="logStatusError" description="Errors: invalid parameters, non-finite inputs, failed calls"/>
+    <Category name="logStatusWarning" description="Warnings: the call succeeded with a caveat (it returns fmi2Warning)"/>
+    <Category name="logStatusDiscard" description="Steps that could not be taken (fmi2DoStep returns fmi2Discard)"/>
     <Category name="logAll" description="Every call into the FMU"/>
   </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="6.0" tolerance="1e-8" stepSize="0.001"/>

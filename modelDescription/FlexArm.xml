@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="FlexArm"
-  guid="{ecb5c9b9-4c1c-52e2-b9a1-29730c86bc9b}"
+  guid="{1998d146-79b0-5c77-9c4b-ea5590680a78}"
   description="Planar 3-link arm with elastic (Spong model) or rigid joints, viscous and Coulomb friction and gravity, driven by motor torques (zero-order hold), integrated by an adaptive Dormand-Prince 5(4) solver inside doStep (Z. Lin, Dynamic Control of Kinematically Redundant Manipulators, 1993, ch. 3)"
   generationTool="flexarm 0.1.0"
   variableNamingConvention="structured"
@@ -58,9 +58,9 @@
     </Unit>
   </UnitDefinitions>
   <LogCategories>
-    <Category name="logStatusError" description="Errors: invalid parameters, non-finite inputs, failed steps"/>
-    <Category name="logStatusWarning" description="Warnings"/>
-    <Category name="logEvents" description="Contact onset and separation, mode switches"/>
+    <Category name="logStatusError" description="Errors: invalid parameters, non-finite inputs, failed calls"/>
+    <Category name="logStatusWarning" description="Warnings: the call succeeded with a caveat (it returns fmi2Warning)"/>
+    <Category name="logStatusDiscard" description="Steps that could not be taken (fmi2DoStep returns fmi2Discard)"/>
     <Category name="logAll" description="Every call into the FMU"/>
   </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="10.0" tolerance="1e-10" stepSize="0.001"/>

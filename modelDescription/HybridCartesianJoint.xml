@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="HybridCartesianJoint"
-  guid="{8e29319f-6800-50f8-9759-89c557edd1ec}"
+  guid="{7b430660-21c6-5e16-8e1d-cd045a174484}"
   description="Hybrid Cartesian-joint control of a redundant planar arm with all joints elastic (Lin 1993, ch. 5)"
   generationTool="flexarm 0.1.0"
   variableNamingConvention="structured"
@@ -71,9 +71,9 @@
     </Unit>
   </UnitDefinitions>
   <LogCategories>
-    <Category name="logStatusError" description="Errors: invalid parameters, non-finite inputs, failed steps"/>
-    <Category name="logStatusWarning" description="Warnings"/>
-    <Category name="logEvents" description="Contact onset and separation, mode switches"/>
+    <Category name="logStatusError" description="Errors: invalid parameters, non-finite inputs, failed calls"/>
+    <Category name="logStatusWarning" description="Warnings: the call succeeded with a caveat (it returns fmi2Warning)"/>
+    <Category name="logStatusDiscard" description="Steps that could not be taken (fmi2DoStep returns fmi2Discard)"/>
     <Category name="logAll" description="Every call into the FMU"/>
   </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="6.0" tolerance="1e-8" stepSize="0.001"/>

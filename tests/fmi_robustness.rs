@@ -48,6 +48,8 @@ struct Msg {
     status: sys::fmi2Status,
     category: String,
     message: String,
+    /// The format string exactly as the layer passed it.
+    format: String,
 }
 
 #[derive(Default)]
@@ -57,28 +59,26 @@ fn string(p: *const c_char) -> String {
     if p.is_null() { "<NULL>".into() } else { unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned() }
 }
 
-/// The logger. The layer always calls it as `logger(env, name, status, category, "%s", message)`,
-/// so instead of a C-variadic definition (unstable in Rust) it is a non-variadic function with
-/// the one extra `*const c_char` argument, transmuted to the variadic `fmi2CallbackLogger` type.
-/// That is sound for this call pattern on x86-64 System V (and AArch64 Linux): the variadic
-/// caller passes the first six integer/pointer arguments in the same registers as a
-/// non-variadic call, and the callee reads exactly those. It must never unwind (extern "C").
+/// The logger. The layer calls it with the message as the format string, every '%' doubled,
+/// and no variadic argument, so it is declared non-variadic (C-variadic definitions are unstable
+/// in Rust) and transmuted to the variadic `fmi2CallbackLogger` type. That is sound for this call
+/// pattern on x86-64 System V (and AArch64 Linux): a variadic caller passes the named
+/// arguments in the same registers as a non-variadic call. It must never unwind (extern "C").
 unsafe extern "C" fn logger(
     env: sys::fmi2ComponentEnvironment,
     _instance: sys::fmi2String,
     status: sys::fmi2Status,
     category: sys::fmi2String,
     format: sys::fmi2String,
-    arg: *const c_char,
 ) {
     if env.is_null() {
         return;
     }
     let log = unsafe { &*(env as *const Log) };
     let format = string(format);
-    let message = if format == "%s" { string(arg) } else { format };
+    let message = format.replace("%%", "%");
     if let Ok(mut v) = log.0.lock() {
-        v.push(Msg { status, category: string(category), message });
+        v.push(Msg { status, category: string(category), message, format });
     }
 }
 
@@ -88,7 +88,6 @@ type PlainLogger = unsafe extern "C" fn(
     sys::fmi2Status,
     sys::fmi2String,
     sys::fmi2String,
-    *const c_char,
 );
 
 fn variadic_logger() -> sys::fmi2CallbackLogger {
@@ -428,6 +427,48 @@ fn debug_logging_categories() {
     g.expect(unsafe { fmi2SetDebugLogging(g.c, 1, 1, ptr::null()) }, ERROR, &["categories"]);
     let null: [sys::fmi2String; 1] = [ptr::null()];
     g.expect(unsafe { fmi2SetDebugLogging(g.c, 1, 1, null.as_ptr()) }, ERROR, &["NULL"]);
+}
+
+/// A '%' in a message reaches the logger doubled in the format string (no conversion left for
+/// a variadic logger to expand) and prints as one '%'.
+#[test]
+fn percent_signs_in_messages_are_escaped() {
+    let f = Fmu::new(PLANT, false);
+    f.expect(set_debug_logging(&f, true, &[c"log%s%d%n"]), ERROR, &["log%s%d%n"]);
+    let f = Fmu::new(PLANT, false);
+    assert_eq!(set_debug_logging(&f, true, &[c"log%s%d%n"]), ERROR);
+    let m = f.messages();
+    let refused = m.iter().find(|m| m.message.contains("log%s%d%n")).expect("logged");
+    assert!(refused.format.contains("log%%s%%d%%n"), "format passed to the logger: {:?}", refused.format);
+}
+
+/// A condition worth a warning returns fmi2Warning from the call, logged or not.
+#[test]
+fn warnings_return_fmi2warning() {
+    for logging_on in [false, true] {
+        let f = Fmu::new(PLANT, logging_on);
+        // A non-positive tolerance is ignored with a warning.
+        let status = unsafe { fmi2SetupExperiment(f.c, 1, -1.0, 0.0, 0, 0.0) };
+        assert_eq!(status, sys::fmi2Status_fmi2Warning, "{:#?}", f.messages());
+        assert_eq!(f.messages().iter().any(|m| m.status == sys::fmi2Status_fmi2Warning), logging_on);
+        // The next call starts clean.
+        assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, OK);
+    }
+}
+
+/// fmi2SetupExperiment's tolerance sets the plant's solver.rtol, unless the master set it.
+#[test]
+fn setup_tolerance_sets_the_solver_tolerance_unless_set() {
+    let rtol = vr(PLANT, "solver.rtol");
+    let f = Fmu::new(PLANT, false);
+    assert_eq!(unsafe { fmi2SetupExperiment(f.c, 1, 1e-7, 0.0, 0, 0.0) }, OK);
+    assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, OK);
+    assert_eq!(f.get_real(&[rtol]).unwrap(), vec![1e-7]);
+    let g = Fmu::new(PLANT, false);
+    assert_eq!(g.set_real(&[rtol], &[1e-9]), OK);
+    assert_eq!(unsafe { fmi2SetupExperiment(g.c, 1, 1e-7, 0.0, 0, 0.0) }, OK);
+    assert_eq!(unsafe { fmi2EnterInitializationMode(g.c) }, OK);
+    assert_eq!(g.get_real(&[rtol]).unwrap(), vec![1e-9]);
 }
 
 // ---------------------------------------------------------------- 5. garbage FMU states
@@ -853,11 +894,18 @@ fn random_call_sequences_follow_the_state_machine() {
             0 => {
                 let (start, stop) = (rng.pick(&[0.0, 0.0, 1.0, -5.0, f64::NAN, 1e300]), rng.pick(&[10.0, 0.5, -10.0, f64::NAN]));
                 let stop_defined = rng.chance(50);
-                let s = unsafe { fmi2SetupExperiment(f.c, rng.chance(50) as i32, rng.pick(&WILD), start, stop_defined as i32, stop) };
+                let (tolerance_defined, tolerance) = (rng.chance(50), rng.pick(&WILD));
+                let s = unsafe { fmi2SetupExperiment(f.c, tolerance_defined as i32, tolerance, start, stop_defined as i32, stop) };
                 let args_ok = start.is_finite() && (!stop_defined || stop >= start);
-                let expected = if slot.state == M::Instantiated && args_ok { OK } else { ERROR };
+                // An unusable tolerance is ignored with a warning.
+                let tolerance_ok = !tolerance_defined || (tolerance > 0.0 && tolerance.is_finite());
+                let expected = match (slot.state == M::Instantiated && args_ok, tolerance_ok) {
+                    (false, _) => ERROR,
+                    (true, true) => OK,
+                    (true, false) => sys::fmi2Status_fmi2Warning,
+                };
                 assert_eq!(s, expected, "{}", ctx("fmi2SetupExperiment"));
-                if s == OK {
+                if s != ERROR {
                     slot.time = start;
                     slot.stop_defined = stop_defined;
                 }
@@ -872,8 +920,9 @@ fn random_call_sequences_follow_the_state_machine() {
             2 => {
                 let s = unsafe { fmi2ExitInitializationMode(f.c) };
                 if slot.state == M::Init {
-                    assert!(s == OK || s == ERROR, "{}", ctx("exit"));
-                    slot.state = if s == OK { M::StepComplete } else { M::Error };
+                    // fmi2Warning: e.g. motor start values that qm_start_relaxed ignores.
+                    assert!(s == OK || s == WARNING || s == ERROR, "{}", ctx("exit"));
+                    slot.state = if s == ERROR { M::Error } else { M::StepComplete };
                 } else {
                     assert_eq!(s, ERROR, "{}", ctx("exit"));
                 }
@@ -923,9 +972,13 @@ fn random_call_sequences_follow_the_state_machine() {
                 let state_ok = matches!(slot.state, M::Init | M::StepComplete | M::Terminated | M::Error);
                 if !state_ok || !valid {
                     assert_eq!(s, ERROR, "{}", ctx("get must be refused"));
-                } else if slot.state == M::StepComplete && n > 0 {
-                    // Outputs with direct feedthrough are computed here and may fail on bad inputs.
-                    assert!(s == OK || s == ERROR, "{}", ctx("get"));
+                } else if matches!(slot.state, M::StepComplete | M::Init)
+                    && vrs.iter().any(|&vr| specs()[unit].variable(vr).is_some_and(|v| v.causality == Causality::Output))
+                {
+                    // Outputs are computed here (direct feedthrough; the initialization preview) and
+                    // may fail on bad inputs or parameters; parameters and inputs read back always.
+                    // fmi2Warning: a warning of the initialization preview (ignored start values).
+                    assert!(s == OK || s == WARNING || s == ERROR, "{}", ctx("get"));
                     if s == ERROR {
                         assert!(f.messages().iter().any(|m| m.status == ERROR), "{}", ctx("silent error"));
                     }
@@ -1034,9 +1087,11 @@ fn random_call_sequences_follow_the_state_machine() {
             }
             _ => {
                 let on = rng.chance(50);
-                let category = rng.pick(&[c"logAll", c"logStatusError", c"logEvents", c"nope"]);
+                let category = rng.pick(&[c"logAll", c"logStatusError", c"logStatusDiscard", c"logEvents", c"nope"]);
+                // No unit has events yet, so none declares logEvents.
+                let declared = category != c"nope" && category != c"logEvents";
                 let s = set_debug_logging(f, on, &[category]);
-                assert_eq!(s, if category == c"nope" { ERROR } else { OK }, "{}", ctx("set debug logging"));
+                assert_eq!(s, if declared { OK } else { ERROR }, "{}", ctx("set debug logging"));
             }
         }
     }

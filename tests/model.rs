@@ -791,9 +791,9 @@ fn controller_and_trajectory_steps_do_not_allocate() {
     let h = 1e-3;
     for k in 0..500 {
         let t = k as f64 * h;
-        controller.update_outputs(&mut values, t).unwrap();
+        controller.update_outputs(&mut values, t, &mut Vec::new()).unwrap();
         controller.step(&mut values, t, h, &mut log).unwrap();
-        trajectory.update_outputs(&mut path_values, t).unwrap();
+        trajectory.update_outputs(&mut path_values, t, &mut Vec::new()).unwrap();
         trajectory.step(&mut path_values, t, h, &mut log).unwrap();
     }
     let counted = allocations() - before;

@@ -20,6 +20,7 @@ use super::state::{State, mask};
 use super::{Status, registry};
 use crate::units::Kind;
 
+#[cfg(test)]
 const OK: Status = sys::fmi2Status_fmi2OK;
 const ERROR: Status = sys::fmi2Status_fmi2Error;
 const FATAL: Status = sys::fmi2Status_fmi2Fatal;
@@ -54,9 +55,10 @@ fn guarded_traced(
             component.error(format_args!("{function}: illegal call in state {}", state.name()));
             return ERROR;
         }
+        component.begin_call();
         component.trace(describe);
         match body(component) {
-            Ok(()) => OK,
+            Ok(()) => component.success_status(),
             Err(status) => status,
         }
     }));
@@ -681,7 +683,8 @@ mod tests {
                 description: "test unit".into(),
                 variables: table.finish(),
                 default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 1.0, tolerance: 1e-6, step_size: 1e-3 },
-                log_categories: crate::units::table::standard_log_categories(),
+                log_categories: crate::units::table::standard_log_categories(false),
+                tolerance_parameter: None,
                 doc: UnitDoc::default(),
             }
         }
@@ -701,19 +704,18 @@ mod tests {
     /// The messages of one test, reached through componentEnvironment.
     type Messages = Mutex<Vec<String>>;
 
-    // The layer always calls the logger as (…, "%s", text): on x86-64 SysV a non-variadic
-    // function with that one extra argument receives it correctly.
+    // The layer calls the logger with the message as its format string ('%' doubled) and no
+    // further argument, so a logger without variadic arguments receives it whole.
     unsafe extern "C" fn record(
         environment: fmi2ComponentEnvironment,
         _instance: fmi2String,
         _status: fmi2Status,
         _category: fmi2String,
-        _format: fmi2String,
-        text: *const std::ffi::c_char,
+        format: fmi2String,
     ) {
-        // SAFETY: the environment is the test's `Messages`, the text a C string from the layer.
+        // SAFETY: the environment is the test's `Messages`, the format a C string from the layer.
         let messages = unsafe { &*(environment as *const Messages) };
-        let text = unsafe { CStr::from_ptr(text) }.to_string_lossy().into_owned();
+        let text = unsafe { CStr::from_ptr(format) }.to_string_lossy().replace("%%", "%");
         messages.lock().unwrap().push(text);
     }
 
@@ -735,10 +737,10 @@ mod tests {
         let entry: &'static super::super::Entry = Box::leak(Box::new(super::super::Entry::of::<PanickingUnit>()));
         let messages: Messages = Mutex::new(Vec::new());
         let functions = fmi2CallbackFunctions {
-            // SAFETY: see `record`: same ABI for the "%s" calls the layer makes.
+            // SAFETY: see `record`: same ABI for the calls without variadic arguments the layer makes.
             logger: Some(unsafe {
                 std::mem::transmute::<
-                    unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, *const std::ffi::c_char),
+                    unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String),
                     unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...),
                 >(record)
             }),

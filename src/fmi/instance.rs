@@ -16,7 +16,9 @@ use crate::units::{Causality, Kind, LogEntry, Unit, UnitError, Values, Variabili
 /// Object-safe face of a [`Unit`], so that instances of every unit share one C ABI.
 pub(crate) trait DynUnit: Send {
     fn initialize(&mut self, values: &mut Values, time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError>;
-    fn update_outputs(&mut self, values: &mut Values, time: f64) -> Result<(), UnitError>;
+    fn update_outputs(&mut self, values: &mut Values, time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError>;
+    fn inputs_set(&mut self, value_references: &[u32]);
+    fn parameters_changed(&mut self, values: &Values) -> Result<(), UnitError>;
     fn step(&mut self, values: &mut Values, time: f64, step_size: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError>;
     fn clone_box(&self) -> Box<dyn DynUnit>;
     fn to_bytes(&self) -> Result<Vec<u8>, postcard::Error>;
@@ -28,8 +30,14 @@ impl<U: Unit> DynUnit for U {
     fn initialize(&mut self, values: &mut Values, time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         Unit::initialize(self, values, time, log)
     }
-    fn update_outputs(&mut self, values: &mut Values, time: f64) -> Result<(), UnitError> {
-        Unit::update_outputs(self, values, time)
+    fn update_outputs(&mut self, values: &mut Values, time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+        Unit::update_outputs(self, values, time, log)
+    }
+    fn inputs_set(&mut self, value_references: &[u32]) {
+        Unit::inputs_set(self, value_references)
+    }
+    fn parameters_changed(&mut self, values: &Values) -> Result<(), UnitError> {
+        Unit::parameters_changed(self, values)
     }
     fn step(&mut self, values: &mut Values, time: f64, step_size: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         Unit::step(self, values, time, step_size, log)
@@ -94,6 +102,9 @@ pub(crate) struct Core {
     pub clock: Clock,
     /// Inputs changed since outputs were last computed (direct feedthrough).
     pub dirty: bool,
+    /// Variables the master has set since instantiation or reset (a tolerance from
+    /// fmi2SetupExperiment does not override a tolerance parameter set explicitly).
+    pub set_by_master: Vec<bool>,
     pub state: State,
     /// Status of the last fmi2DoStep, for fmi2GetStatus(fmi2DoStepStatus).
     pub last_step_status: Status,
@@ -106,6 +117,7 @@ impl Clone for Core {
             values: self.values.clone(),
             clock: self.clock,
             dirty: self.dirty,
+            set_by_master: self.set_by_master.clone(),
             state: self.state,
             last_step_status: self.last_step_status,
         }
@@ -144,8 +156,8 @@ impl Snapshot {
 /// Magic bytes and format version of serialised FMU states.
 const STATE_MAGIC: &[u8; 8] = b"FLXARMS\0";
 /// Version 2: the body is followed by a checksum, so a damaged state is refused as a whole
-/// instead of decoding into plausible but wrong values.
-const STATE_FORMAT: u32 = 2;
+/// instead of decoding into plausible but wrong values. Version 3: which variables the master set.
+const STATE_FORMAT: u32 = 3;
 const CHECKSUM_BYTES: usize = 8;
 
 /// FNV-1a, 64 bit: detects accidental damage (not an authentication code).
@@ -161,6 +173,7 @@ struct SerialSnapshot {
     values: Vec<f64>,
     clock: Clock,
     dirty: bool,
+    set_by_master: Vec<bool>,
     state: State,
     last_step_status: Status,
 }
@@ -187,6 +200,11 @@ pub(crate) struct Component {
     /// Reused buffer: steps run on a copy of the values, committed only on success.
     scratch: Values,
     log_buffer: Vec<LogEntry>,
+    /// In Initialization Mode: every value as it will be after fmi2ExitInitializationMode,
+    /// from a dry run on a copy of the unit; recomputed after every set.
+    init_preview: Option<Values>,
+    /// A warning was reported during the current call: it returns fmi2Warning.
+    warned: std::cell::Cell<bool>,
 }
 
 // The raw pointers are the master's logger and environment; FMI requires them to be usable from
@@ -208,6 +226,8 @@ impl Component {
             stop_time: None,
             scratch: Values(Vec::new()),
             log_buffer: Vec::new(),
+            init_preview: None,
+            warned: std::cell::Cell::new(false),
         });
         // loggingOn at instantiation enables every category (as fmi2SetDebugLogging(true, 0, NULL)).
         c.logging.enabled.iter_mut().for_each(|e| *e = logging_on);
@@ -221,6 +241,7 @@ impl Component {
             values: entry.spec.start_values(),
             clock: Clock::new(start),
             dirty: false,
+            set_by_master: vec![false; entry.spec.variables.len()],
             state: State::Instantiated,
             last_step_status: sys::fmi2Status_fmi2OK,
         }
@@ -275,10 +296,22 @@ impl Component {
         self.emit(sys::fmi2Status_fmi2Error, c"logStatusError", &message.to_string());
     }
 
+    /// Logged when logStatusWarning is enabled; the call returns fmi2Warning either way.
     pub fn warning(&self, message: impl Display) {
+        self.warned.set(true);
         if self.category_enabled("logStatusWarning") {
             self.emit(sys::fmi2Status_fmi2Warning, c"logStatusWarning", &message.to_string());
         }
+    }
+
+    /// Starts a call: no warning reported yet.
+    pub fn begin_call(&self) {
+        self.warned.set(false);
+    }
+
+    /// fmi2Warning if the call reported a warning, else fmi2OK.
+    pub fn success_status(&self) -> Status {
+        if self.warned.get() { sys::fmi2Status_fmi2Warning } else { sys::fmi2Status_fmi2OK }
     }
 
     /// Trace a call in category logAll; the message is only built when that is enabled.
@@ -295,6 +328,9 @@ impl Component {
         }
         let entries = std::mem::take(&mut self.log_buffer);
         for entry in &entries {
+            if entry.category == "logStatusWarning" {
+                self.warned.set(true);
+            }
             if self.category_enabled(entry.category) {
                 let category = CString::new(entry.category).unwrap_or_else(|_| c"logEvents".into());
                 let status = if entry.category == "logStatusWarning" { sys::fmi2Status_fmi2Warning } else { sys::fmi2Status_fmi2OK };
@@ -344,10 +380,16 @@ impl Component {
             self.error(format!("fmi2SetupExperiment: stop time {stop} is before start time {start}"));
             return Err(sys::fmi2Status_fmi2Error);
         }
-        if let Some(tolerance) = tolerance
-            && !(tolerance > 0.0)
-        {
-            self.warning(format!("fmi2SetupExperiment: tolerance {tolerance} ignored"));
+        if let Some(tolerance) = tolerance {
+            if !(tolerance > 0.0 && tolerance.is_finite()) {
+                self.warning(format!("fmi2SetupExperiment: tolerance {tolerance} ignored"));
+            } else if let Some(vr) = self.entry.spec.tolerance_parameter
+                && !self.core.set_by_master[vr as usize]
+            {
+                // The master's tolerance stands for the unit's own, unless that was set explicitly.
+                self.core.values.set(vr, tolerance);
+                self.init_preview = None;
+            }
         }
         self.core.clock = Clock::new(start);
         self.stop_time = stop;
@@ -356,6 +398,7 @@ impl Component {
 
     pub fn enter_initialization_mode(&mut self) -> Fmi2Result {
         self.core.state = State::InitializationMode;
+        self.init_preview = None;
         Ok(())
     }
 
@@ -365,8 +408,9 @@ impl Component {
         let result = core
             .unit
             .initialize(&mut core.values, time, &mut self.log_buffer)
-            .and_then(|()| core.unit.update_outputs(&mut core.values, time));
+            .and_then(|()| core.unit.update_outputs(&mut core.values, time, &mut self.log_buffer));
         self.flush_unit_log();
+        self.init_preview = None;
         match result {
             Ok(()) => {
                 self.core.dirty = false;
@@ -390,6 +434,7 @@ impl Component {
     pub fn reset(&mut self) -> Fmi2Result {
         self.core = Self::fresh_core(self.entry, 0.0);
         self.stop_time = None;
+        self.init_preview = None;
         Ok(())
     }
 
@@ -419,9 +464,11 @@ impl Component {
         }
         let time = self.time();
         let core = &mut self.core;
-        match core.unit.update_outputs(&mut core.values, time) {
+        let result = core.unit.update_outputs(&mut core.values, time, &mut self.log_buffer);
+        self.flush_unit_log();
+        match result {
             Ok(()) => {
-                core.dirty = false;
+                self.core.dirty = false;
                 Ok(())
             }
             Err(e) => {
@@ -431,14 +478,44 @@ impl Component {
         }
     }
 
+    /// In Initialization Mode, the values the unit will have after fmi2ExitInitializationMode
+    /// for the current parameters and inputs: initialization run on copies, so nothing changes.
+    fn preview_initialization(&mut self, function: &str) -> Fmi2Result<&Values> {
+        if self.init_preview.is_none() {
+            let time = self.time();
+            let mut unit = self.core.unit.clone_box();
+            let mut values = self.core.values.clone();
+            let result = unit
+                .initialize(&mut values, time, &mut self.log_buffer)
+                .and_then(|()| unit.update_outputs(&mut values, time, &mut self.log_buffer));
+            self.flush_unit_log();
+            if let Err(e) = result {
+                self.error(format!("{function} in Initialization Mode: the outputs cannot be computed: {e}"));
+                return Err(sys::fmi2Status_fmi2Error);
+            }
+            self.init_preview = Some(values);
+        }
+        Ok(self.init_preview.as_ref().expect("computed above"))
+    }
+
     /// Reads `vrs` of kind `kind` into `out` (converted by `convert`).
     pub fn get<T>(&mut self, function: &str, kind: Kind, vrs: &[u32], out: &mut [T], convert: impl Fn(f64) -> T) -> Fmi2Result {
+        let mut any_computed = false;
         for &vr in vrs {
-            self.variable(function, vr, kind)?;
+            let variable = self.variable(function, vr, kind)?;
+            any_computed |= matches!(variable.causality, Causality::Output | Causality::CalculatedParameter | Causality::Local);
         }
-        self.refresh_outputs(function)?;
+        // Parameters and inputs read back as set, whatever the state of the computed values.
+        let values = if !any_computed {
+            &self.core.values
+        } else if self.core.state == State::InitializationMode {
+            self.preview_initialization(function)?
+        } else {
+            self.refresh_outputs(function)?;
+            &self.core.values
+        };
         for (slot, &vr) in out.iter_mut().zip(vrs) {
-            *slot = convert(self.core.values.get(vr));
+            *slot = convert(values.get(vr));
         }
         Ok(())
     }
@@ -469,16 +546,31 @@ impl Component {
 
     /// Writes `values` to `vrs` after checking all of them (all or nothing).
     pub fn set<T: Copy>(&mut self, function: &str, kind: Kind, vrs: &[u32], values: &[T], convert: impl Fn(T) -> f64) -> Fmi2Result {
+        let mut tuning = false;
         for &vr in vrs {
             let variable = self.variable(function, vr, kind)?;
             self.settable(function, variable)?;
+            tuning |= variable.causality == Causality::Parameter && self.core.state == State::StepComplete;
         }
+        if vrs.is_empty() {
+            return Ok(());
+        }
+        // Tunable parameters in Step Mode: the unit re-reads them; a refused value changes nothing.
+        let previous = tuning.then(|| self.core.values.clone());
         for (&vr, &value) in vrs.iter().zip(values) {
             self.core.values.set(vr, convert(value));
+            self.core.set_by_master[vr as usize] = true;
         }
-        if !vrs.is_empty() {
-            self.core.dirty = true;
+        if let Some(previous) = previous
+            && let Err(e) = self.core.unit.parameters_changed(&self.core.values)
+        {
+            self.core.values = previous;
+            self.error(format!("{function}: {e}"));
+            return Err(sys::fmi2Status_fmi2Error);
         }
+        self.core.unit.inputs_set(vrs);
+        self.core.dirty = true;
+        self.init_preview = None;
         Ok(())
     }
 
@@ -516,7 +608,7 @@ impl Component {
                 Ok(())
             }
             Err(UnitError::Discard(message)) => {
-                self.emit(sys::fmi2Status_fmi2Discard, c"logStatusError", &format!("fmi2DoStep: step discarded: {message}"));
+                self.emit(sys::fmi2Status_fmi2Discard, c"logStatusDiscard", &format!("fmi2DoStep: step discarded: {message}"));
                 Err(sys::fmi2Status_fmi2Discard)
             }
             Err(UnitError::Error(message)) => {
@@ -545,6 +637,7 @@ impl Component {
 
     pub fn restore(&mut self, snapshot: &Snapshot) {
         self.core = snapshot.core.clone();
+        self.init_preview = None;
     }
 
     pub fn serialize(&self, snapshot: &Snapshot) -> Fmi2Result<Vec<u8>> {
@@ -558,6 +651,7 @@ impl Component {
             values: snapshot.core.values.0.clone(),
             clock: snapshot.core.clock,
             dirty: snapshot.core.dirty,
+            set_by_master: snapshot.core.set_by_master.clone(),
             state: snapshot.core.state,
             last_step_status: snapshot.core.last_step_status,
         };
@@ -602,7 +696,7 @@ impl Component {
         if body.guid != self.entry.guid {
             return Err(fail(format!("state of model {}, this is {}", body.guid, self.entry.guid)));
         }
-        if body.values.len() != self.entry.spec.variables.len() {
+        if body.values.len() != self.entry.spec.variables.len() || body.set_by_master.len() != body.values.len() {
             return Err(fail(format!(
                 "state holds {} values, the model has {}",
                 body.values.len(),
@@ -629,6 +723,7 @@ impl Component {
                 values: Values(body.values),
                 clock: body.clock,
                 dirty: body.dirty,
+                set_by_master: body.set_by_master,
                 state: body.state,
                 last_step_status: body.last_step_status,
             },
@@ -636,8 +731,9 @@ impl Component {
     }
 }
 
-/// Calls the master's (variadic) logger with `"%s"` and the message, so that `%` in messages
-/// is never interpreted.
+/// Calls the master's logger with the message as its format string, every `%` doubled, and no
+/// further arguments: a variadic logger prints it verbatim, and so does a master whose logger
+/// takes the format string as the message (a `"%s"` format would reach it as "%s").
 pub(crate) fn emit(
     logger: sys::fmi2CallbackLogger,
     environment: sys::fmi2ComponentEnvironment,
@@ -647,10 +743,10 @@ pub(crate) fn emit(
     message: &str,
 ) {
     let Some(logger) = logger else { return };
-    let message = CString::new(message.replace('\0', "?")).unwrap_or_default();
+    let message = CString::new(message.replace('\0', "?").replace('%', "%%")).unwrap_or_default();
     // SAFETY: the logger was supplied by the master for this purpose; all strings are
-    // NUL-terminated and outlive the call.
-    unsafe { logger(environment, name.as_ptr(), status, category.as_ptr(), c"%s".as_ptr(), message.as_ptr()) };
+    // NUL-terminated and outlive the call; the format has no conversions left.
+    unsafe { logger(environment, name.as_ptr(), status, category.as_ptr(), message.as_ptr()) };
 }
 
 fn kind_name(kind: Kind) -> &'static str {

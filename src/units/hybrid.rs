@@ -134,7 +134,8 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
         description: "Hybrid Cartesian-joint control of a redundant planar arm with all joints elastic (Lin 1993, ch. 5)".into(),
         variables: b.finish(),
         default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 6.0, tolerance: 1e-8, step_size: 1e-3 },
-        log_categories: standard_log_categories(),
+        log_categories: standard_log_categories(false),
+        tolerance_parameter: None,
         doc: UnitDoc {
             summary: "The controller of chapter 5 of Z. Lin's thesis for an N-joint planar arm whose joints are all elastic: \
                       a generator integrates the desired link motion q_ld (5.5.4) from q_ld(0) = q_l(0) (the inputs at \
@@ -296,7 +297,7 @@ impl<const N: usize> Unit for HybridCartesianJoint<N> {
         *self = next;
         Ok(())
     }
-    fn update_outputs(&mut self, values: &mut Values, _time: f64) -> Result<(), UnitError> {
+    fn update_outputs(&mut self, values: &mut Values, _time: f64, _log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         let cmd = self.command(values)?;
         self.write(values, &cmd);
         Ok(())
@@ -364,7 +365,7 @@ mod tests {
         bad.set(l.mode, 3.0);
         assert!(format!("{}", HybridCartesianJoint::<3>::new().initialize(&mut bad, 0.0, &mut log).unwrap_err()).contains("mode"));
         values.set(l.dqm[2], f64::NAN);
-        let e = unit.update_outputs(&mut values, 1e-3).unwrap_err();
+        let e = unit.update_outputs(&mut values, 1e-3, &mut log).unwrap_err();
         assert!(format!("{e}").contains("dqm[3]"), "{e}");
     }
 }

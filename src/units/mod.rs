@@ -41,6 +41,12 @@ pub struct LogEntry {
 /// - `update_outputs` is called before a getter after an input was set or a step was taken:
 ///   units with direct feedthrough compute those outputs there (and `step` need not); others
 ///   write every output in `step` and do nothing here.
+/// - `inputs_set` tells the unit which inputs the master has just written (for example to tell
+///   a Gauss–Seidel master, which sets inputs between a step and the next read, from a Jacobi
+///   one, which reads outputs right after the step).
+/// - `parameters_changed` runs when the master sets tunable parameters in Step Mode: the unit
+///   re-reads and validates them; on error the layer restores the previous values.
+/// - A `LogEntry` in category `logStatusWarning` makes the call return fmi2Warning.
 /// - `step` advances from `time` to `time + step_size`, reading the inputs held in `values`.
 ///   On error the unit's state and `values` must be as before the call.
 /// - The unit is `Clone` + serde so that FMU states are copies and serialise pointer-free.
@@ -51,7 +57,11 @@ pub trait Unit: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// A fresh unit (before initialization) for that table.
     fn new() -> Self;
     fn initialize(&mut self, values: &mut Values, time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError>;
-    fn update_outputs(&mut self, _values: &mut Values, _time: f64) -> Result<(), UnitError> {
+    fn update_outputs(&mut self, _values: &mut Values, _time: f64, _log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+        Ok(())
+    }
+    fn inputs_set(&mut self, _value_references: &[u32]) {}
+    fn parameters_changed(&mut self, _values: &Values) -> Result<(), UnitError> {
         Ok(())
     }
     fn step(&mut self, values: &mut Values, time: f64, step_size: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError>;

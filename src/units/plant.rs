@@ -153,7 +153,8 @@ pub fn table(joints: usize) -> (ModelSpec, PlantLayout) {
         ),
         variables,
         default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 10.0, tolerance: DEFAULT_RTOL, step_size: 1e-3 },
-        log_categories: standard_log_categories(),
+        log_categories: standard_log_categories(false),
+        tolerance_parameter: Some(rtol),
         doc: documentation(joints),
     };
     (spec, layout)

@@ -90,6 +90,8 @@ pub struct ModelSpec {
     pub default_experiment: DefaultExperiment,
     /// (name, description) of the log categories the unit writes to.
     pub log_categories: Vec<(String, String)>,
+    /// The parameter that fmi2SetupExperiment's tolerance sets, unless the master set it itself.
+    pub tolerance_parameter: Option<u32>,
     pub doc: UnitDoc,
 }
 
@@ -136,15 +138,17 @@ impl Values {
     }
 }
 
-/// The standard categories every unit declares.
-pub fn standard_log_categories() -> Vec<(String, String)> {
+/// The log categories of a unit; `logEvents` only for units that have events.
+pub fn standard_log_categories(has_events: bool) -> Vec<(String, String)> {
+    let events = [("logEvents", "Events located inside a step: contact onset and separation")];
     [
-        ("logStatusError", "Errors: invalid parameters, non-finite inputs, failed steps"),
-        ("logStatusWarning", "Warnings"),
-        ("logEvents", "Contact onset and separation, mode switches"),
-        ("logAll", "Every call into the FMU"),
+        ("logStatusError", "Errors: invalid parameters, non-finite inputs, failed calls"),
+        ("logStatusWarning", "Warnings: the call succeeded with a caveat (it returns fmi2Warning)"),
+        ("logStatusDiscard", "Steps that could not be taken (fmi2DoStep returns fmi2Discard)"),
     ]
     .iter()
+    .chain(events.iter().filter(|_| has_events))
+    .chain(&[("logAll", "Every call into the FMU")])
     .map(|(n, d)| (n.to_string(), d.to_string()))
     .collect()
 }

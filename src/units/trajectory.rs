@@ -86,7 +86,8 @@ pub fn build(_joints: usize) -> (ModelSpec, Layout) {
         description: "Desired tip path (line, ramped ellipse, circle) with exact 1st-4th time derivatives".into(),
         variables,
         default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 6.0, tolerance: 1e-8, step_size: 1e-3 },
-        log_categories: standard_log_categories(),
+        log_categories: standard_log_categories(false),
+        tolerance_parameter: None,
         doc: UnitDoc {
             summary: "Outputs the desired tip path x_d(t) of a planar arm and its first four time derivatives, \
                       computed analytically (no differencing), for the reference scenarios of chapter 5 (S5-line, \

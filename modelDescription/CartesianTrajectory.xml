@@ -2,9 +2,14 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="CartesianTrajectory"
-  guid="{75ced14f-f642-5fe8-a8b7-bef832f12037}"
+  guid="{64d60fe3-fba2-54ef-8104-957ae082a059}"
   description="Desired tip path (line, ramped ellipse, circle) with exact 1st-4th time derivatives"
+  author="The flexarm developers"
+  version="0.1.0"
+  copyright="Copyright (c) 2026 the flexarm developers"
+  license="MIT OR Apache-2.0"
   generationTool="flexarm 0.1.0"
+  generationDateAndTime="2026-12-15T00:00:00Z"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
   <CoSimulation
@@ -51,6 +56,21 @@
       <BaseUnit/>
     </Unit>
   </UnitDefinitions>
+  <TypeDefinitions>
+    <SimpleType name="PathShape" description="Shape of the desired tip path">
+      <Enumeration>
+        <Item name="line" value="1" description="straight line"/>
+        <Item name="ellipse" value="2" description="ramped ellipse (S5-ellipse)"/>
+        <Item name="circle" value="3" description="circle of the thesis (4.7.2)"/>
+      </Enumeration>
+    </SimpleType>
+    <SimpleType name="TimingLaw" description="Time scaling s(τ) of a rest-to-rest motion">
+      <Enumeration>
+        <Item name="nonic" value="1" description="9th-order polynomial: derivatives 1-4 vanish at both ends (C4)"/>
+        <Item name="quintic" value="2" description="5th-order polynomial: derivatives 1-2 vanish at both ends (C2)"/>
+      </Enumeration>
+    </SimpleType>
+  </TypeDefinitions>
   <LogCategories>
     <Category name="logStatusError" description="Errors: invalid parameters, non-finite inputs, failed calls"/>
     <Category name="logStatusWarning" description="Warnings: the call succeeded with a caveat (it returns fmi2Warning)"/>
@@ -59,11 +79,11 @@
   </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="6.0" tolerance="1e-8" stepSize="0.001"/>
   <ModelVariables>
-    <ScalarVariable name="shape" valueReference="0" description="Path: 1 = straight line, 2 = ramped ellipse (S5-ellipse), 3 = circle (4.7.2)" causality="parameter" variability="fixed" initial="exact">
-      <Integer min="1" max="3" start="1"/>
+    <ScalarVariable name="shape" valueReference="0" description="Path (1 = line, 2 = ellipse, 3 = circle)" causality="parameter" variability="fixed" initial="exact">
+      <Enumeration declaredType="PathShape" start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="timing_law" valueReference="1" description="Timing law of the line and of the ellipse&apos;s rate ramps: 1 = nonic (C4), 2 = quintic (C2)" causality="parameter" variability="fixed" initial="exact">
-      <Integer min="1" max="2" start="1"/>
+    <ScalarVariable name="timing_law" valueReference="1" description="Timing law of the line and of the ellipse&apos;s rate ramps (1 = nonic, 2 = quintic)" causality="parameter" variability="fixed" initial="exact">
+      <Enumeration declaredType="TimingLaw" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="duration" valueReference="2" description="Duration T of the motion; the path holds its end afterwards" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="0.0" start="4.0"/>
@@ -93,7 +113,7 @@
       <Real unit="m" start="0.25"/>
     </ScalarVariable>
     <ScalarVariable name="ellipse.start_angle" valueReference="11" description="Ellipse: angle φ(0) of the start point, x = c + (a cos φ, b sin φ)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" start="0.0"/>
+      <Real unit="rad" displayUnit="deg" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="ellipse.clockwise" valueReference="12" description="Ellipse: travel clockwise" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>
@@ -114,10 +134,10 @@
       <Real unit="m" min="0.0" start="0.7071067811865476"/>
     </ScalarVariable>
     <ScalarVariable name="circle.omega" valueReference="18" description="Circle: angular rate ω; x = c + r(cos(ωt + ψ), −sin(ωt + ψ)), clockwise for ω &gt; 0" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" start="1.0"/>
+      <Real unit="rad/s" displayUnit="deg/s" start="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="circle.phase" valueReference="19" description="Circle: phase ψ" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" start="-0.7853981633974483"/>
+      <Real unit="rad" displayUnit="deg" start="-0.7853981633974483"/>
     </ScalarVariable>
     <ScalarVariable name="xd[1]" valueReference="20" description="desired tip position, x component" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>

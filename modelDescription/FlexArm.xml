@@ -2,9 +2,14 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="FlexArm"
-  guid="{1998d146-79b0-5c77-9c4b-ea5590680a78}"
+  guid="{83ef519b-69aa-5f32-b1e4-3713d041ed85}"
   description="Planar 3-link arm with elastic (Spong model) or rigid joints, viscous and Coulomb friction and gravity, driven by motor torques (zero-order hold), integrated by an adaptive Dormand-Prince 5(4) solver inside doStep (Z. Lin, Dynamic Control of Kinematically Redundant Manipulators, 1993, ch. 3)"
+  author="The flexarm developers"
+  version="0.1.0"
+  copyright="Copyright (c) 2026 the flexarm developers"
+  license="MIT OR Apache-2.0"
   generationTool="flexarm 0.1.0"
+  generationDateAndTime="2026-12-15T00:00:00Z"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
   <CoSimulation
@@ -55,6 +60,9 @@
     </Unit>
     <Unit name="N.m.s/rad">
       <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
+    </Unit>
+    <Unit name="1">
+      <BaseUnit/>
     </Unit>
   </UnitDefinitions>
   <LogCategories>
@@ -155,7 +163,7 @@
     <ScalarVariable name="joint[3].coulomb" valueReference="29" description="Coulomb friction torque of joint 3, on the motor shaft (on the joint if rigid), smoothed by tanh" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m" min="0.0" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="joint.coulomb_velocity" valueReference="30" description="Velocity scale of the Coulomb friction smoothing: friction = coulomb·tanh(rate/coulomb_velocity)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="friction.coulomb_velocity" valueReference="30" description="Velocity scale of the Coulomb friction smoothing: friction = coulomb·tanh(rate/coulomb_velocity)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad/s" displayUnit="deg/s" min="0.0" start="0.001"/>
     </ScalarVariable>
     <ScalarVariable name="gravity[1]" valueReference="31" description="Gravity acceleration, x component (0: horizontal arm as in the thesis)" causality="parameter" variability="fixed" initial="exact">
@@ -204,10 +212,10 @@
       <Real unit="rad/s" displayUnit="deg/s" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="solver.rtol" valueReference="46" description="Relative tolerance of the DOPRI5 integrator inside doStep" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0.0" start="1e-10"/>
+      <Real unit="1" min="0.0" start="1e-10"/>
     </ScalarVariable>
     <ScalarVariable name="solver.atol" valueReference="47" description="Absolute tolerance of the integrator (on angles in rad and rates in rad/s alike)" causality="parameter" variability="fixed" initial="exact">
-      <Real min="0.0" start="1e-12"/>
+      <Real unit="1" min="0.0" start="1e-12"/>
     </ScalarVariable>
     <ScalarVariable name="solver.max_steps" valueReference="48" description="Most integrator steps (accepted + rejected) in one doStep; more makes the step fail (fmi2Discard)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" start="100000"/>

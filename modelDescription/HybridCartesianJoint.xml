@@ -2,9 +2,14 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="HybridCartesianJoint"
-  guid="{7b430660-21c6-5e16-8e1d-cd045a174484}"
+  guid="{41bbcea4-a8f7-5ffe-afe3-a19ad62c2f7c}"
   description="Hybrid Cartesian-joint control of a redundant planar arm with all joints elastic (Lin 1993, ch. 5)"
+  author="The flexarm developers"
+  version="0.1.0"
+  copyright="Copyright (c) 2026 the flexarm developers"
+  license="MIT OR Apache-2.0"
   generationTool="flexarm 0.1.0"
+  generationDateAndTime="2026-12-15T00:00:00Z"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
   <CoSimulation

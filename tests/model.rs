@@ -589,13 +589,13 @@ fn table_has_the_documented_variables() {
             assert_eq!(by(&format!("tau[{i}]")).causality, Causality::Input);
             assert_eq!(by(&format!("q_start[{i}]")).display_unit, Some("deg"));
         }
-        for name in ["joint.coulomb_velocity", "gravity[1]", "gravity[2]", "qm_start_relaxed", "solver.rtol", "solver.atol", "solver.max_steps", "tip[1]", "tip[2]", "tip_velocity[1]", "tip_velocity[2]", "energy"] {
+        for name in ["friction.coulomb_velocity", "gravity[1]", "gravity[2]", "qm_start_relaxed", "solver.rtol", "solver.atol", "solver.max_steps", "tip[1]", "tip[2]", "tip_velocity[1]", "tip_velocity[2]", "energy"] {
             by(name);
         }
         assert_eq!(by("solver.max_steps").kind, Kind::Integer);
         assert_eq!(by("solver.rtol").start, Some(1e-10));
         assert_eq!(by("solver.atol").start, Some(1e-12));
-        assert_eq!(by("joint.coulomb_velocity").start, Some(1e-3));
+        assert_eq!(by("friction.coulomb_velocity").start, Some(1e-3));
     }
     let spec = plant::spec(3);
     let start: Vec<f64> = (1..=3).map(|i| spec.by_name(&format!("q_start[{i}]")).unwrap().start.unwrap().to_degrees()).collect();

@@ -87,7 +87,7 @@ impl<const N: usize> ArmParams<N> {
                 check(self.motor_inertia[i] >= 0.0, format!("motor[{k}].inertia"), self.motor_inertia[i], "finite and >= 0")?;
             }
         }
-        check(self.coulomb_velocity > 0.0, "joint.coulomb_velocity".into(), self.coulomb_velocity, "finite and > 0")?;
+        check(self.coulomb_velocity > 0.0, "friction.coulomb_velocity".into(), self.coulomb_velocity, "finite and > 0")?;
         check(true, "gravity[1]".into(), self.gravity[0], "finite")?;
         check(true, "gravity[2]".into(), self.gravity[1], "finite")?;
         Ok(())

@@ -56,10 +56,11 @@ pub fn documentation_html(spec: &ModelSpec) -> String {
          <th>Unit</th><th>Start</th><th>Min</th><th>Max</th><th>Description</th></tr>\n",
     );
     for v in &spec.variables {
-        let kind = match v.kind {
-            Kind::Real => "Real",
-            Kind::Integer => "Integer",
-            Kind::Boolean => "Boolean",
+        let kind = match (&v.enumeration, v.kind) {
+            (Some(t), _) => format!("Enumeration {}", t.name),
+            (None, Kind::Real) => "Real".into(),
+            (None, Kind::Integer) => "Integer".into(),
+            (None, Kind::Boolean) => "Boolean".into(),
         };
         let _ = writeln!(
             h,

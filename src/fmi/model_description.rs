@@ -4,7 +4,7 @@ use std::fmt::Write;
 
 use super::guid::guid;
 use super::instance::{causality_name, variability_name};
-use crate::units::{Causality, Initial, Kind, ModelSpec, Variable};
+use crate::units::{Causality, Enumeration, Initial, Kind, ModelSpec, Variable};
 
 /// A unit definition: name, SI base-unit exponents (kg, m, s, rad), display units (name, factor).
 struct UnitDef {
@@ -163,6 +163,27 @@ fn unknown(out: &mut String, v: &Variable, with_dependencies: bool) {
     out.push_str("/>\n");
 }
 
+/// Model-level metadata written into every model description.
+pub const AUTHOR: &str = "The flexarm developers";
+pub const LICENSE: &str = "MIT OR Apache-2.0";
+pub const COPYRIGHT: &str = "Copyright (c) 2026 the flexarm developers";
+/// When this version of the model descriptions was generated. A fixed value of the release,
+/// not the build time: the same sources give the same bytes (and the committed copies under
+/// modelDescription/ stay comparable). Bump it with the version.
+pub const GENERATION_DATE_AND_TIME: &str = "2026-12-15T00:00:00Z";
+
+/// The enumeration types used by the spec, by name, in order of first use.
+fn used_enumerations(spec: &ModelSpec) -> Vec<&Enumeration> {
+    let mut types: Vec<&Enumeration> = Vec::new();
+    for e in spec.variables.iter().filter_map(|v| v.enumeration.as_ref()) {
+        match types.iter().find(|t| t.name == e.name) {
+            Some(t) => assert_eq!(*t, e, "two enumeration types named {}", e.name),
+            None => types.push(e),
+        }
+    }
+    types
+}
+
 /// The complete modelDescription.xml of a unit.
 pub fn model_description_xml(spec: &ModelSpec) -> String {
     let mut x = String::with_capacity(64 * 1024);
@@ -171,11 +192,17 @@ pub fn model_description_xml(spec: &ModelSpec) -> String {
     let _ = write!(
         x,
         "<fmiModelDescription\n  fmiVersion=\"2.0\"\n  modelName=\"{}\"\n  guid=\"{}\"\n  description=\"{}\"\n  \
-         generationTool=\"flexarm {}\"\n  variableNamingConvention=\"structured\"\n  numberOfEventIndicators=\"0\">\n",
+         author=\"{}\"\n  version=\"{}\"\n  copyright=\"{}\"\n  license=\"{}\"\n  \
+         generationTool=\"flexarm {}\"\n  generationDateAndTime=\"{}\"\n  variableNamingConvention=\"structured\"\n  numberOfEventIndicators=\"0\">\n",
         e(&spec.model_name),
         guid(spec),
         e(&spec.description),
+        e(AUTHOR),
         env!("CARGO_PKG_VERSION"),
+        e(COPYRIGHT),
+        e(LICENSE),
+        env!("CARGO_PKG_VERSION"),
+        GENERATION_DATE_AND_TIME,
     );
     let _ = write!(
         x,
@@ -208,6 +235,19 @@ pub fn model_description_xml(spec: &ModelSpec) -> String {
             x.push_str("    </Unit>\n");
         }
         x.push_str("  </UnitDefinitions>\n");
+    }
+
+    let enumerations = used_enumerations(spec);
+    if !enumerations.is_empty() {
+        x.push_str("  <TypeDefinitions>\n");
+        for t in enumerations {
+            let _ = writeln!(x, "    <SimpleType name=\"{}\" description=\"{}\">\n      <Enumeration>", e(&t.name), e(&t.description));
+            for item in &t.items {
+                let _ = writeln!(x, "        <Item name=\"{}\" value=\"{}\" description=\"{}\"/>", e(&item.name), item.value, e(&item.description));
+            }
+            x.push_str("      </Enumeration>\n    </SimpleType>\n");
+        }
+        x.push_str("  </TypeDefinitions>\n");
     }
 
     if !spec.log_categories.is_empty() {
@@ -249,11 +289,14 @@ pub fn model_description_xml(spec: &ModelSpec) -> String {
             let _ = write!(x, " initial=\"{}\"", initial_name(initial));
         }
         x.push_str(">\n      <");
-        x.push_str(match v.kind {
-            Kind::Real => "Real",
-            Kind::Integer => "Integer",
-            Kind::Boolean => "Boolean",
-        });
+        match (&v.enumeration, v.kind) {
+            (Some(t), _) => {
+                let _ = write!(x, "Enumeration declaredType=\"{}\"", e(&t.name));
+            }
+            (None, Kind::Real) => x.push_str("Real"),
+            (None, Kind::Integer) => x.push_str("Integer"),
+            (None, Kind::Boolean) => x.push_str("Boolean"),
+        }
         if v.kind == Kind::Real
             && let Some(u) = v.unit
         {
@@ -262,7 +305,8 @@ pub fn model_description_xml(spec: &ModelSpec) -> String {
                 let _ = write!(x, " displayUnit=\"{}\"", e(du));
             }
         }
-        if v.kind != Kind::Boolean {
+        // An enumeration's range is its items.
+        if v.kind != Kind::Boolean && v.enumeration.is_none() {
             if let Some(min) = v.min {
                 let _ = write!(x, " min=\"{}\"", value(v.kind, min));
             }

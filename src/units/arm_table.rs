@@ -144,7 +144,7 @@ fn text(row: ArmRow, k: usize) -> RowText {
         CoulombVelocity => RowText {
             display_unit: Some("deg/s"),
             ..r(
-                "joint.coulomb_velocity".into(),
+                "friction.coulomb_velocity".into(),
                 "rad/s",
                 t.coulomb_velocity,
                 "Velocity scale of the Coulomb friction smoothing: friction = coulomb·tanh(rate/coulomb_velocity)".into(),

@@ -37,6 +37,12 @@ pub fn choice(values: &Values, vr: u32, name: &str, options: &[(i64, &str)]) -> 
     Err(invalid(name, k, &rule))
 }
 
+/// An enumeration parameter: its value if it is one of the type's items.
+pub fn item(values: &Values, vr: u32, name: &str, enumeration: &super::table::Enumeration) -> Result<i64, UnitError> {
+    let options: Vec<(i64, &str)> = enumeration.items.iter().map(|i| (i.value, i.name.as_str())).collect();
+    choice(values, vr, name, &options)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

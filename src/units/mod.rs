@@ -7,7 +7,7 @@ pub mod plant;
 pub mod trajectory;
 pub mod hybrid;
 
-pub use table::{Causality, DefaultExperiment, Initial, Kind, ModelSpec, TableBuilder, UnitDoc, Values, Variability, Variable};
+pub use table::{Causality, DefaultExperiment, EnumItem, Enumeration, Initial, Kind, ModelSpec, TableBuilder, UnitDoc, Values, Variability, Variable};
 
 use serde::{Serialize, de::DeserializeOwned};
 

@@ -98,8 +98,8 @@ pub fn table(joints: usize) -> (ModelSpec, PlantLayout) {
     });
 
     // Integrator.
-    let rtol = b.parameter("solver.rtol", None, DEFAULT_RTOL, "Relative tolerance of the DOPRI5 integrator inside doStep").min(0.0).vr();
-    let atol = b.parameter("solver.atol", None, DEFAULT_ATOL, "Absolute tolerance of the integrator (on angles in rad and rates in rad/s alike)").min(0.0).vr();
+    let rtol = b.parameter("solver.rtol", Some("1"), DEFAULT_RTOL, "Relative tolerance of the DOPRI5 integrator inside doStep").min(0.0).vr();
+    let atol = b.parameter("solver.atol", Some("1"), DEFAULT_ATOL, "Absolute tolerance of the integrator (on angles in rad and rates in rad/s alike)").min(0.0).vr();
     let max_steps = b
         .integer_parameter("solver.max_steps", DEFAULT_MAX_STEPS, "Most integrator steps (accepted + rejected) in one doStep; more makes the step fail (fmi2Discard)")
         .min(1.0)

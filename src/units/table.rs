@@ -57,6 +57,40 @@ pub struct Variable {
     /// For outputs: the inputs (value references) it depends on directly; empty = only on
     /// states (written as `dependencies=""`). `None`: unknown dependency (attribute left out).
     pub dependencies: Option<Vec<u32>>,
+    /// For an Integer that is a choice: its enumeration type (written as an FMI Enumeration,
+    /// read and set with fmi2GetInteger / fmi2SetInteger).
+    pub enumeration: Option<Enumeration>,
+}
+
+/// An enumeration type (FMI TypeDefinitions/SimpleType/Enumeration).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Enumeration {
+    pub name: String,
+    pub description: String,
+    pub items: Vec<EnumItem>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EnumItem {
+    pub name: String,
+    pub value: i64,
+    pub description: String,
+}
+
+impl Enumeration {
+    /// A type from (item name, value, description) triples.
+    pub fn new(name: &str, description: &str, items: &[(&str, i64, &str)]) -> Self {
+        Enumeration {
+            name: name.into(),
+            description: description.into(),
+            items: items.iter().map(|&(n, value, d)| EnumItem { name: n.into(), value, description: d.into() }).collect(),
+        }
+    }
+
+    /// "1 = line, 2 = ellipse, …", for descriptions and messages.
+    pub fn listing(&self) -> String {
+        self.items.iter().map(|i| format!("{} = {}", i.value, i.name)).collect::<Vec<_>>().join(", ")
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -222,6 +256,7 @@ impl TableBuilder {
             max: None,
             description: String::new(),
             dependencies: None,
+            enumeration: None,
         }
     }
 
@@ -241,6 +276,18 @@ impl TableBuilder {
         v.start = Some(start as f64);
         v.initial = Some(Initial::Exact);
         v.description = description.into();
+        self.push(v)
+    }
+
+    /// A fixed enumeration parameter (an Integer whose values are the type's items); the
+    /// description is followed by the list of items.
+    pub fn enumeration_parameter(&mut self, name: impl Into<String>, enumeration: &Enumeration, start: i64, description: impl Into<String>) -> Row<'_> {
+        assert!(enumeration.items.iter().any(|i| i.value == start), "start value {start} is not an item of {}", enumeration.name);
+        let mut v = Self::row(name.into(), Kind::Integer, Causality::Parameter, Variability::Fixed);
+        v.start = Some(start as f64);
+        v.initial = Some(Initial::Exact);
+        v.description = format!("{} ({})", description.into(), enumeration.listing());
+        v.enumeration = Some(enumeration.clone());
         self.push(v)
     }
 

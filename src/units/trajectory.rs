@@ -1,7 +1,7 @@
 //! CartesianTrajectory: the desired tip path x_d(t) and its 1st–4th time derivatives, exact.
 //! No inputs; the outputs are functions of time only (see [`crate::control::trajectory`]).
-use super::{Causality, DefaultExperiment, LogEntry, ModelSpec, TableBuilder, Unit, UnitDoc, UnitError, Values, table::standard_log_categories};
-use super::checks::{choice, finite, finite_positive, invalid};
+use super::{Causality, DefaultExperiment, Enumeration, LogEntry, ModelSpec, TableBuilder, Unit, UnitDoc, UnitError, Values, table::standard_log_categories};
+use super::checks::{finite, finite_positive, invalid, item};
 use crate::control::trajectory::{Path, PathJet};
 use crate::math::timing::TimingLaw;
 use nalgebra::Vector2;
@@ -34,11 +34,29 @@ const OUTPUT_NAMES: [&str; 5] = ["xd", "dxd", "d2xd", "d3xd", "d4xd"];
 const OUTPUT_UNITS: [&str; 5] = ["m", "m/s", "m/s2", "m/s3", "m/s4"];
 const OUTPUT_WORDS: [&str; 5] = ["desired tip position", "its 1st time derivative", "its 2nd time derivative", "its 3rd time derivative", "its 4th time derivative"];
 
+/// The choices of path.
+pub fn path_shape() -> Enumeration {
+    Enumeration::new(
+        "PathShape",
+        "Shape of the desired tip path",
+        &[("line", 1, "straight line"), ("ellipse", 2, "ramped ellipse (S5-ellipse)"), ("circle", 3, "circle of the thesis (4.7.2)")],
+    )
+}
+
+/// The timing laws of a motion that starts and ends at rest.
+pub fn timing_law() -> Enumeration {
+    Enumeration::new(
+        "TimingLaw",
+        "Time scaling s(τ) of a rest-to-rest motion",
+        &[("nonic", 1, "9th-order polynomial: derivatives 1-4 vanish at both ends (C4)"), ("quintic", 2, "5th-order polynomial: derivatives 1-2 vanish at both ends (C2)")],
+    )
+}
+
 /// The table and its layout (the trajectory does not depend on the number of joints).
 pub fn build(_joints: usize) -> (ModelSpec, Layout) {
     let mut b = TableBuilder::new();
-    let shape = b.integer_parameter("shape", 1, "Path: 1 = straight line, 2 = ramped ellipse (S5-ellipse), 3 = circle (4.7.2)").min(1.0).max(3.0).vr();
-    let timing_law = b.integer_parameter("timing_law", 1, "Timing law of the line and of the ellipse's rate ramps: 1 = nonic (C4), 2 = quintic (C2)").min(1.0).max(2.0).vr();
+    let shape = b.enumeration_parameter("shape", &path_shape(), 1, "Path").vr();
+    let timing_law = b.enumeration_parameter("timing_law", &timing_law(), 1, "Timing law of the line and of the ellipse's rate ramps").vr();
     let duration = b.parameter("duration", Some("s"), 4.0, "Duration T of the motion; the path holds its end afterwards").min(0.0).vr();
     let xy = |b: &mut TableBuilder, name: &str, unit: &'static str, start: [f64; 2], what: &str| -> [u32; 2] {
         std::array::from_fn(|k| b.parameter(format!("{name}[{}]", k + 1), Some(unit), start[k], format!("{what}, {} component", ["x", "y"][k])).vr())
@@ -47,14 +65,14 @@ pub fn build(_joints: usize) -> (ModelSpec, Layout) {
     let line_end = xy(&mut b, "line.end", "m", [1.0, 0.5], "Line: end point");
     let ellipse_center = xy(&mut b, "ellipse.center", "m", [1.6, 0.0], "Ellipse: centre");
     let ellipse_semi_axis = xy(&mut b, "ellipse.semi_axis", "m", [0.4, 0.25], "Ellipse: semi-axis along");
-    let ellipse_start_angle = b.parameter("ellipse.start_angle", Some("rad"), 0.0, "Ellipse: angle φ(0) of the start point, x = c + (a cos φ, b sin φ)").vr();
+    let ellipse_start_angle = b.parameter("ellipse.start_angle", Some("rad"), 0.0, "Ellipse: angle φ(0) of the start point, x = c + (a cos φ, b sin φ)").display_unit("deg").vr();
     let ellipse_clockwise = b.boolean_parameter("ellipse.clockwise", true, "Ellipse: travel clockwise").vr();
     let ellipse_loops = b.parameter("ellipse.loops", Some("1"), 2.0, "Ellipse: number of turns within the duration").min(0.0).vr();
     let ellipse_ramp = b.parameter("ellipse.ramp", Some("s"), 1.0, "Ellipse: the phase rate ramps up over this time and down over the last (timing law), constant between").min(0.0).vr();
     let circle_center = xy(&mut b, "circle.center", "m", [1.5, 0.5], "Circle (4.7.2): centre");
     let circle_radius = b.parameter("circle.radius", Some("m"), 0.5 * 2f64.sqrt(), "Circle: radius").min(0.0).vr();
-    let circle_omega = b.parameter("circle.omega", Some("rad/s"), 1.0, "Circle: angular rate ω; x = c + r(cos(ωt + ψ), −sin(ωt + ψ)), clockwise for ω > 0").vr();
-    let circle_phase = b.parameter("circle.phase", Some("rad"), -PI / 4.0, "Circle: phase ψ").vr();
+    let circle_omega = b.parameter("circle.omega", Some("rad/s"), 1.0, "Circle: angular rate ω; x = c + r(cos(ωt + ψ), −sin(ωt + ψ)), clockwise for ω > 0").display_unit("deg/s").vr();
+    let circle_phase = b.parameter("circle.phase", Some("rad"), -PI / 4.0, "Circle: phase ψ").display_unit("deg").vr();
     let outputs = std::array::from_fn(|d| {
         std::array::from_fn(|k| {
             b.output(format!("{}[{}]", OUTPUT_NAMES[d], k + 1), Some(OUTPUT_UNITS[d]), format!("{}, {} component", OUTPUT_WORDS[d], ["x", "y"][k])).vr()
@@ -135,7 +153,7 @@ impl CartesianTrajectory {
     fn read_path(&self, values: &Values) -> Result<Path, UnitError> {
         let l = &self.layout;
         let v2 = |vrs: &[u32; 2]| Vector2::new(values.get(vrs[0]), values.get(vrs[1]));
-        let law = match choice(values, l.timing_law, "timing_law", &[(1, "nonic"), (2, "quintic")])? {
+        let law = match item(values, l.timing_law, "timing_law", &timing_law())? {
             1 => TimingLaw::Nonic,
             _ => TimingLaw::Quintic,
         };
@@ -146,7 +164,7 @@ impl CartesianTrajectory {
             }
             Ok(v2(vrs))
         };
-        let path = match choice(values, l.shape, "shape", &[(1, "line"), (2, "ellipse"), (3, "circle")])? {
+        let path = match item(values, l.shape, "shape", &path_shape())? {
             1 => Path::Line { start: named("line.start", &l.line_start)?, end: named("line.end", &l.line_end)?, duration, law },
             2 => {
                 let axes = named("ellipse.semi_axis", &l.ellipse_semi_axis)?;

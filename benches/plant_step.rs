@@ -8,7 +8,7 @@ use std::time::Instant;
 
 fn measure(label: &str, rigid: bool) {
     let mut plant = <Plant<3> as Unit>::new();
-    let mut values: Values = <Plant<3> as Unit>::spec().start_values();
+    let mut values: Values = <Plant<3> as Unit>::spec_for(3).start_values();
     let layout = plant.layout().clone();
     for i in 0..3 {
         if rigid {

@@ -139,7 +139,7 @@ fn set_tau<const N: usize>(values: &mut Values, l: &PlantLayout, tau: &SVector<f
 /// A fresh plant and its start values, after `setup` edits the table, initialised at t = 0.
 fn initialised<const N: usize>(setup: impl FnOnce(&mut Values, &PlantLayout)) -> (Plant<N>, Values) {
     let mut plant = <Plant<N> as Unit>::new();
-    let mut values = <Plant<N> as Unit>::spec().start_values();
+    let mut values = <Plant<N> as Unit>::spec_for(N).start_values();
     setup(&mut values, &plant.layout().clone());
     plant.initialize(&mut values, 0.0, &mut Vec::new()).expect("initialize");
     (plant, values)
@@ -555,10 +555,12 @@ fn table_has_the_documented_variables() {
             if v.causality == Causality::Output {
                 assert_eq!(v.dependencies, Some(Vec::new()), "{} must not depend on an input", v.name);
             }
-            let allowed = ["rad", "rad/s", "N.m", "m", "m/s", "kg", "kg.m2", "N.m/rad", "N.m.s/rad", "m/s2", "J"];
+            let allowed = ["rad", "rad/s", "N.m", "m", "m/s", "kg", "kg.m2", "N.m/rad", "N.m.s/rad", "m/s2", "J", "1"];
             if let Some(unit) = v.unit {
                 assert!(allowed.contains(&unit), "{}: unit {unit}", v.name);
             }
+            // Importers show and convert units: every Real has one ("1" for pure numbers).
+            assert!(v.kind != flexarm::units::Kind::Real || v.unit.is_some(), "{} has no unit", v.name);
         }
         let by = |name: &str| spec.by_name(name).unwrap_or_else(|| panic!("missing {name}"));
         for i in 1..=joints {
@@ -602,7 +604,7 @@ fn table_has_the_documented_variables() {
     for (a, b) in start.iter().zip([60.0, -120.0, 60.0]) {
         assert!((a - b).abs() < 1e-12);
     }
-    assert_eq!(<Plant<3> as Unit>::spec(), spec);
+    assert_eq!(<Plant<3> as Unit>::spec_for(3), spec);
 }
 
 #[test]
@@ -622,7 +624,7 @@ fn initialization_writes_outputs_and_rejects_bad_values() {
 
     let error_of = |edit: &dyn Fn(&mut Values, &PlantLayout)| -> String {
         let mut plant = <Plant<3> as Unit>::new();
-        let mut values = <Plant<3> as Unit>::spec().start_values();
+        let mut values = <Plant<3> as Unit>::spec_for(3).start_values();
         edit(&mut values, &plant.layout().clone());
         match plant.initialize(&mut values, 0.0, &mut Vec::new()) {
             Err(UnitError::Error(message)) => message,
@@ -784,7 +786,7 @@ fn controller_and_trajectory_steps_do_not_allocate() {
     values.set(layout.xd[1][0], -0.2);
     values.set(layout.qm[1], values.get(layout.qm[1]) + 0.01);
     let mut trajectory = CartesianTrajectory::new();
-    let mut path_values = CartesianTrajectory::spec().start_values();
+    let mut path_values = CartesianTrajectory::spec_for(3).start_values();
     trajectory.initialize(&mut path_values, 0.0, &mut log).unwrap();
 
     let before = allocations();
@@ -805,7 +807,7 @@ fn controller_and_trajectory_steps_do_not_allocate() {
 fn ignored_motor_start_values_are_reported() {
     let mut plant = <Plant<3> as Unit>::new();
     let layout = plant.layout().clone();
-    let mut values = <Plant<3> as Unit>::spec().start_values();
+    let mut values = <Plant<3> as Unit>::spec_for(3).start_values();
     let mut log = Vec::new();
     plant.initialize(&mut values, 0.0, &mut log).unwrap();
     assert!(log.is_empty(), "{log:?}");

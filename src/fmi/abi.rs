@@ -673,7 +673,7 @@ mod tests {
     struct PanickingUnit;
 
     impl Unit for PanickingUnit {
-        fn spec() -> ModelSpec {
+        fn spec_for(_joints: usize) -> ModelSpec {
             let mut table = TableBuilder::new();
             table.input("u", None, 0.0, "a positive value makes the next step panic");
             table.output("y", None, "copy of u");

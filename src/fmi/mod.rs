@@ -23,20 +23,16 @@ pub use model_description::model_description_xml;
 /// An FMI 2.0 status code.
 pub(crate) type Status = fmi_sys::fmi2::fmi2Status;
 
-/// The units this library can instantiate. Adding a unit is one line here.
-macro_rules! registered_units {
-    ($($unit:ty),* $(,)?) => {
-        fn registered() -> Vec<Entry> {
+/// The units this library can instantiate: the units layer's one list, for the compiled
+/// joint count.
+fn registered() -> Vec<Entry> {
+    macro_rules! entries {
+        ($($unit:ty),* $(,)?) => {
             vec![$(Entry::of::<$unit>()),*]
-        }
-    };
+        };
+    }
+    crate::with_units!(entries, crate::JOINTS)
 }
-
-registered_units![
-    crate::units::plant::Plant<{ crate::JOINTS }>,
-    crate::units::trajectory::CartesianTrajectory,
-    crate::units::hybrid::HybridCartesianJoint<{ crate::JOINTS }>,
-];
 
 /// A unit compiled into the library, with everything derived from its spec computed once.
 pub(crate) struct Entry {
@@ -49,7 +45,7 @@ pub(crate) struct Entry {
 
 impl Entry {
     fn of<U: Unit>() -> Entry {
-        let spec = U::spec();
+        let spec = U::spec_for(crate::JOINTS);
         Entry {
             guid: guid(&spec),
             categories: spec
@@ -84,6 +80,6 @@ mod tests {
             .iter()
             .map(|s| (s.model_identifier.clone(), super::guid(s)))
             .collect();
-        assert_eq!(compiled, catalog, "add the unit to registered_units! in src/fmi/mod.rs");
+        assert_eq!(compiled, catalog);
     }
 }

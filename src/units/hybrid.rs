@@ -278,8 +278,8 @@ impl<const N: usize> HybridCartesianJoint<N> {
 }
 
 impl<const N: usize> Unit for HybridCartesianJoint<N> {
-    fn spec() -> ModelSpec {
-        spec(N)
+    fn spec_for(joints: usize) -> ModelSpec {
+        spec(joints)
     }
     fn new() -> Self {
         Self { layout: layout_for::<N>(), law: None, max_step: 2.5e-4, q_ld: SVector::zeros(), dq_ld: SVector::zeros() }

@@ -52,8 +52,9 @@ pub struct LogEntry {
 /// - The unit is `Clone` + serde so that FMU states are copies and serialise pointer-free.
 ///   Scratch buffers belong in `#[serde(skip)]` fields.
 pub trait Unit: Clone + Send + Serialize + DeserializeOwned + 'static {
-    /// The table for the compiled number of joints.
-    fn spec() -> ModelSpec;
+    /// The unit's table for `joints` joints (the FMI layer asks for the compiled number;
+    /// `fmu_build` packs the table of the number it compiles the library for).
+    fn spec_for(joints: usize) -> ModelSpec;
     /// A fresh unit (before initialization) for that table.
     fn new() -> Self;
     fn initialize(&mut self, values: &mut Values, time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError>;
@@ -67,7 +68,27 @@ pub trait Unit: Clone + Send + Serialize + DeserializeOwned + 'static {
     fn step(&mut self, values: &mut Values, time: f64, step_size: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError>;
 }
 
+/// The one list of units: calls `$then!` with every unit type, generic over the joint count
+/// `N` it is given. `catalog` below and the FMI layer's registry both expand it, so adding a
+/// unit is one line here.
+#[macro_export]
+macro_rules! with_units {
+    ($then:ident, $N:expr) => {
+        $then![
+            $crate::units::plant::Plant<{ $N }>,
+            $crate::units::trajectory::CartesianTrajectory,
+            $crate::units::hybrid::HybridCartesianJoint<{ $N }>,
+        ]
+    };
+}
+
 /// The table of every unit for `joints` joints (what `fmu_build` packages).
 pub fn catalog(joints: usize) -> Vec<ModelSpec> {
-    vec![plant::spec(joints), trajectory::spec(joints), hybrid::spec(joints)]
+    macro_rules! specs {
+        ($($unit:ty),* $(,)?) => {
+            vec![$(<$unit as Unit>::spec_for(joints)),*]
+        };
+    }
+    // The types' own joint count does not matter here: only their tables are asked for.
+    with_units!(specs, 3)
 }

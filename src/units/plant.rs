@@ -395,8 +395,8 @@ impl<const N: usize> Plant<N> {
 }
 
 impl<const N: usize> Unit for Plant<N> {
-    fn spec() -> ModelSpec {
-        spec(N)
+    fn spec_for(joints: usize) -> ModelSpec {
+        spec(joints)
     }
 
     fn new() -> Self {

@@ -221,8 +221,8 @@ impl CartesianTrajectory {
 }
 
 impl Unit for CartesianTrajectory {
-    fn spec() -> ModelSpec {
-        spec(crate::JOINTS)
+    fn spec_for(joints: usize) -> ModelSpec {
+        spec(joints)
     }
     fn new() -> Self {
         Self { layout: default_layout(), path: None }

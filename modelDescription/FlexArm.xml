@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="FlexArm"
-  guid="{83ef519b-69aa-5f32-b1e4-3713d041ed85}"
+  guid="{86740c49-d955-5807-95a7-c018f8d9fb4c}"
   description="Planar 3-link arm with elastic (Spong model) or rigid joints, viscous and Coulomb friction and gravity, driven by motor torques (zero-order hold), integrated by an adaptive Dormand-Prince 5(4) solver inside doStep (Z. Lin, Dynamic Control of Kinematically Redundant Manipulators, 1993, ch. 3)"
   author="The flexarm developers"
   version="0.1.0"
@@ -46,8 +46,14 @@
     <Unit name="m/s2">
       <BaseUnit m="1" s="-2"/>
     </Unit>
+    <Unit name="N">
+      <BaseUnit kg="1" m="1" s="-2"/>
+    </Unit>
     <Unit name="J">
       <BaseUnit kg="1" m="2" s="-2"/>
+    </Unit>
+    <Unit name="N/m">
+      <BaseUnit kg="1" s="-2"/>
     </Unit>
     <Unit name="kg">
       <BaseUnit kg="1"/>
@@ -55,11 +61,17 @@
     <Unit name="kg.m2">
       <BaseUnit kg="1" m="2"/>
     </Unit>
+    <Unit name="s">
+      <BaseUnit s="1"/>
+    </Unit>
     <Unit name="N.m/rad">
       <BaseUnit kg="1" m="2" s="-2" rad="-1"/>
     </Unit>
     <Unit name="N.m.s/rad">
       <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
+    </Unit>
+    <Unit name="s/m">
+      <BaseUnit m="-1" s="1"/>
     </Unit>
     <Unit name="1">
       <BaseUnit/>
@@ -69,6 +81,7 @@
     <Category name="logStatusError" description="Errors: invalid parameters, non-finite inputs, failed calls"/>
     <Category name="logStatusWarning" description="Warnings: the call succeeded with a caveat (it returns fmi2Warning)"/>
     <Category name="logStatusDiscard" description="Steps that could not be taken (fmi2DoStep returns fmi2Discard)"/>
+    <Category name="logEvents" description="Events located inside a step: contact onset and separation"/>
     <Category name="logAll" description="Every call into the FMU"/>
   </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="10.0" tolerance="1e-10" stepSize="0.001"/>
@@ -220,88 +233,120 @@
     <ScalarVariable name="solver.max_steps" valueReference="48" description="Most integrator steps (accepted + rejected) in one doStep; more makes the step fail (fmi2Discard)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" start="100000"/>
     </ScalarVariable>
-    <ScalarVariable name="tau[1]" valueReference="49" description="Torque of motor 1 (on the link directly if joint 1 is rigid)" causality="input" variability="continuous">
+    <ScalarVariable name="solver.max_step" valueReference="49" description="Largest internal step: bounds how far the integrator looks between two checks of the contact, so that a touch and a release within one step are not missed" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0.0" start="0.001"/>
+    </ScalarVariable>
+    <ScalarVariable name="surface.enabled" valueReference="50" description="A workpiece surface (half-plane) that the tip can touch (thesis ch. 4)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="surface.point[1]" valueReference="51" description="A point on the surface, x component" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="surface.point[2]" valueReference="52" description="A point on the surface, y component" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="surface.normal[1]" valueReference="53" description="Unit normal of the surface, pointing out of the material into free space (default: the floor y &lt;= 0), x component" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="surface.normal[2]" valueReference="54" description="Unit normal of the surface, pointing out of the material into free space (default: the floor y &lt;= 0), y component" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="surface.stiffness" valueReference="55" description="Contact stiffness k of Hunt-Crossley&apos;s F_n = k d (1 + c d&apos;)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N/m" min="0.0" start="100000.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="surface.damping" valueReference="56" description="Hunt-Crossley damping c; F_n is clamped at &gt;= 0, so the surface never pulls" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s/m" min="0.0" start="0.2"/>
+    </ScalarVariable>
+    <ScalarVariable name="surface.friction" valueReference="57" description="Coulomb friction coefficient along the surface" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.0" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="surface.friction_velocity" valueReference="58" description="Tangential speed of the tanh smoothing of the surface friction" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m/s" min="0.0" start="0.001"/>
+    </ScalarVariable>
+    <ScalarVariable name="tau[1]" valueReference="59" description="Torque of motor 1 (on the link directly if joint 1 is rigid)" causality="input" variability="continuous">
       <Real unit="N.m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="tau[2]" valueReference="50" description="Torque of motor 2 (on the link directly if joint 2 is rigid)" causality="input" variability="continuous">
+    <ScalarVariable name="tau[2]" valueReference="60" description="Torque of motor 2 (on the link directly if joint 2 is rigid)" causality="input" variability="continuous">
       <Real unit="N.m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="tau[3]" valueReference="51" description="Torque of motor 3 (on the link directly if joint 3 is rigid)" causality="input" variability="continuous">
+    <ScalarVariable name="tau[3]" valueReference="61" description="Torque of motor 3 (on the link directly if joint 3 is rigid)" causality="input" variability="continuous">
       <Real unit="N.m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="q[1]" valueReference="52" description="Angle of link 1 (relative)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="q[1]" valueReference="62" description="Angle of link 1 (relative)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <ScalarVariable name="q[2]" valueReference="53" description="Angle of link 2 (relative)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="q[2]" valueReference="63" description="Angle of link 2 (relative)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <ScalarVariable name="q[3]" valueReference="54" description="Angle of link 3 (relative)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="q[3]" valueReference="64" description="Angle of link 3 (relative)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <ScalarVariable name="dq[1]" valueReference="55" description="Rate of joint 1 (link side)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="dq[1]" valueReference="65" description="Rate of joint 1 (link side)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s" displayUnit="deg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="dq[2]" valueReference="56" description="Rate of joint 2 (link side)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="dq[2]" valueReference="66" description="Rate of joint 2 (link side)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s" displayUnit="deg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="dq[3]" valueReference="57" description="Rate of joint 3 (link side)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="dq[3]" valueReference="67" description="Rate of joint 3 (link side)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s" displayUnit="deg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="qm[1]" valueReference="58" description="Motor angle of joint 1 (equals q[1] if rigid)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="qm[1]" valueReference="68" description="Motor angle of joint 1 (equals q[1] if rigid)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <ScalarVariable name="qm[2]" valueReference="59" description="Motor angle of joint 2 (equals q[2] if rigid)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="qm[2]" valueReference="69" description="Motor angle of joint 2 (equals q[2] if rigid)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <ScalarVariable name="qm[3]" valueReference="60" description="Motor angle of joint 3 (equals q[3] if rigid)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="qm[3]" valueReference="70" description="Motor angle of joint 3 (equals q[3] if rigid)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <ScalarVariable name="dqm[1]" valueReference="61" description="Motor rate of joint 1 (equals dq[1] if rigid)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="dqm[1]" valueReference="71" description="Motor rate of joint 1 (equals dq[1] if rigid)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s" displayUnit="deg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="dqm[2]" valueReference="62" description="Motor rate of joint 2 (equals dq[2] if rigid)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="dqm[2]" valueReference="72" description="Motor rate of joint 2 (equals dq[2] if rigid)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s" displayUnit="deg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="dqm[3]" valueReference="63" description="Motor rate of joint 3 (equals dq[3] if rigid)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="dqm[3]" valueReference="73" description="Motor rate of joint 3 (equals dq[3] if rigid)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s" displayUnit="deg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="tip[1]" valueReference="64" description="Tip position, x" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="tip[1]" valueReference="74" description="Tip position, x" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="tip[2]" valueReference="65" description="Tip position, y" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="tip[2]" valueReference="75" description="Tip position, y" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="tip_velocity[1]" valueReference="66" description="Tip velocity, x" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="tip_velocity[1]" valueReference="76" description="Tip velocity, x" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="tip_velocity[2]" valueReference="67" description="Tip velocity, y" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="tip_velocity[2]" valueReference="77" description="Tip velocity, y" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="spring_torque[1]" valueReference="68" description="Torque of the spring-damper of joint 1 on its link, K(qm - q) + d(dqm - dq); 0 if rigid" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="spring_torque[1]" valueReference="78" description="Torque of the spring-damper of joint 1 on its link, K(qm - q) + d(dqm - dq); 0 if rigid" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
-    <ScalarVariable name="spring_torque[2]" valueReference="69" description="Torque of the spring-damper of joint 2 on its link, K(qm - q) + d(dqm - dq); 0 if rigid" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="spring_torque[2]" valueReference="79" description="Torque of the spring-damper of joint 2 on its link, K(qm - q) + d(dqm - dq); 0 if rigid" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
-    <ScalarVariable name="spring_torque[3]" valueReference="70" description="Torque of the spring-damper of joint 3 on its link, K(qm - q) + d(dqm - dq); 0 if rigid" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="spring_torque[3]" valueReference="80" description="Torque of the spring-damper of joint 3 on its link, K(qm - q) + d(dqm - dq); 0 if rigid" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
-    <ScalarVariable name="energy" valueReference="71" description="Mechanical energy: kinetic (links and rotors) + gravity potential + springs" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="energy" valueReference="81" description="Mechanical energy: kinetic (links and rotors) + gravity potential + springs + surface compression" causality="output" variability="continuous" initial="calculated">
       <Real unit="J"/>
+    </ScalarVariable>
+    <ScalarVariable name="contact_force[1]" valueReference="82" description="Force of the surface on the tip, x" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="contact_force[2]" valueReference="83" description="Force of the surface on the tip, y" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="penetration" valueReference="84" description="Depth d of the tip inside the surface (negative: distance above it; 0 without a surface)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="m"/>
+    </ScalarVariable>
+    <ScalarVariable name="in_contact" valueReference="85" description="The tip is inside the surface (d &gt; 0)" causality="output" variability="discrete" initial="calculated">
+      <Boolean/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="53" dependencies=""/>
-      <Unknown index="54" dependencies=""/>
-      <Unknown index="55" dependencies=""/>
-      <Unknown index="56" dependencies=""/>
-      <Unknown index="57" dependencies=""/>
-      <Unknown index="58" dependencies=""/>
-      <Unknown index="59" dependencies=""/>
-      <Unknown index="60" dependencies=""/>
-      <Unknown index="61" dependencies=""/>
-      <Unknown index="62" dependencies=""/>
       <Unknown index="63" dependencies=""/>
       <Unknown index="64" dependencies=""/>
       <Unknown index="65" dependencies=""/>
@@ -312,18 +357,22 @@
       <Unknown index="70" dependencies=""/>
       <Unknown index="71" dependencies=""/>
       <Unknown index="72" dependencies=""/>
+      <Unknown index="73" dependencies=""/>
+      <Unknown index="74" dependencies=""/>
+      <Unknown index="75" dependencies=""/>
+      <Unknown index="76" dependencies=""/>
+      <Unknown index="77" dependencies=""/>
+      <Unknown index="78" dependencies=""/>
+      <Unknown index="79" dependencies=""/>
+      <Unknown index="80" dependencies=""/>
+      <Unknown index="81" dependencies=""/>
+      <Unknown index="82" dependencies=""/>
+      <Unknown index="83" dependencies=""/>
+      <Unknown index="84" dependencies=""/>
+      <Unknown index="85" dependencies=""/>
+      <Unknown index="86" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="53"/>
-      <Unknown index="54"/>
-      <Unknown index="55"/>
-      <Unknown index="56"/>
-      <Unknown index="57"/>
-      <Unknown index="58"/>
-      <Unknown index="59"/>
-      <Unknown index="60"/>
-      <Unknown index="61"/>
-      <Unknown index="62"/>
       <Unknown index="63"/>
       <Unknown index="64"/>
       <Unknown index="65"/>
@@ -334,6 +383,20 @@
       <Unknown index="70"/>
       <Unknown index="71"/>
       <Unknown index="72"/>
+      <Unknown index="73"/>
+      <Unknown index="74"/>
+      <Unknown index="75"/>
+      <Unknown index="76"/>
+      <Unknown index="77"/>
+      <Unknown index="78"/>
+      <Unknown index="79"/>
+      <Unknown index="80"/>
+      <Unknown index="81"/>
+      <Unknown index="82"/>
+      <Unknown index="83"/>
+      <Unknown index="84"/>
+      <Unknown index="85"/>
+      <Unknown index="86"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -1088,8 +1088,8 @@ fn random_call_sequences_follow_the_state_machine() {
             _ => {
                 let on = rng.chance(50);
                 let category = rng.pick(&[c"logAll", c"logStatusError", c"logStatusDiscard", c"logEvents", c"nope"]);
-                // No unit has events yet, so none declares logEvents.
-                let declared = category != c"nope" && category != c"logEvents";
+                // Only units with events (the plant's contact) declare logEvents.
+                let declared = specs()[unit].log_categories.iter().any(|(name, _)| name.as_bytes() == category.to_bytes());
                 let s = set_debug_logging(f, on, &[category]);
                 assert_eq!(s, if declared { OK } else { ERROR }, "{}", ctx("set debug logging"));
             }

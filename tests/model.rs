@@ -446,7 +446,7 @@ fn energy_changes_at_the_rate_of_input_minus_friction_power() {
         let state = random_state(&mut rng, &arm);
         let tau = if trial % 2 == 0 { SVector::zeros() } else { rng.vector(-3.0, 3.0) };
         let y = plant::pack(&state);
-        let f = plant::state_derivative(&arm, &y, &tau, &Vector2::zeros()).unwrap();
+        let f = plant::state_derivative(&arm, None, &y, &tau).unwrap();
         let delta = 1e-5;
         let energy_at = |y: &State<3, 4>| arm::energy(&arm, &plant::unpack(y));
         let rate = (energy_at(&(y + f * delta)) - energy_at(&(y - f * delta))) / (2.0 * delta);
@@ -522,7 +522,7 @@ fn rigid_reference_trajectory() {
     }
 
     // Independent integration: classic RK4 with 1e-5 s steps.
-    let f = |y: &State<3, 4>| plant::state_derivative(&arm, y, &tau, &Vector2::zeros()).unwrap();
+    let f = |y: &State<3, 4>| plant::state_derivative(&arm, None, y, &tau).unwrap();
     let mut y = plant::pack(&start);
     let h = 1e-5;
     for _ in 0..100_000 {
@@ -555,7 +555,7 @@ fn table_has_the_documented_variables() {
             if v.causality == Causality::Output {
                 assert_eq!(v.dependencies, Some(Vec::new()), "{} must not depend on an input", v.name);
             }
-            let allowed = ["rad", "rad/s", "N.m", "m", "m/s", "kg", "kg.m2", "N.m/rad", "N.m.s/rad", "m/s2", "J", "1"];
+            let allowed = ["rad", "rad/s", "N.m", "m", "m/s", "kg", "kg.m2", "N.m/rad", "N.m.s/rad", "m/s2", "J", "1", "s", "N", "N/m", "s/m"];
             if let Some(unit) = v.unit {
                 assert!(allowed.contains(&unit), "{}: unit {unit}", v.name);
             }

@@ -6,7 +6,9 @@
 //! and a rotational inertia `inertia[i]` about that point.
 pub mod kinematics;
 pub mod dynamics;
+pub mod contact;
 
+pub use contact::{Contact, Surface};
 pub use dynamics::*;
 pub use kinematics::*;
 

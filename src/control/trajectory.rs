@@ -130,7 +130,9 @@ impl Path {
 /// `[θ, θ̇, θ̈, θ⃛, θ⁗]` of the travelled phase with ramped rate.
 fn travelled_phase(t: f64, rate: f64, ramp: f64, duration: f64, law: TimingLaw) -> [f64; 5] {
     let total = rate * (duration - ramp);
-    if t <= 0.0 {
+    // At t = 0 itself the formula holds: without a ramp the phase already turns at ω there
+    // (the circle 4.7.2 starts moving), with a ramp its rate starts from 0.
+    if t < 0.0 {
         return [0.0; 5];
     }
     if t >= duration {
@@ -242,6 +244,11 @@ mod tests {
             assert!((x - Vector2::new(y1, y2)).norm() < 1e-14);
         }
         assert!((p.sample(0.0)[0] - Vector2::new(2.0, 1.0)).norm() < 1e-14);
+        // The derivatives of the formula at t = 0: ẏ = rω(−sin(−π/4), −cos(−π/4)).
+        let start = p.sample(0.0);
+        let expected = Vector2::new(-r * (-PI / 4.0).sin(), -r * (-PI / 4.0).cos());
+        assert!((start[1] - expected).norm() < 1e-14, "{:?}", start[1]);
+        assert!((start[2] - Vector2::new(-r * (-PI / 4.0).cos(), r * (-PI / 4.0).sin())).norm() < 1e-14);
         check_derivatives(&p, &[0.5, 1.5]);
     }
 }

@@ -12,11 +12,11 @@
 //! State vector inside the solver: an `N × 4` matrix with columns q, q̇, q_m, q̇_m. For a rigid
 //! joint the derivative of (q_m, q̇_m) is copied from the link's, so they stay bit-identical.
 use super::arm_table::{ArmRole, ArmTable, PLANT_ROWS};
-use super::checks::{finite_nonneg, invalid};
+use super::checks::{finite_nonneg, finite_positive, invalid};
 use super::table::{DefaultExperiment, ModelSpec, TableBuilder, UnitDoc, Values, standard_log_categories};
 use super::{LogEntry, Unit, UnitError};
-use crate::arm::{self, ArmParams, ArmState};
-use crate::solver::{Dopri5, RhsError, SolverOptions, State};
+use crate::arm::{self, ArmParams, ArmState, Contact, Surface};
+use crate::solver::{Dopri5, EventDirection, RhsError, SolverOptions, State};
 use nalgebra::{SVector, Vector2};
 use serde::{Deserialize, Serialize};
 
@@ -37,6 +37,8 @@ pub struct PlantLayout {
     pub rtol: u32,
     pub atol: u32,
     pub max_steps: u32,
+    pub max_step: u32,
+    pub surface: SurfaceLayout,
     pub tau: Vec<u32>,
     pub q: Vec<u32>,
     pub dq: Vec<u32>,
@@ -46,6 +48,58 @@ pub struct PlantLayout {
     pub tip_velocity: [u32; 2],
     pub spring_torque: Vec<u32>,
     pub energy: u32,
+    pub contact_force: [u32; 2],
+    pub penetration: u32,
+    pub in_contact: u32,
+}
+
+/// Value references of the workpiece surface's parameters.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct SurfaceLayout {
+    pub enabled: u32,
+    pub point: [u32; 2],
+    pub normal: [u32; 2],
+    pub stiffness: u32,
+    pub damping: u32,
+    pub friction: u32,
+    pub friction_velocity: u32,
+}
+
+impl SurfaceLayout {
+    fn add(b: &mut TableBuilder) -> Self {
+        let xy = |b: &mut TableBuilder, name: &str, start: [f64; 2], unit: &'static str, what: &str| -> [u32; 2] {
+            std::array::from_fn(|k| b.parameter(format!("surface.{name}[{}]", k + 1), Some(unit), start[k], format!("{what}, {} component", ["x", "y"][k])).vr())
+        };
+        SurfaceLayout {
+            enabled: b.boolean_parameter("surface.enabled", false, "A workpiece surface (half-plane) that the tip can touch (thesis ch. 4)").vr(),
+            point: xy(b, "point", [0.0, 0.0], "m", "A point on the surface"),
+            normal: xy(b, "normal", [0.0, 1.0], "1", "Unit normal of the surface, pointing out of the material into free space (default: the floor y <= 0)"),
+            stiffness: b.parameter("surface.stiffness", Some("N/m"), 1e5, "Contact stiffness k of Hunt-Crossley's F_n = k d (1 + c d')").min(0.0).vr(),
+            damping: b.parameter("surface.damping", Some("s/m"), 0.2, "Hunt-Crossley damping c; F_n is clamped at >= 0, so the surface never pulls").min(0.0).vr(),
+            friction: b.parameter("surface.friction", Some("1"), 0.0, "Coulomb friction coefficient along the surface").min(0.0).vr(),
+            friction_velocity: b
+                .parameter("surface.friction_velocity", Some("m/s"), 1e-3, "Tangential speed of the tanh smoothing of the surface friction")
+                .min(0.0)
+                .vr(),
+        }
+    }
+
+    fn read(&self, values: &Values) -> Result<Option<Surface>, UnitError> {
+        if !values.flag(self.enabled) {
+            return Ok(None);
+        }
+        let xy = |vrs: &[u32; 2]| Vector2::new(values.get(vrs[0]), values.get(vrs[1]));
+        let surface = Surface {
+            point: xy(&self.point),
+            normal: xy(&self.normal),
+            stiffness: values.get(self.stiffness),
+            damping: values.get(self.damping),
+            friction: values.get(self.friction),
+            friction_velocity: values.get(self.friction_velocity),
+        };
+        surface.validate("surface.").map_err(UnitError::Error)?;
+        Ok(Some(surface))
+    }
 }
 
 /// Default relative joint angles: the thesis start [60°, −120°, 60°] for three joints; in
@@ -63,6 +117,10 @@ pub fn default_start_angle(joint_index: usize) -> f64 {
 pub const DEFAULT_RTOL: f64 = 1e-10;
 pub const DEFAULT_ATOL: f64 = 1e-12;
 pub const DEFAULT_MAX_STEPS: i32 = 100_000;
+/// Large enough not to cost anything in free motion at the usual communication steps.
+pub const DEFAULT_MAX_STEP: f64 = 1e-3;
+/// Most contact events located in one doStep before it is discarded (chattering).
+const MAX_EVENTS_PER_STEP: usize = 1000;
 
 /// The plant's table and the layout of its value references, from one builder run.
 pub fn table(joints: usize) -> (ModelSpec, PlantLayout) {
@@ -104,6 +162,16 @@ pub fn table(joints: usize) -> (ModelSpec, PlantLayout) {
         .integer_parameter("solver.max_steps", DEFAULT_MAX_STEPS, "Most integrator steps (accepted + rejected) in one doStep; more makes the step fail (fmi2Discard)")
         .min(1.0)
         .vr();
+    let max_step = b
+        .parameter(
+            "solver.max_step",
+            Some("s"),
+            DEFAULT_MAX_STEP,
+            "Largest internal step: bounds how far the integrator looks between two checks of the contact, so that a touch and a release within one step are not missed",
+        )
+        .min(0.0)
+        .vr();
+    let surface = SurfaceLayout::add(&mut b);
 
     // Inputs.
     let tau = per_joint(&mut b, &|b, k| b.input(format!("tau[{k}]"), Some("N.m"), 0.0, format!("Torque of motor {k} (on the link directly if joint {k} is rigid)")).vr());
@@ -118,7 +186,13 @@ pub fn table(joints: usize) -> (ModelSpec, PlantLayout) {
     let spring_torque = per_joint(&mut b, &|b, k| {
         b.output(format!("spring_torque[{k}]"), Some("N.m"), format!("Torque of the spring-damper of joint {k} on its link, K(qm - q) + d(dqm - dq); 0 if rigid")).vr()
     });
-    let energy = b.output("energy", Some("J"), "Mechanical energy: kinetic (links and rotors) + gravity potential + springs").vr();
+    let energy = b.output("energy", Some("J"), "Mechanical energy: kinetic (links and rotors) + gravity potential + springs + surface compression").vr();
+    let contact_force = [
+        b.output("contact_force[1]", Some("N"), "Force of the surface on the tip, x").vr(),
+        b.output("contact_force[2]", Some("N"), "Force of the surface on the tip, y").vr(),
+    ];
+    let penetration = b.output("penetration", Some("m"), "Depth d of the tip inside the surface (negative: distance above it; 0 without a surface)").vr();
+    let in_contact = b.boolean_output("in_contact", "The tip is inside the surface (d > 0)").vr();
 
     let variables = b.finish();
     let layout = PlantLayout {
@@ -133,6 +207,8 @@ pub fn table(joints: usize) -> (ModelSpec, PlantLayout) {
         rtol,
         atol,
         max_steps,
+        max_step,
+        surface,
         tau,
         q,
         dq,
@@ -142,6 +218,9 @@ pub fn table(joints: usize) -> (ModelSpec, PlantLayout) {
         tip_velocity,
         spring_torque,
         energy,
+        contact_force,
+        penetration,
+        in_contact,
     };
     let spec = ModelSpec {
         model_identifier: "FlexArm".into(),
@@ -153,7 +232,7 @@ pub fn table(joints: usize) -> (ModelSpec, PlantLayout) {
         ),
         variables,
         default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 10.0, tolerance: DEFAULT_RTOL, step_size: 1e-3 },
-        log_categories: standard_log_categories(false),
+        log_categories: standard_log_categories(true),
         tolerance_parameter: Some(rtol),
         doc: documentation(joints),
     };
@@ -232,18 +311,31 @@ impl<const N: usize> Default for Layout<N> {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Plant<const N: usize> {
     arm: ArmParams<N>,
+    surface: Option<Surface>,
     state: ArmState<f64, N>,
+    /// The tip is inside the surface (toggled at each located crossing).
+    in_contact: bool,
     solver: Dopri5,
     initialized: bool,
     #[serde(skip)]
     layout: Layout<N>,
 }
 
-/// The derivative of the packed state (columns q, q̇, q_m, q̇_m).
-pub fn state_derivative<const N: usize>(arm: &ArmParams<N>, y: &State<N, 4>, tau: &SVector<f64, N>, tip_force: &Vector2<f64>) -> Result<State<N, 4>, RhsError> {
+/// The force of the surface (if any) on the tip of the arm in `state`.
+pub fn contact<const N: usize>(arm: &ArmParams<N>, surface: Option<&Surface>, state: &ArmState<f64, N>) -> Contact {
+    match surface {
+        None => Contact::default(),
+        Some(surface) => surface.contact(&arm::tip(arm, &state.q), &(arm::jacobian(arm, &state.q) * state.dq)),
+    }
+}
+
+/// The derivative of the packed state (columns q, q̇, q_m, q̇_m); the contact force is a
+/// function of the state, evaluated at every stage.
+pub fn state_derivative<const N: usize>(arm: &ArmParams<N>, surface: Option<&Surface>, y: &State<N, 4>, tau: &SVector<f64, N>) -> Result<State<N, 4>, RhsError> {
     let state = unpack(y);
+    let tip_force = contact(arm, surface, &state).force;
     let (link_acceleration, motor_acceleration) =
-        arm::accelerations(arm, &state, tau, tip_force).ok_or(RhsError("the inertia matrix is not positive definite"))?;
+        arm::accelerations(arm, &state, tau, &tip_force).ok_or(RhsError("the inertia matrix is not positive definite"))?;
     let mut derivative = State::<N, 4>::zeros();
     for i in 0..N {
         derivative[(i, 0)] = state.dq[i];
@@ -294,12 +386,6 @@ impl<const N: usize> Plant<N> {
         &self.solver
     }
 
-    /// Force on the tip. Zero until the contact surface (thesis ch. 4) is added; it will be
-    /// a function of the tip position and velocity.
-    fn tip_force(&self) -> Vector2<f64> {
-        Vector2::zeros()
-    }
-
     /// A motor start value set while `qm_start_relaxed` is true has no effect: say so rather
     /// than let the user believe the spring starts deflected.
     fn warn_ignored_motor_start(&self, values: &Values, arm: &ArmParams<N>, log: &mut Vec<LogEntry>) {
@@ -331,10 +417,11 @@ impl<const N: usize> Plant<N> {
         Ok(())
     }
 
-    fn read_params(&self, values: &Values) -> Result<(ArmParams<N>, SolverOptions), UnitError> {
+    fn read_params(&self, values: &Values) -> Result<(ArmParams<N>, Option<Surface>, SolverOptions), UnitError> {
         let l = &self.layout.0;
         let arm = l.arm.read::<N>(values)?;
-
+        let surface = l.surface.read(values)?;
+        let max_step = finite_positive(values, l.max_step, "solver.max_step")?;
         let rtol = finite_nonneg(values, l.rtol, "solver.rtol")?;
         let atol = finite_nonneg(values, l.atol, "solver.atol")?;
         let max_steps = values.get(l.max_steps);
@@ -344,8 +431,8 @@ impl<const N: usize> Plant<N> {
         if !(max_steps >= 1.0 && max_steps.fract() == 0.0 && max_steps <= i32::MAX as f64) {
             return Err(invalid("solver.max_steps", max_steps, "an integer >= 1"));
         }
-        let options = SolverOptions { rtol, atol, max_steps: max_steps as usize, ..SolverOptions::default() };
-        Ok((arm, options))
+        let options = SolverOptions { rtol, atol, max_steps: max_steps as usize, max_step, ..SolverOptions::default() };
+        Ok((arm, surface, options))
     }
 
     fn read_start(&self, values: &Values, arm: &ArmParams<N>) -> Result<ArmState<f64, N>, UnitError> {
@@ -390,7 +477,13 @@ impl<const N: usize> Plant<N> {
         for i in 0..N {
             values.set(l.spring_torque[i], spring[i]);
         }
-        values.set(l.energy, arm::energy(&self.arm, s));
+        let contact = contact(&self.arm, self.surface.as_ref(), s);
+        let surface_energy = self.surface.map_or(0.0, |surface| surface.energy(&tip));
+        values.set(l.energy, arm::energy(&self.arm, s) + surface_energy);
+        values.set(l.contact_force[0], contact.force.x);
+        values.set(l.contact_force[1], contact.force.y);
+        values.set(l.penetration, if self.surface.is_some() { contact.penetration } else { 0.0 });
+        values.set(l.in_contact, if self.in_contact { 1.0 } else { 0.0 });
     }
 }
 
@@ -402,7 +495,9 @@ impl<const N: usize> Unit for Plant<N> {
     fn new() -> Self {
         Self {
             arm: ArmParams::thesis(),
+            surface: None,
             state: ArmState { q: SVector::zeros(), dq: SVector::zeros(), qm: SVector::zeros(), dqm: SVector::zeros() },
+            in_contact: false,
             solver: Dopri5::new(SolverOptions::default()),
             initialized: false,
             layout: Layout::default(),
@@ -411,14 +506,16 @@ impl<const N: usize> Unit for Plant<N> {
 
     fn initialize(&mut self, values: &mut Values, _time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         self.check_table(values)?;
-        let (arm, options) = self.read_params(values)?;
+        let (arm, surface, options) = self.read_params(values)?;
         let state = self.read_start(values, &arm)?;
         self.warn_ignored_motor_start(values, &arm, log);
         // The inertia matrix must be invertible at the start (it is for valid parameters).
         arm::mass_matrix(&arm, &state.q)
             .cholesky()
             .ok_or_else(|| UnitError::Error("the inertia matrix is not positive definite at the start configuration".into()))?;
+        self.in_contact = surface.is_some_and(|surface| surface.penetration(&arm::tip(&arm, &state.q)) > 0.0);
         self.arm = arm;
+        self.surface = surface;
         self.state = state;
         self.solver = Dopri5::new(options);
         self.initialized = true;
@@ -426,7 +523,7 @@ impl<const N: usize> Unit for Plant<N> {
         Ok(())
     }
 
-    fn step(&mut self, values: &mut Values, time: f64, step_size: f64, _log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+    fn step(&mut self, values: &mut Values, time: f64, step_size: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         if !self.initialized {
             return Err(UnitError::Error("doStep before initialization".into()));
         }
@@ -441,16 +538,47 @@ impl<const N: usize> Unit for Plant<N> {
                 return Err(UnitError::Error(format!("tau[{}] = {} is invalid: it must be finite", i + 1, tau[i])));
             }
         }
-        let tip_force = self.tip_force();
-        let arm = &self.arm;
-        // Work on copies: a failed step leaves the state and the step-size memory untouched.
+        let (arm, surface) = (&self.arm, self.surface.as_ref());
+        let end = time + step_size;
+        let failed = |e: crate::solver::SolverError| UnitError::Discard(format!("the step from t = {time} to {end} failed: {e}"));
+        let rhs = |_t: f64, y: &State<N, 4>| state_derivative(arm, surface, y, &tau);
+        // Work on copies: a failed step leaves the state, the contact flag and the step-size
+        // memory untouched.
         let mut solver = self.solver.clone();
         let mut y = pack(&self.state);
-        solver
-            .integrate(|_t, y: &State<N, 4>| state_derivative(arm, y, &tau, &tip_force), time, &mut y, time + step_size)
-            .map_err(|e| UnitError::Discard(format!("the step from t = {time} to {} failed: {e}", time + step_size)))?;
+        let mut in_contact = self.in_contact;
+        match surface {
+            None => {
+                solver.integrate(rhs, time, &mut y, end).map_err(failed)?;
+            }
+            Some(surface) => {
+                let penetration = |_t: f64, y: &State<N, 4>| surface.penetration(&arm::tip(arm, &y.column(0).into_owned()));
+                let mut t = time;
+                let mut events = 0;
+                while t < end {
+                    let report = solver.integrate_until_event(rhs, penetration, EventDirection::Either, t, &mut y, end).map_err(failed)?;
+                    let Some(at) = report.event else { break };
+                    events += 1;
+                    if events > MAX_EVENTS_PER_STEP {
+                        return Err(UnitError::Discard(format!(
+                            "more than {MAX_EVENTS_PER_STEP} contact events between t = {time} and {end} (chattering contact)"
+                        )));
+                    }
+                    let d = penetration(at, &y);
+                    in_contact = if d != 0.0 { d > 0.0 } else { !in_contact };
+                    log.push(LogEntry {
+                        category: "logEvents",
+                        message: format!("t = {at:.12}: contact {} (penetration {d:.3e} m)", if in_contact { "onset" } else { "separation" }),
+                    });
+                    // The force law changes its form at the crossing: restart the step control.
+                    solver.reset();
+                    t = at;
+                }
+            }
+        }
         self.solver = solver;
         self.state = unpack(&y);
+        self.in_contact = in_contact;
         self.write_outputs(values);
         Ok(())
     }

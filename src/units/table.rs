@@ -319,6 +319,15 @@ impl TableBuilder {
         self.push(v)
     }
 
+    /// A Boolean output (a discrete state such as "in contact"); it depends on no input.
+    pub fn boolean_output(&mut self, name: impl Into<String>, description: impl Into<String>) -> Row<'_> {
+        let mut v = Self::row(name.into(), Kind::Boolean, Causality::Output, Variability::Discrete);
+        v.initial = Some(Initial::Calculated);
+        v.description = description.into();
+        v.dependencies = Some(Vec::new());
+        self.push(v)
+    }
+
     pub fn finish(self) -> Vec<Variable> {
         self.variables
     }

@@ -17,7 +17,7 @@ use sys::{
 
 use super::instance::{Component, Fmi2Result, Snapshot, emit};
 use super::state::{State, mask};
-use super::{Status, registry};
+use super::{Status, find_entry};
 use crate::units::Kind;
 
 #[cfg(test)]
@@ -203,17 +203,19 @@ pub unsafe extern "C" fn fmi2Instantiate(
             return refuse("fmuGUID is NULL".into());
         };
         let guid = guid.to_string_lossy();
-        let Some(entry) = registry().iter().find(|e| e.guid == guid) else {
-            let known: Vec<String> =
-                registry().iter().map(|e| format!("{} {}", e.spec.model_identifier, e.guid)).collect();
-            return refuse(format!(
-                "GUID {guid} matches no unit of this binary (compiled for {} joints: {}); rebuild the FMU",
-                crate::JOINTS,
-                known.join(", ")
-            ));
+        let entry = match find_entry(&guid) {
+            Ok(entry) => entry,
+            Err(known) => {
+                let known: Vec<String> = known.iter().map(|(id, guid)| format!("{id} {guid}")).collect();
+                return refuse(format!(
+                    "GUID {guid} matches no unit of this binary (compiled for {} joints: {}); rebuild the FMU",
+                    crate::JOINTS,
+                    known.join(", ")
+                ));
+            }
         };
         let component = Component::new(entry, name, &functions, loggingOn != 0);
-        component.trace(|| format!("{F}: {} (GUID {guid})", entry.spec.model_identifier));
+        component.trace(|| format!("{F}: {} (GUID {guid})", component.entry.spec.model_identifier));
         Box::into_raw(component) as fmi2Component
     }))
     .unwrap_or(ptr::null_mut())
@@ -734,7 +736,7 @@ mod tests {
 
     #[test]
     fn a_panicking_unit_gives_an_error_and_the_error_state() {
-        let entry: &'static super::super::Entry = Box::leak(Box::new(super::super::Entry::of::<PanickingUnit>()));
+        let entry = std::sync::Arc::new(super::super::Entry::of::<PanickingUnit>());
         let messages: Messages = Mutex::new(Vec::new());
         let functions = fmi2CallbackFunctions {
             // SAFETY: see `record`: same ABI for the calls without variadic arguments the layer makes.

@@ -5,6 +5,7 @@
 
 use std::ffi::{CStr, CString};
 use std::fmt::Display;
+use std::sync::Arc;
 
 use fmi_sys::fmi2 as sys;
 use serde::{Deserialize, Serialize};
@@ -127,7 +128,8 @@ impl Clone for Core {
 /// A saved FMU state; the C side sees it as an opaque `fmi2FMUstate`.
 pub(crate) struct Snapshot {
     magic: u64,
-    pub guid: &'static str,
+    /// The unit's description, shared with the instance that made the snapshot.
+    pub entry: Arc<Entry>,
     pub core: Core,
 }
 
@@ -189,7 +191,7 @@ const MAGIC: u64 = 0x666c_6578_6172_6d32; // "flexarm2": detects foreign/freed p
 
 pub(crate) struct Component {
     magic: u64,
-    pub entry: &'static Entry,
+    pub entry: Arc<Entry>,
     name: CString,
     logger: sys::fmi2CallbackLogger,
     environment: sys::fmi2ComponentEnvironment,
@@ -214,15 +216,15 @@ unsafe impl Send for Component {}
 pub(crate) type Fmi2Result<T = ()> = Result<T, Status>;
 
 impl Component {
-    pub fn new(entry: &'static Entry, name: CString, functions: &sys::fmi2CallbackFunctions, logging_on: bool) -> Box<Self> {
+    pub fn new(entry: Arc<Entry>, name: CString, functions: &sys::fmi2CallbackFunctions, logging_on: bool) -> Box<Self> {
         let mut c = Box::new(Component {
             magic: MAGIC,
+            logging: Logging { enabled: vec![false; entry.categories.len()], all: false },
+            core: Self::fresh_core(&entry, 0.0),
             entry,
             name,
             logger: functions.logger,
             environment: functions.componentEnvironment,
-            logging: Logging { enabled: vec![false; entry.categories.len()], all: false },
-            core: Self::fresh_core(entry, 0.0),
             stop_time: None,
             scratch: Values(Vec::new()),
             log_buffer: Vec::new(),
@@ -235,7 +237,7 @@ impl Component {
         c
     }
 
-    fn fresh_core(entry: &'static Entry, start: f64) -> Core {
+    fn fresh_core(entry: &Entry, start: f64) -> Core {
         Core {
             unit: (entry.make)(),
             values: entry.spec.start_values(),
@@ -432,7 +434,7 @@ impl Component {
 
     /// Back to Instantiated with the start values (logging settings are kept).
     pub fn reset(&mut self) -> Fmi2Result {
-        self.core = Self::fresh_core(self.entry, 0.0);
+        self.core = Self::fresh_core(&self.entry, 0.0);
         self.stop_time = None;
         self.init_preview = None;
         Ok(())
@@ -440,7 +442,7 @@ impl Component {
 
     // ---------------------------------------------------------------- get / set
 
-    fn variable(&self, function: &str, vr: u32, kind: Kind) -> Fmi2Result<&'static Variable> {
+    fn variable(&self, function: &str, vr: u32, kind: Kind) -> Fmi2Result<&Variable> {
         let Some(variable) = self.entry.spec.variable(vr) else {
             self.error(format!("{function}: unknown value reference {vr}"));
             return Err(sys::fmi2Status_fmi2Error);
@@ -624,12 +626,12 @@ impl Component {
     // ---------------------------------------------------------------- FMU states
 
     pub fn snapshot(&self) -> Snapshot {
-        Snapshot { magic: SNAPSHOT_MAGIC, guid: &self.entry.guid, core: self.core.clone() }
+        Snapshot { magic: SNAPSHOT_MAGIC, entry: Arc::clone(&self.entry), core: self.core.clone() }
     }
 
     pub fn check_snapshot(&self, function: &str, snapshot: &Snapshot) -> Fmi2Result {
-        if snapshot.guid != self.entry.guid {
-            self.error(format!("{function}: the FMU state belongs to another model ({})", snapshot.guid));
+        if snapshot.entry.guid != self.entry.guid {
+            self.error(format!("{function}: the FMU state belongs to another model ({})", snapshot.entry.guid));
             return Err(sys::fmi2Status_fmi2Error);
         }
         Ok(())
@@ -646,7 +648,7 @@ impl Component {
             sys::fmi2Status_fmi2Error
         })?;
         let body = SerialSnapshot {
-            guid: snapshot.guid.to_string(),
+            guid: snapshot.entry.guid.clone(),
             unit,
             values: snapshot.core.values.0.clone(),
             clock: snapshot.core.clock,
@@ -717,7 +719,7 @@ impl Component {
         let unit = self.core.unit.decode_same(&body.unit).map_err(|e| fail(format!("corrupt unit state: {e}")))?;
         Ok(Snapshot {
             magic: SNAPSHOT_MAGIC,
-            guid: &self.entry.guid,
+            entry: Arc::clone(&self.entry),
             core: Core {
                 unit,
                 values: Values(body.values),

@@ -11,7 +11,7 @@ pub mod model_description;
 pub mod state;
 
 use std::ffi::CString;
-use std::sync::OnceLock;
+use std::sync::Arc;
 
 use crate::units::{ModelSpec, Unit};
 use instance::DynUnit;
@@ -59,15 +59,20 @@ impl Entry {
     }
 }
 
-/// Every unit compiled in (an immutable cache: specs are deterministic).
-pub(crate) fn registry() -> &'static [Entry] {
-    static REGISTRY: OnceLock<Vec<Entry>> = OnceLock::new();
-    REGISTRY.get_or_init(registered)
+/// The unit with this GUID, built for the instance that asks (no cache: the library holds no
+/// global state, so an instance owns everything it uses and unloading the library frees all
+/// of it); `Err` lists the units compiled in.
+pub(crate) fn find_entry(guid: &str) -> Result<Arc<Entry>, Vec<(String, String)>> {
+    let entries = registered();
+    match entries.iter().position(|e| e.guid == guid) {
+        Some(i) => Ok(Arc::new(entries.into_iter().nth(i).expect("found above"))),
+        None => Err(entries.iter().map(|e| (e.spec.model_identifier.clone(), e.guid.clone())).collect()),
+    }
 }
 
 /// GUIDs of the units compiled into this library (for tests and tools).
 pub fn compiled_guids() -> Vec<(String, String)> {
-    registry().iter().map(|e| (e.spec.model_identifier.clone(), e.guid.clone())).collect()
+    registered().iter().map(|e| (e.spec.model_identifier.clone(), e.guid.clone())).collect()
 }
 
 #[cfg(test)]

@@ -1,0 +1,117 @@
+//! A chapter-5 scenario (S5-line, S5-ellipse) run by a Rust master through the `fmi` crate:
+//! the trajectory, plant and controller FMUs of `examples/scenarios/<family>.toml` in the
+//! Gauss–Seidel loop of `examples/_scenario.py` (or a Jacobi loop), with the summary of
+//! `examples/s5_line.py` and its CSV.
+//!
+//! ```sh
+//! cargo run --release --example s5_master -- examples/scenarios/s5_line.toml hybrid \
+//!     [--dist dist] [--step 1e-3] [--csv out.csv] [--jacobi]
+//! ```
+#[path = "master/mod.rs"]
+mod master;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use master::cosim::{Master, Method};
+use master::s5;
+use master::scenario::Scenario;
+
+const USAGE: &str = "usage: s5_master <scenario.toml> <case> [--dist dist] [--step h] [--csv out.csv] [--jacobi]";
+
+struct Args {
+    scenario: PathBuf,
+    case: String,
+    dist: PathBuf,
+    step: Option<f64>,
+    csv: Option<PathBuf>,
+    method: Method,
+}
+
+fn parse_args() -> Result<Args, String> {
+    let mut positional = Vec::new();
+    let (mut dist, mut step, mut csv, mut method) = (PathBuf::from("dist"), None, None, Method::GaussSeidel);
+    let mut args = std::env::args().skip(1);
+    while let Some(arg) = args.next() {
+        let mut value = |flag: &str| args.next().ok_or(format!("{flag} needs a value"));
+        match arg.as_str() {
+            "--dist" => dist = value("--dist")?.into(),
+            "--step" => {
+                let text = value("--step")?;
+                step = Some(text.parse::<f64>().map_err(|e| format!("--step {text}: {e}"))?);
+            }
+            "--csv" => csv = Some(value("--csv")?.into()),
+            "--jacobi" => method = Method::Jacobi,
+            "-h" | "--help" => return Err(USAGE.into()),
+            flag if flag.starts_with("--") => return Err(format!("unknown option {flag}\n{USAGE}")),
+            _ => positional.push(arg),
+        }
+    }
+    let [scenario, case] = <[String; 2]>::try_from(positional).map_err(|_| USAGE.to_string())?;
+    Ok(Args { scenario: scenario.into(), case, dist, step, csv, method })
+}
+
+/// Prints the FMUs' warnings and errors (the `fmi` crate forwards the FMI logger to `log`).
+struct StderrLog;
+
+impl log::Log for StderrLog {
+    fn enabled(&self, metadata: &log::Metadata) -> bool {
+        metadata.level() <= log::Level::Warn
+    }
+    fn log(&self, record: &log::Record) {
+        if self.enabled(record.metadata()) {
+            eprintln!("[{} {}] {}", record.level(), record.target(), record.args());
+        }
+    }
+    fn flush(&self) {}
+}
+
+fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
+    let scenario = Scenario::from_file(&args.scenario)?;
+    let master = Master::load(&scenario, &args.dist, &args.case, args.method, args.step, None)?;
+    for note in master.notes() {
+        println!("note: {note}");
+    }
+    let n = s5::joints(&master)?;
+    let clock = Instant::now();
+    let data = master.run(&s5::record_list(n))?;
+    let wall = clock.elapsed().as_secs_f64();
+    let method = match args.method {
+        Method::GaussSeidel => "Gauss-Seidel",
+        Method::Jacobi => "Jacobi",
+    };
+    println!("{} {} ({method} master, h = {} s, {} joints)", scenario.name, args.case, master.step(), n);
+    println!(
+        "{} s simulated in {wall:.2} s wall time: {:.2}x real time ({} communication steps)",
+        master.stop_time(),
+        master.stop_time() / wall,
+        data.time.len() - 1
+    );
+    println!("{}", s5::summary(&args.case, &s5::Metrics::of(&data, n)?));
+    if let Some(path) = &args.csv {
+        data.write_csv(path)?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let args = match parse_args() {
+        Ok(args) => args,
+        Err(message) => {
+            eprintln!("{message}");
+            return ExitCode::from(2);
+        }
+    };
+    if log::set_logger(&StderrLog).is_ok() {
+        log::set_max_level(log::LevelFilter::Warn);
+    }
+    match run(&args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

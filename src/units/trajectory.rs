@@ -55,46 +55,31 @@ pub fn timing_law() -> Enumeration {
 /// The table and its layout (the trajectory does not depend on the number of joints).
 pub fn build(_joints: usize) -> (ModelSpec, Layout) {
     let mut b = TableBuilder::new();
-    let shape = b.enumeration_parameter("shape", &path_shape(), 1, "Path").vr();
-    let timing_law = b.enumeration_parameter("timing_law", &timing_law(), 1, "Timing law of the line and of the ellipse's rate ramps").vr();
-    let duration = b.parameter("duration", Some("s"), 4.0, "Duration T of the motion; the path holds its end afterwards").min(0.0).vr();
     let xy = |b: &mut TableBuilder, name: &str, unit: &'static str, start: [f64; 2], what: &str| -> [u32; 2] {
         std::array::from_fn(|k| b.parameter(format!("{name}[{}]", k + 1), Some(unit), start[k], format!("{what}, {} component", ["x", "y"][k])).vr())
     };
-    let line_start = xy(&mut b, "line.start", "m", [2.0, 0.0], "Line: start point");
-    let line_end = xy(&mut b, "line.end", "m", [1.0, 0.5], "Line: end point");
-    let ellipse_center = xy(&mut b, "ellipse.center", "m", [1.6, 0.0], "Ellipse: centre");
-    let ellipse_semi_axis = xy(&mut b, "ellipse.semi_axis", "m", [0.4, 0.25], "Ellipse: semi-axis along");
-    let ellipse_start_angle = b.parameter("ellipse.start_angle", Some("rad"), 0.0, "Ellipse: angle φ(0) of the start point, x = c + (a cos φ, b sin φ)").display_unit("deg").vr();
-    let ellipse_clockwise = b.boolean_parameter("ellipse.clockwise", true, "Ellipse: travel clockwise").vr();
-    let ellipse_loops = b.parameter("ellipse.loops", Some("1"), 2.0, "Ellipse: number of turns within the duration").min(0.0).vr();
-    let ellipse_ramp = b.parameter("ellipse.ramp", Some("s"), 1.0, "Ellipse: the phase rate ramps up over this time and down over the last (timing law), constant between").min(0.0).vr();
-    let circle_center = xy(&mut b, "circle.center", "m", [1.5, 0.5], "Circle (4.7.2): centre");
-    let circle_radius = b.parameter("circle.radius", Some("m"), 0.5 * 2f64.sqrt(), "Circle: radius").min(0.0).vr();
-    let circle_omega = b.parameter("circle.omega", Some("rad/s"), 1.0, "Circle: angular rate ω; x = c + r(cos(ωt + ψ), −sin(ωt + ψ)), clockwise for ω > 0").display_unit("deg/s").vr();
-    let circle_phase = b.parameter("circle.phase", Some("rad"), -PI / 4.0, "Circle: phase ψ").display_unit("deg").vr();
-    let outputs = std::array::from_fn(|d| {
-        std::array::from_fn(|k| {
-            b.output(format!("{}[{}]", OUTPUT_NAMES[d], k + 1), Some(OUTPUT_UNITS[d]), format!("{}, {} component", OUTPUT_WORDS[d], ["x", "y"][k])).vr()
-        })
-    });
+    // Struct-literal fields are evaluated in the order written: that order is the table's.
     let layout = Layout {
-        shape,
-        timing_law,
-        duration,
-        line_start,
-        line_end,
-        ellipse_center,
-        ellipse_semi_axis,
-        ellipse_start_angle,
-        ellipse_clockwise,
-        ellipse_loops,
-        ellipse_ramp,
-        circle_center,
-        circle_radius,
-        circle_omega,
-        circle_phase,
-        outputs,
+        shape: b.enumeration_parameter("shape", &path_shape(), 1, "Path").vr(),
+        timing_law: b.enumeration_parameter("timing_law", &timing_law(), 1, "Timing law of the line and of the ellipse's rate ramps").vr(),
+        duration: b.parameter("duration", Some("s"), 4.0, "Duration T of the motion; the path holds its end afterwards").min(0.0).vr(),
+        line_start: xy(&mut b, "line.start", "m", [2.0, 0.0], "Line: start point"),
+        line_end: xy(&mut b, "line.end", "m", [1.0, 0.5], "Line: end point"),
+        ellipse_center: xy(&mut b, "ellipse.center", "m", [1.6, 0.0], "Ellipse: centre"),
+        ellipse_semi_axis: xy(&mut b, "ellipse.semi_axis", "m", [0.4, 0.25], "Ellipse: semi-axis along"),
+        ellipse_start_angle: b.parameter("ellipse.start_angle", Some("rad"), 0.0, "Ellipse: angle φ(0) of the start point, x = c + (a cos φ, b sin φ)").display_unit("deg").vr(),
+        ellipse_clockwise: b.boolean_parameter("ellipse.clockwise", true, "Ellipse: travel clockwise").vr(),
+        ellipse_loops: b.parameter("ellipse.loops", Some("1"), 2.0, "Ellipse: number of turns within the duration").min(0.0).vr(),
+        ellipse_ramp: b.parameter("ellipse.ramp", Some("s"), 1.0, "Ellipse: the phase rate ramps up over this time and down over the last (timing law), constant between").min(0.0).vr(),
+        circle_center: xy(&mut b, "circle.center", "m", [1.5, 0.5], "Circle (4.7.2): centre"),
+        circle_radius: b.parameter("circle.radius", Some("m"), 0.5 * 2f64.sqrt(), "Circle: radius").min(0.0).vr(),
+        circle_omega: b.parameter("circle.omega", Some("rad/s"), 1.0, "Circle: angular rate ω; x = c + r(cos(ωt + ψ), −sin(ωt + ψ)), clockwise for ω > 0").display_unit("deg/s").vr(),
+        circle_phase: b.parameter("circle.phase", Some("rad"), -PI / 4.0, "Circle: phase ψ").display_unit("deg").vr(),
+        outputs: std::array::from_fn(|d| {
+            std::array::from_fn(|k| {
+                b.output(format!("{}[{}]", OUTPUT_NAMES[d], k + 1), Some(OUTPUT_UNITS[d]), format!("{}, {} component", OUTPUT_WORDS[d], ["x", "y"][k])).vr()
+            })
+        }),
     };
     let variables = b.finish();
     debug_assert!(variables.iter().all(|v| v.causality != Causality::Input));

@@ -1126,3 +1126,275 @@ fn hybrid_tiny_generator_step_does_not_hang() {
     assert!(started.elapsed().as_secs_f64() < 5.0, "doStep took {:?}", started.elapsed());
     assert!(valid_status(s));
 }
+
+// ---------------------------------------------------------------- call matrix from the standard
+
+/// The states a Co-Simulation slave of this library can be in when a master calls it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum St {
+    Instantiated,
+    Init,
+    StepComplete,
+    Terminated,
+    Error,
+}
+
+const STATES: [St; 5] = [St::Instantiated, St::Init, St::StepComplete, St::Terminated, St::Error];
+
+/// FMI 2.0.4, section 4.2.4, the table "State Machine of Calling Sequence from Master to Slave",
+/// columns instantiated, initializationMode, stepComplete, terminated, error, written out here
+/// from the standard (not from the library's masks). Footnoted cells are allowed for the
+/// variables the footnote names; the matrix calls them with such variables (for fmi2Set*: a
+/// parameter with initial = exact before stepComplete, an input in stepComplete).
+fn allowed_by_standard(function: &str, state: St) -> bool {
+    use St::*;
+    let states: &[St] = match function {
+        "fmi2SetDebugLogging" => &[Instantiated, Init, StepComplete, Terminated, Error],
+        "fmi2SetupExperiment" | "fmi2EnterInitializationMode" => &[Instantiated],
+        "fmi2ExitInitializationMode" => &[Init],
+        "fmi2Terminate" => &[StepComplete],
+        "fmi2Reset" => &[Instantiated, Init, StepComplete, Terminated, Error],
+        "fmi2GetReal" | "fmi2GetInteger" | "fmi2GetBoolean" => &[Init, StepComplete, Terminated, Error],
+        "fmi2SetReal" | "fmi2SetInteger" | "fmi2SetBoolean" => &[Instantiated, Init, StepComplete],
+        "fmi2GetFMUstate" | "fmi2SetFMUstate" | "fmi2FreeFMUstate" | "fmi2SerializedFMUstateSize" | "fmi2SerializeFMUstate"
+        | "fmi2DeSerializeFMUstate" => &[Instantiated, Init, StepComplete, Terminated, Error],
+        "fmi2GetDirectionalDerivative" => &[Init, StepComplete, Terminated, Error],
+        "fmi2SetRealInputDerivatives" => &[Instantiated, Init, StepComplete],
+        "fmi2GetRealOutputDerivatives" => &[StepComplete, Terminated, Error],
+        "fmi2DoStep" => &[StepComplete],
+        // Only in stepInProgress, which a slave that never returns fmi2Pending does not enter.
+        "fmi2CancelStep" => &[],
+        "fmi2GetStatus" | "fmi2GetRealStatus" | "fmi2GetIntegerStatus" | "fmi2GetBooleanStatus" | "fmi2GetStringStatus" => {
+            &[StepComplete, Terminated]
+        }
+        other => panic!("{other} is not in the table"),
+    };
+    states.contains(&state)
+}
+
+/// Functions this library declares unsupported (providesDirectionalDerivative = false,
+/// maxOutputDerivativeOrder = 0, no Integer/String status): where the standard allows them
+/// they are refused with "not supported", never with "illegal call".
+const UNSUPPORTED: &[&str] =
+    &["fmi2GetDirectionalDerivative", "fmi2SetRealInputDerivatives", "fmi2GetRealOutputDerivatives", "fmi2GetIntegerStatus", "fmi2GetStringStatus"];
+
+/// A fresh plant instance driven to `state` from outside, as a master would get there.
+fn plant_in(state: St) -> Fmu {
+    let f = Fmu::new(PLANT, false);
+    let to_step_complete = |f: &Fmu| f.start();
+    match state {
+        St::Instantiated => {}
+        St::Init => {
+            assert_eq!(unsafe { fmi2SetupExperiment(f.c, 0, 0.0, 0.0, 0, 0.0) }, OK);
+            assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, OK);
+        }
+        St::StepComplete => to_step_complete(&f),
+        St::Terminated => {
+            to_step_complete(&f);
+            assert_eq!(unsafe { fmi2Terminate(f.c) }, OK);
+        }
+        St::Error => {
+            to_step_complete(&f);
+            // A torque of NaN makes the step fail for good: fmi2Error and the Error state.
+            assert_eq!(f.set_real(&[vr(PLANT, "tau[1]")], &[f64::NAN]), OK);
+            assert_eq!(f.do_step(0.0, 1e-3), ERROR);
+        }
+    }
+    f.clear();
+    f
+}
+
+/// Calls `function` with valid arguments on `f` (in `state`); returns its status.
+fn call(f: &Fmu, function: &str, state: St) -> sys::fmi2Status {
+    let parameter = vr(PLANT, "link[1].mass");
+    let input = vr(PLANT, "tau[1]");
+    let output = vr(PLANT, "q[1]");
+    let integer = vr(PLANT, "solver.max_steps");
+    let boolean = vr(PLANT, "qm_start_relaxed");
+    let time = f64::from(0.0);
+    // A real is set on a parameter before stepComplete and on an input after (the standard's footnotes).
+    let settable_real = if matches!(state, St::StepComplete) { input } else { parameter };
+    unsafe {
+        match function {
+            "fmi2SetDebugLogging" => fmi2SetDebugLogging(f.c, 0, 0, ptr::null()),
+            "fmi2SetupExperiment" => fmi2SetupExperiment(f.c, 0, 0.0, 0.0, 0, 0.0),
+            "fmi2EnterInitializationMode" => fmi2EnterInitializationMode(f.c),
+            "fmi2ExitInitializationMode" => fmi2ExitInitializationMode(f.c),
+            "fmi2Terminate" => fmi2Terminate(f.c),
+            "fmi2Reset" => fmi2Reset(f.c),
+            "fmi2GetReal" => {
+                let mut v = 0.0;
+                fmi2GetReal(f.c, &output, 1, &mut v)
+            }
+            "fmi2GetInteger" => {
+                let mut v = 0;
+                fmi2GetInteger(f.c, &integer, 1, &mut v)
+            }
+            "fmi2GetBoolean" => {
+                let mut v = 0;
+                fmi2GetBoolean(f.c, &boolean, 1, &mut v)
+            }
+            "fmi2SetReal" => fmi2SetReal(f.c, &settable_real, 1, &if settable_real == input { 0.5 } else { 10.0 }),
+            "fmi2SetInteger" => fmi2SetInteger(f.c, &integer, 1, &100_000),
+            "fmi2SetBoolean" => fmi2SetBoolean(f.c, &boolean, 1, &1),
+            "fmi2GetFMUstate" => {
+                let mut s: sys::fmi2FMUstate = ptr::null_mut();
+                let status = fmi2GetFMUstate(f.c, &mut s);
+                if !s.is_null() {
+                    fmi2FreeFMUstate(f.c, &mut s);
+                }
+                status
+            }
+            "fmi2SetFMUstate" | "fmi2FreeFMUstate" | "fmi2SerializedFMUstateSize" | "fmi2SerializeFMUstate" | "fmi2DeSerializeFMUstate" => {
+                // A state of this very instance, taken in this state (allowed wherever these are).
+                let mut s: sys::fmi2FMUstate = ptr::null_mut();
+                assert_eq!(fmi2GetFMUstate(f.c, &mut s), OK, "{:#?}", f.messages());
+                let mut size = 0usize;
+                assert_eq!(fmi2SerializedFMUstateSize(f.c, s, &mut size), OK);
+                let mut bytes = vec![0u8; size];
+                assert_eq!(fmi2SerializeFMUstate(f.c, s, bytes.as_mut_ptr() as *mut sys::fmi2Byte, size), OK);
+                f.clear();
+                let status = match function {
+                    "fmi2SetFMUstate" => fmi2SetFMUstate(f.c, s),
+                    "fmi2FreeFMUstate" => {
+                        let status = fmi2FreeFMUstate(f.c, &mut s);
+                        s = ptr::null_mut();
+                        status
+                    }
+                    "fmi2SerializedFMUstateSize" => fmi2SerializedFMUstateSize(f.c, s, &mut size),
+                    "fmi2SerializeFMUstate" => fmi2SerializeFMUstate(f.c, s, bytes.as_mut_ptr() as *mut sys::fmi2Byte, size),
+                    _ => {
+                        let mut back: sys::fmi2FMUstate = ptr::null_mut();
+                        let status = fmi2DeSerializeFMUstate(f.c, bytes.as_ptr() as *const sys::fmi2Byte, size, &mut back);
+                        if !back.is_null() {
+                            fmi2FreeFMUstate(f.c, &mut back);
+                        }
+                        status
+                    }
+                };
+                if !s.is_null() {
+                    fmi2FreeFMUstate(f.c, &mut s);
+                }
+                status
+            }
+            "fmi2GetDirectionalDerivative" => {
+                let (mut dv, seed) = (0.0, 1.0);
+                fmi2GetDirectionalDerivative(f.c, &output, 1, &input, 1, &seed, &mut dv)
+            }
+            "fmi2SetRealInputDerivatives" => fmi2SetRealInputDerivatives(f.c, &input, 1, &1, &0.0),
+            "fmi2GetRealOutputDerivatives" => {
+                let mut v = 0.0;
+                fmi2GetRealOutputDerivatives(f.c, &output, 1, &1, &mut v)
+            }
+            "fmi2DoStep" => fmi2DoStep(f.c, time, 1e-3, 1),
+            "fmi2CancelStep" => fmi2CancelStep(f.c),
+            "fmi2GetStatus" => {
+                let mut v = 99;
+                fmi2GetStatus(f.c, sys::fmi2StatusKind_fmi2DoStepStatus, &mut v)
+            }
+            "fmi2GetRealStatus" => {
+                let mut v = 0.0;
+                fmi2GetRealStatus(f.c, sys::fmi2StatusKind_fmi2LastSuccessfulTime, &mut v)
+            }
+            "fmi2GetIntegerStatus" => {
+                let mut v = 0;
+                fmi2GetIntegerStatus(f.c, sys::fmi2StatusKind_fmi2DoStepStatus, &mut v)
+            }
+            "fmi2GetBooleanStatus" => {
+                let mut v = 0;
+                fmi2GetBooleanStatus(f.c, sys::fmi2StatusKind_fmi2Terminated, &mut v)
+            }
+            "fmi2GetStringStatus" => {
+                let mut v: sys::fmi2String = ptr::null();
+                fmi2GetStringStatus(f.c, sys::fmi2StatusKind_fmi2PendingStatus, &mut v)
+            }
+            other => panic!("no call for {other}"),
+        }
+    }
+}
+
+const MATRIX_FUNCTIONS: &[&str] = &[
+    "fmi2SetDebugLogging",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2Reset",
+    "fmi2GetReal",
+    "fmi2GetInteger",
+    "fmi2GetBoolean",
+    "fmi2SetReal",
+    "fmi2SetInteger",
+    "fmi2SetBoolean",
+    "fmi2GetFMUstate",
+    "fmi2SetFMUstate",
+    "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize",
+    "fmi2SerializeFMUstate",
+    "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative",
+    "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep",
+    "fmi2CancelStep",
+    "fmi2GetStatus",
+    "fmi2GetRealStatus",
+    "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus",
+    "fmi2GetStringStatus",
+];
+
+#[test]
+fn every_function_in_every_state_follows_the_standard() {
+    let mut mismatches = Vec::new();
+    for &function in MATRIX_FUNCTIONS {
+        for state in STATES {
+            let f = plant_in(state);
+            let status = call(&f, function, state);
+            let log = f.messages();
+            let illegal = log.iter().any(|m| m.message.contains("illegal call"));
+            let expected_allowed = allowed_by_standard(function, state);
+            // Footnote 6 admits only inputs and tunable parameters in stepComplete: the plant has
+            // no Integer or Boolean one, so there the call is refused for the variable, not the state.
+            let no_admitted_variable = state == St::StepComplete && matches!(function, "fmi2SetInteger" | "fmi2SetBoolean");
+            let ok = match (expected_allowed, UNSUPPORTED.contains(&function) || no_admitted_variable) {
+                // Allowed: it succeeds (fmi2Warning included) …
+                (true, false) => status == OK || status == WARNING,
+                // … or it is refused for its own reason (unsupported, no such status, a fixed
+                // parameter), logged, and not as an illegal call.
+                (true, true) => status == ERROR && !illegal && !log.is_empty(),
+                (false, _) => status == ERROR && illegal,
+            };
+            if !ok {
+                mismatches.push(format!("{function} in {state:?}: status {status}, allowed by the standard: {expected_allowed}, log {:?}", log.iter().map(|m| &m.message).collect::<Vec<_>>()));
+            }
+        }
+    }
+    assert!(mismatches.is_empty(), "{} calls disagree with FMI 2.0.4 section 4.2.4:\n{}", mismatches.len(), mismatches.join("\n"));
+}
+
+/// Terminate, Reset and FreeInstance in the orders a master may use them, after an error too:
+/// each ends in a state from which a new run (or freeing) works.
+#[test]
+fn terminate_reset_and_free_in_every_order() {
+    let fresh_run = |f: &Fmu| {
+        f.start();
+        assert_eq!(f.do_step(0.0, 1e-3), OK, "{:#?}", f.messages());
+    };
+    for start in [St::StepComplete, St::Error, St::Terminated, St::Init, St::Instantiated] {
+        // Reset, then a whole new run.
+        let f = plant_in(start);
+        assert_eq!(unsafe { fmi2Reset(f.c) }, OK, "reset from {start:?}");
+        fresh_run(&f);
+        // Terminate where allowed, then reset and run again.
+        let f = plant_in(start);
+        let terminated = unsafe { fmi2Terminate(f.c) };
+        assert_eq!(terminated == OK, start == St::StepComplete, "terminate from {start:?}");
+        assert_eq!(unsafe { fmi2Terminate(f.c) }, ERROR, "a second terminate is illegal");
+        assert_eq!(unsafe { fmi2Reset(f.c) }, OK);
+        fresh_run(&f);
+        assert_eq!(unsafe { fmi2Terminate(f.c) }, OK);
+        // Free without terminate (the Fmu's Drop), from every state.
+        drop(plant_in(start));
+    }
+}

@@ -64,6 +64,14 @@ impl<const N: usize> ArmParams<N> {
         self
     }
 
+    /// The chapter-4 arm (thesis §4.7): the thesis links with rigid joints and no rotor inertia,
+    /// so the point masses are all the inertia there is.
+    pub fn thesis_rigid() -> Self {
+        let mut arm = Self::thesis().rigid();
+        arm.motor_inertia = SVector::zeros();
+        arm
+    }
+
     /// Checks physical validity; the error names the offending variable in the FMU's naming,
     /// after `prefix` (e.g. "model." for a controller's copy).
     pub fn validate(&self, prefix: &str) -> Result<(), String> {

@@ -7,9 +7,11 @@
 //! - damped least squares (2.3.11) `J* = Jᵀ(JJᵀ + αI)⁻¹` with a fixed damping α, or the automatic
 //!   damping (2.3.14) `α = α₀(1 − h/h₀)` for h < h₀, else 0, with the manipulability
 //!   `h = sqrt(det(JJᵀ))`;
-//! - the unit null vector of a 2×3 Jacobian (r = 1 in the plane), `±(J₁ × J₂)/‖J₁ × J₂‖`.
-use super::Scalar;
-use nalgebra::{SMatrix, SVector, Vector3};
+//! - the unit null vector of a 2×3 Jacobian (r = 1 in the plane), `±(J₁ × J₂)/‖J₁ × J₂‖`, and an
+//!   orthonormal null-space basis of any M×N Jacobian that follows a reference basis;
+//! - the square root of a symmetric positive semi-definite matrix.
+use super::{Scalar, c};
+use nalgebra::{Const, Dyn, OMatrix, SMatrix, SVector, Vector3};
 
 /// `J⁺ = Jᵀ(JJᵀ)⁻¹`; `None` when JJᵀ is singular (J loses rank).
 pub fn pseudo_inverse<T: Scalar, const M: usize, const N: usize>(jac: &SMatrix<T, M, N>) -> Option<SMatrix<T, N, M>> {
@@ -81,6 +83,62 @@ pub fn null_vector_2x3<T: Scalar>(jac: &SMatrix<T, 2, 3>, reference: Option<&Vec
     Some(n)
 }
 
+/// Orthonormal rows spanning the null space of an M×N Jacobian of full row rank, continued from
+/// `reference` (r×N, r = N − M, rows near the wanted ones): `L⁻¹ R N` with `N = I − J⁺J` the
+/// null-space projector and `L Lᵀ = R N Rᵀ` (Cholesky), i.e. the projection of the reference
+/// rows onto the null space, orthonormalised in order (Gram–Schmidt). A smooth function of J
+/// while `R N Rᵀ` stays positive definite; for r = 1 it is the unit null vector with the sign of
+/// the reference. Given the previous result as reference it returns it unchanged at the same J,
+/// which keeps the basis continuous along a run. `None` if J loses rank or the reference is
+/// orthogonal to the null space.
+pub fn null_space_rows<T: Scalar, const M: usize, const N: usize>(
+    jac: &SMatrix<T, M, N>,
+    reference: &OMatrix<f64, Dyn, Const<N>>,
+) -> Option<OMatrix<T, Dyn, Const<N>>> {
+    let pinv = pseudo_inverse(jac)?;
+    let projected = reference.map(c::<T>) * null_space_projector(jac, &pinv);
+    let gram = &projected * projected.transpose();
+    let lower = gram.cholesky()?.unpack();
+    lower.solve_lower_triangular(&projected)
+}
+
+/// An orthonormal basis (rows) of the null space of an M×N Jacobian: the eigenvectors of the
+/// projector `I − J⁺J` with eigenvalue 1, each signed so that its largest entry is positive.
+/// A deterministic start for [`null_space_rows`]; `None` if J loses rank.
+pub fn initial_null_space_rows<const M: usize, const N: usize>(jac: &SMatrix<f64, M, N>) -> Option<OMatrix<f64, Dyn, Const<N>>> {
+    let pinv = pseudo_inverse(jac)?;
+    // Dynamic size: nalgebra's eigen-decomposition has no impl for a generic `Const<N>`.
+    let eigen = nalgebra::DMatrix::from_column_slice(N, N, null_space_projector(jac, &pinv).as_slice()).symmetric_eigen();
+    let mut columns: Vec<usize> = (0..N).filter(|&k| eigen.eigenvalues[k] > 0.5).collect();
+    columns.sort_by(|&a, &b| eigen.eigenvalues[b].total_cmp(&eigen.eigenvalues[a]).then(a.cmp(&b)));
+    if columns.len() != N - M {
+        return None;
+    }
+    Some(OMatrix::<f64, Dyn, Const<N>>::from_fn(columns.len(), |row, k| {
+        let v = eigen.eigenvectors.column(columns[row]);
+        let largest = v.iter().copied().fold(0.0f64, |m, x| if x.abs() > m.abs() { x } else { m });
+        v[k] * largest.signum()
+    }))
+}
+
+/// The smallest and largest singular values of a matrix.
+pub fn singular_value_range<const M: usize, const N: usize>(m: &SMatrix<f64, M, N>) -> (f64, f64) {
+    // Dynamic size: nalgebra's SVD has no impl for generic `Const` dimensions.
+    let values = nalgebra::DMatrix::from_column_slice(M, N, m.as_slice()).singular_values();
+    (values.min(), values.max())
+}
+
+/// The symmetric positive semi-definite square root of a symmetric matrix (negative eigenvalues,
+/// from round-off, are taken as 0).
+pub fn symmetric_sqrt<const N: usize>(m: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
+    let symmetric = (m + m.transpose()) * 0.5;
+    // Dynamic size: nalgebra's eigen-decomposition has no impl for a generic `Const<N>`.
+    let eigen = nalgebra::DMatrix::from_column_slice(N, N, symmetric.as_slice()).symmetric_eigen();
+    let root = eigen.eigenvalues.map(|l| l.max(0.0).sqrt());
+    let product = &eigen.eigenvectors * nalgebra::DMatrix::from_diagonal(&root) * eigen.eigenvectors.transpose();
+    SMatrix::from_column_slice(product.as_slice())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -110,6 +168,50 @@ mod tests {
         assert!(manipulability(&j) > 0.0);
         assert_eq!(automatic_damping(0.6f64, 0.25, 0.5), 0.0);
         assert!((automatic_damping(0.25f64, 0.25, 0.5) - 0.125).abs() < 1e-15);
+    }
+
+    #[test]
+    fn null_space_rows_are_an_orthonormal_continued_basis() {
+        // r = 1: the unit null vector of null_vector_2x3, with the reference's sign.
+        let j = sample();
+        let start = initial_null_space_rows(&j).unwrap();
+        assert_eq!(start.nrows(), 1);
+        let flipped = -&start;
+        for reference in [&start, &flipped] {
+            let rows = null_space_rows(&j, reference).unwrap();
+            let r = Vector3::new(reference[(0, 0)], reference[(0, 1)], reference[(0, 2)]);
+            let expected = null_vector_2x3(&j, Some(&r)).unwrap();
+            assert!((rows.row(0).transpose() - expected).norm() < 1e-14);
+        }
+        // r = 3 (2×5): orthonormal rows in the null space; a fixed point given itself.
+        let j5 = SMatrix::<f64, 2, 5>::new(0.3, -1.2, 0.8, 0.1, 0.5, 1.1, 0.4, -0.6, 0.9, -0.2);
+        let start = initial_null_space_rows(&j5).unwrap();
+        let rows = null_space_rows(&j5, &start).unwrap();
+        assert_eq!(rows.nrows(), 3);
+        assert!((j5 * rows.transpose()).norm() < 1e-14);
+        assert!((&rows * rows.transpose() - nalgebra::DMatrix::<f64>::identity(3, 3)).norm() < 1e-14);
+        assert!((&rows - &start).norm() < 1e-13);
+        // A nearby Jacobian: the continued basis stays close to the reference.
+        let moved = null_space_rows(&(j5 + SMatrix::<f64, 2, 5>::repeat(1e-4)), &rows).unwrap();
+        assert!((&moved - &rows).norm() < 1e-3);
+    }
+
+    #[test]
+    fn symmetric_square_root() {
+        let a = nalgebra::Matrix3::new(4.0, 1.0, 0.5, 1.0, 3.0, -0.2, 0.5, -0.2, 2.0);
+        let (low, high) = singular_value_range(&a);
+        let eigenvalues = a.symmetric_eigen().eigenvalues;
+        assert!((low - eigenvalues.min()).abs() < 1e-14 && (high - eigenvalues.max()).abs() < 1e-14);
+        let root = symmetric_sqrt(&a);
+        assert!((root * root - a).norm() < 1e-13);
+        assert!((root - root.transpose()).norm() < 1e-15);
+        assert!(root.symmetric_eigen().eigenvalues.min() > 0.0);
+        // Semi-definite: the zero eigenvalue stays.
+        let v = nalgebra::Vector3::new(1.0, -2.0, 0.5);
+        let singular = v * v.transpose();
+        let error = (symmetric_sqrt(&singular) - singular / v.norm()).norm();
+        // Round-off eigenvalues ~1e-16 of the null directions become ~1e-8 under the square root.
+        assert!(error < 1e-7, "{error}");
     }
 
     #[test]

@@ -66,7 +66,8 @@ impl Damping {
 /// Impedance gains: the diagonal stiffness K of y = [x; z] and the mass ratio ρ of M = ρ W⁻¹.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ImpactGains<const N: usize> {
-    /// `K = diag(stiffness)`: N/m for the two tip rows, then (N·m/rad)·(rad/kg)… for each z row.
+    /// `K = diag(stiffness)`: N/m for the two tip rows; for each z row (z in kg/rad) the unit
+    /// that makes `J_aᵀ K e` a torque, N·m·rad³/kg².
     pub stiffness: SVector<f64, N>,
     /// ρ = 1: the simplified law; ρ ≠ 1: the conventional impedance baseline.
     pub rho: f64,
@@ -137,8 +138,8 @@ pub struct ImpactCommand<const N: usize> {
     /// σ_max/σ_min of J_a (finite: σ_min is floored at the smallest positive f64) and σ_min.
     pub condition: f64,
     pub sigma_min: f64,
-    /// The α of the damped inverse (0: exact) and whether it was used.
-    pub damping: f64,
+    /// The α of the damped inverse (0: exact) and whether it was used (the unit warns then).
+    pub damping_factor: f64,
     pub damped: bool,
     pub jac_aug: SMatrix<f64, N, N>,
     pub jac_aug_rate: SMatrix<f64, N, N>,
@@ -149,7 +150,8 @@ pub struct ImpactCommand<const N: usize> {
     /// q̈ = D⁻¹(τ − C − G − F_f + Jᵀ F_ext) and ÿ = J_a q̈ + J̇_a q̇.
     pub ddq: SVector<f64, N>,
     pub ddy: SVector<f64, N>,
-    /// The state for the next call.
+    /// The state for the next call ([`ImpactLaw::command`] is pure: keep it once the instant is
+    /// accepted, e.g. at the end of a communication step).
     pub state: ImpactState<N>,
 }
 
@@ -255,7 +257,11 @@ impl<const N: usize> ImpactLaw<N> {
     }
 
     fn kinematic_singularity(&self, q: &SVector<f64, N>) -> String {
-        format!("kinematic singularity at q = {:?}: J has lost rank, its null space (the self-motion) is undefined", q.as_slice())
+        format!(
+            "kinematic singularity at q = {:?}: J has lost rank, its null space (the self-motion) is undefined \
+             (or q moved too far since the previous call for the null rows to be continued)",
+            q.as_slice()
+        )
     }
 
     /// `H(q, s) = L(q + s N_e,row(q)ᵀ)`: its s-derivative at s = 0 is z_row (see the module doc).
@@ -338,6 +344,10 @@ impl<const N: usize> ImpactLaw<N> {
         contact_force: &Vector2<f64>,
         xd: &[Vector2<f64>; 3],
     ) -> Result<ImpactCommand<N>, String> {
+        let inputs = q.iter().chain(dq.iter()).chain(contact_force.iter()).chain(xd.iter().flat_map(|v| v.iter()));
+        if !inputs.into_iter().all(|x| x.is_finite()) {
+            return Err("an input of the impact law (q, dq, contact force or reference) is not finite".into());
+        }
         let aug = self.augmented(state, q, dq)?;
         let (jac_a, jac_a_rate) = (aug.jac, aug.jac_rate);
 
@@ -393,7 +403,7 @@ impl<const N: usize> ImpactLaw<N> {
             contact_angle,
             condition,
             sigma_min,
-            damping: alpha,
+            damping_factor: alpha,
             damped: alpha > 0.0,
             jac_aug: jac_a,
             jac_aug_rate: jac_a_rate,
@@ -788,5 +798,9 @@ mod tests {
             .command(&ImpactState::default(), &Vector3::zeros(), &Vector3::zeros(), &Vector2::zeros(), &[Vector2::new(3.0, 0.0), Vector2::zeros(), Vector2::zeros()])
             .unwrap_err();
         assert!(err.contains("singularity"), "{err}");
+        let err = ImpactLaw::<3>::thesis()
+            .command(&ImpactState::default(), &deg([90.0, -90.0, 0.0]), &Vector3::new(0.0, f64::NAN, 0.0), &Vector2::zeros(), &[Vector2::new(2.0, 1.0), Vector2::zeros(), Vector2::zeros()])
+            .unwrap_err();
+        assert!(err.contains("not finite"), "{err}");
     }
 }

@@ -41,6 +41,11 @@
 //! ([`ImpactCommand::damped`]). A rank-deficient J (the arm stretched) has no null space: error.
 //!
 //! The controller model must be rigid (the chapter's assumption); its rotor inertias add to D.
+//!
+//! On the thesis' floor (n = (0, 1)) z = 0 holds link 3 parallel to the floor, the minimum of L
+//! over the self-motion (L = 10 kg, the tip mass, on the rigid thesis arm); the start pose
+//! [90, −90, 0]° already satisfies it, and the S4 circle reaches (2, 0) with α ≈ 0, not at the
+//! thesis' 10°–15°, which is near the minimum (L(15°) ≈ 10.35–10.44 kg); see examples/s4_alpha.py.
 use crate::arm::{self, ArmParams};
 use crate::math::linalg::{automatic_damping, damped_least_squares, initial_null_space_rows, null_space_rows, singular_value_range, symmetric_sqrt};
 use crate::math::{Scalar, c};

@@ -41,6 +41,7 @@ const UNITS: &[UnitDef] = &[
     def("N/m", 1, 0, -2, 0),
     def("N.s/m", 1, 0, -1, 0),
     def("kg", 1, 0, 0, 0),
+    def("kg/rad", 1, 0, 0, -1),
     def("kg.m2", 1, 2, 0, 0),
     def("s", 0, 0, 1, 0),
     def("1/s", 0, 0, -1, 0),

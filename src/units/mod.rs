@@ -6,6 +6,8 @@ pub mod arm_table;
 pub mod plant;
 pub mod trajectory;
 pub mod hybrid;
+pub mod impact;
+pub mod reference;
 
 pub use table::{Causality, DefaultExperiment, EnumItem, Enumeration, Initial, Kind, ModelSpec, TableBuilder, UnitDoc, Values, Variability, Variable};
 
@@ -78,6 +80,7 @@ macro_rules! with_units {
             $crate::units::plant::Plant<{ $N }>,
             $crate::units::trajectory::CartesianTrajectory,
             $crate::units::hybrid::HybridCartesianJoint<{ $N }>,
+            $crate::units::impact::ImpactImpedance<{ $N }>,
         ]
     };
 }

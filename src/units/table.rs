@@ -328,6 +328,12 @@ impl TableBuilder {
         self.push(v)
     }
 
+    /// Changes the start value of a row added earlier (for a shared block whose defaults do not
+    /// suit one unit).
+    pub fn set_start(&mut self, value_reference: u32, start: f64) {
+        self.variables[value_reference as usize].start = Some(start);
+    }
+
     pub fn finish(self) -> Vec<Variable> {
         self.variables
     }

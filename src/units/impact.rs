@@ -1,0 +1,297 @@
+//! ImpactImpedance: the chapter-4 augmented simplified impedance controller (rigid arm, r = N − 2
+//! redundant degrees of freedom used to minimise the impulsive force on a surface) as a
+//! co-simulation unit. See [`crate::control::impact`] for the law.
+//!
+//! `tau` is a direct-feedthrough output computed in `update_outputs` from the current inputs.
+//! The only controller state is the orientation of the null rows N_e, kept continuous from one
+//! communication point to the next; it is committed by `step`, so that reading outputs twice, or
+//! in Initialization Mode, changes nothing.
+use super::arm_table::{ArmRole, ArmRow, ArmTable};
+use super::checks::{finite, finite_nonneg};
+use super::reference::ReferenceInputs;
+use super::table::standard_log_categories;
+use super::{DefaultExperiment, LogEntry, ModelSpec, TableBuilder, Unit, UnitDoc, UnitError, Values, Variability};
+use crate::control::impact::{Damping, ImpactCommand, ImpactGains, ImpactLaw, ImpactOptions, ImpactState};
+use nalgebra::{SVector, Vector2};
+use serde::{Deserialize, Serialize};
+
+/// Value references of the table.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Layout {
+    pub stiffness: Vec<u32>,
+    pub rho: u32,
+    pub scale_with_rho: u32,
+    pub normal: [u32; 2],
+    pub alpha0: u32,
+    pub sigma0: u32,
+    pub model: ArmTable,
+    pub q: Vec<u32>,
+    pub dq: Vec<u32>,
+    pub contact_force: [u32; 2],
+    pub reference: ReferenceInputs,
+    pub tau: Vec<u32>,
+    pub e_x: [u32; 2],
+    pub z: Vec<u32>,
+    pub impulse_mass: u32,
+    pub contact_angle: u32,
+    pub cond_ja: u32,
+    pub damping: u32,
+}
+
+/// The controller's model: a rigid arm (no spring rows); rotor inertia 0 by default, as the
+/// thesis' chapter-4 arm, whose L at α = 0 is the tip mass.
+const MODEL_ROWS: &[&[ArmRow]] = {
+    use ArmRow::*;
+    &[&[Length, Mass, Com, Inertia, MotorInertia, Viscous, Coulomb], &[CoulombVelocity], &[Gravity]]
+};
+
+/// Thesis K of the task coordinates (x, y) and of each z.
+const K_TASK: f64 = 1000.0;
+const K_SELF_MOTION: f64 = 28.1;
+
+pub fn build(joints: usize) -> (ModelSpec, Layout) {
+    let n = joints;
+    let mut b = TableBuilder::new();
+    let tunable = Variability::Tunable;
+    let stiffness: Vec<u32> = (1..=n)
+        .map(|i| {
+            let (start, what) = if i <= 2 {
+                (K_TASK, format!("Stiffness K of task coordinate {} (tip {})", i, ["x", "y"][i - 1]))
+            } else {
+                (K_SELF_MOTION, format!("Stiffness K of the self-motion coordinate z[{}]", i - 2))
+            };
+            b.parameter(format!("K[{i}]"), Some("N/m"), start, what).min(0.0).variability(tunable).vr()
+        })
+        .collect();
+    let rho = b.parameter("rho", Some("1"), 1.0, "ρ: desired inertia M = ρ W⁻¹; 1 = the simplified law (4.6.3), otherwise the conventional impedance baseline (4.3.6)").min(0.0).variability(tunable).vr();
+    let scale_with_rho = b
+        .boolean_parameter("scale_with_rho", false, "true: K and B scaled by ρ with the inertia; false: K fixed (B follows from M and K)")
+        .variability(tunable)
+        .vr();
+    let normal = std::array::from_fn(|k| {
+        let start = [0.0, 1.0][k];
+        b.parameter(format!("surface.normal[{}]", k + 1), Some("1"), start, format!("Normal n of the surface used by the objective L = 1/(nᵀJD⁻¹Jᵀn), {} component", ["x", "y"][k]))
+            .variability(tunable)
+            .vr()
+    });
+    let Damping::Automatic { alpha0: alpha0_start, sigma0: sigma0_start } = Damping::THESIS else { unreachable!("the thesis damping is automatic") };
+    let alpha0 = b.parameter("damping.alpha0", Some("1"), alpha0_start, "Largest damping α₀ of the inverse of J_a near a singularity (2.3.14); 0 = exact inverse").min(0.0).variability(tunable).vr();
+    let sigma0 = b.parameter("damping.sigma0", Some("1"), sigma0_start, "Damping starts below this smallest singular value σ₀ of J_a: α = α₀(1 − σ_min/σ₀)").min(0.0).variability(tunable).vr();
+    let model = ArmTable::add(&mut b, n, "model.", ArmRole::Model, MODEL_ROWS);
+    for &vr in &model.motor_inertia {
+        b.set_start(vr, 0.0);
+    }
+
+    let start_pose: Vec<f64> = (0..n).map(super::plant::default_start_angle).collect();
+    let q: Vec<u32> = (1..=n).map(|i| b.input(format!("q[{i}]"), Some("rad"), start_pose[i - 1], format!("Measured angle of joint {i}")).display_unit("deg").vr()).collect();
+    let dq: Vec<u32> = (1..=n).map(|i| b.input(format!("dq[{i}]"), Some("rad/s"), 0.0, format!("Measured rate of joint {i}")).display_unit("deg/s").vr()).collect();
+    let contact_force = std::array::from_fn(|k| {
+        b.input(format!("contact_force[{}]", k + 1), Some("N"), 0.0, format!("Measured force of the surface on the tip, {} component (used for ρ ≠ 1)", ["x", "y"][k])).vr()
+    });
+    let tip = crate::arm::tip(&crate::arm::ArmParams::<1>::thesis(), &SVector::<f64, 1>::zeros());
+    let default_tip = default_tip(&start_pose, tip.x);
+    let reference = ReferenceInputs::add(&mut b, default_tip);
+
+    let inputs: Vec<u32> = q_dq_force(&q, &dq, &contact_force).chain(reference.all()).collect();
+    let tau = (1..=n).map(|i| b.output(format!("tau[{i}]"), Some("N.m"), format!("Joint torque {i}")).depends_on(&inputs).vr()).collect();
+    let e_x = std::array::from_fn(|k| b.output(format!("e_x[{}]", k + 1), Some("m"), format!("Tip error x_d − Λ(q), {} component", ["x", "y"][k])).depends_on(&inputs).vr());
+    let z = (1..=n.saturating_sub(2)).map(|j| b.output(format!("z[{j}]"), Some("kg/rad"), format!("Self-motion coordinate z[{j}] = N_e ∂L/∂q (driven to 0)")).depends_on(&inputs).vr()).collect();
+    let impulse_mass = b.output("L", Some("kg"), "Normalized impulsive force L = 1/(nᵀ J D⁻¹ Jᵀ n) (4.6.2): the effective mass along n at the tip").depends_on(&inputs).vr();
+    let contact_angle = b.output("contact_angle", Some("rad"), "Angle between the last link and the surface (0: parallel)").display_unit("deg").depends_on(&inputs).vr();
+    let cond_ja = b.output("cond_Ja", Some("1"), "Condition number of the augmented Jacobian J_a").depends_on(&inputs).vr();
+    let damping = b.output("damping", Some("1"), "Damping α of the inverse of J_a (0: exact inverse)").depends_on(&inputs).vr();
+
+    let layout = Layout { stiffness, rho, scale_with_rho, normal, alpha0, sigma0, model, q, dq, contact_force, reference, tau, e_x, z, impulse_mass, contact_angle, cond_ja, damping };
+    let eq = |n: &str, f: &str, e: &str| (n.to_string(), f.to_string(), e.to_string());
+    let spec = ModelSpec {
+        model_identifier: "ImpactImpedance".into(),
+        model_name: "ImpactImpedance".into(),
+        description: "Augmented simplified impedance control of a rigid redundant planar arm that uses its self-motion to minimise the impact force on a surface (Lin 1993, ch. 4)".into(),
+        variables: b.finish(),
+        default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 2.8, tolerance: 1e-8, step_size: 1e-3 },
+        log_categories: standard_log_categories(false),
+        tolerance_parameter: None,
+        doc: UnitDoc {
+            summary: "The controller of chapter 4 of Z. Lin's thesis for an N-joint rigid planar arm that is to touch a surface \
+                      with unit normal n. The redundancy is used to minimise L = 1/(nᵀJD⁻¹Jᵀn), the tip's effective mass along n, \
+                      which the impulsive force of an impact is proportional to: the augmentation z = N_e ∂L/∂q (N_e: orthonormal \
+                      rows spanning the null space of J, kept continuous along a run) is driven to 0 with the task coordinates x. \
+                      The desired inertia is M = ρ W⁻¹ with W = J_a D⁻¹ J_aᵀ; ρ = 1 gives the simplified law (no force \
+                      measurement), ρ ≠ 1 the conventional impedance baseline, which uses the measured contact force. B makes \
+                      every mode critically damped. Derivatives of L up to ∂²L/∂q² and J̇_a come from num-dual numbers through \
+                      the arm model shared with the plant. Near a singular J_a (the thesis circle near (1, 0)) the inverse is \
+                      damped (2.3.11, 2.3.14); the call then returns fmi2Warning with a log line, once per entry into the damped \
+                      region. Differences from the project's reading (control-laws.md): B is evaluated as 2K^½(K^-½MK^-½)^½K^½, \
+                      equal to 2M^½(M^-½KM^-½)^½M^½ but finite where M degenerates."
+                .into(),
+            equations: vec![
+                eq("4.6.2", "L(q) = 1 / (nᵀ J D⁻¹ Jᵀ n)", "normalized impulsive force along the surface normal n"),
+                eq("4.4.1", "z = N_e ∂L/∂q,  y = [x; z],  J_a = [J; ∂z/∂q]", "augmented task; z_d = 0"),
+                eq("4.6.3", "τ = J_aᵀ(B(ẏ_d − J_a q̇) + K(y_d − y)) + C + G + F_f + D J_a⁻¹(ÿ_d − J̇_a q̇)", "simplified law, ρ = 1 (printed J q̈ read as J̇_a q̇)"),
+                eq("4.3.6", "τ = (1/ρ) J_aᵀ(B ė + K e) + C + G + F_f + D J_a⁻¹(ÿ_d − J̇_a q̇) + (1/ρ − 1) Jᵀ F_ext", "conventional impedance baseline, M = ρ W⁻¹; F_ext the measured contact force"),
+                eq("B", "B = 2 M^½ (M^-½ K M^-½)^½ M^½", "critical damping of every mode; K and B × ρ when scale_with_rho"),
+                eq("2.3.14", "J_a⁻¹ → J_aᵀ(J_a J_aᵀ + αI)⁻¹,  α = α₀(1 − σ_min/σ₀) for σ_min < σ₀", "damped inverse near a singular J_a"),
+            ],
+            example: "# wire FlexArm (q, dq, contact_force) and CartesianTrajectory (xd ... d4xd, shape = circle) to the inputs,\n\
+                      # read tau right after setting the inputs (direct feedthrough), then doStep all units.\n\
+                      # See examples/s4_impact.py."
+                .into(),
+        },
+    };
+    (spec, layout)
+}
+
+fn q_dq_force<'a>(q: &'a [u32], dq: &'a [u32], force: &'a [u32; 2]) -> impl Iterator<Item = u32> + 'a {
+    q.iter().chain(dq).chain(force.iter()).copied()
+}
+
+/// The tip of the default pose with links of `length`.
+fn default_tip(pose: &[f64], length: f64) -> [f64; 2] {
+    let mut theta = 0.0;
+    let mut tip = [0.0; 2];
+    for angle in pose {
+        theta += angle;
+        tip[0] += length * theta.cos();
+        tip[1] += length * theta.sin();
+    }
+    tip
+}
+
+pub fn spec(joints: usize) -> ModelSpec {
+    build(joints).0
+}
+
+fn layout_for<const N: usize>() -> Layout {
+    build(N).1
+}
+
+/// The controller unit for N joints.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct ImpactImpedance<const N: usize> {
+    #[serde(skip, default = "layout_for::<N>")]
+    layout: Layout,
+    law: Option<ImpactLaw<N>>,
+    /// The null rows accepted at the last communication point.
+    state: ImpactState<N>,
+    /// Those of the outputs computed since, committed by the next step.
+    pending: Option<ImpactState<N>>,
+    /// The damped inverse was in use at the last output: warn once per entry.
+    damped: bool,
+}
+
+impl<const N: usize> ImpactImpedance<N> {
+    fn read_law(&self, values: &Values) -> Result<ImpactLaw<N>, UnitError> {
+        let l = &self.layout;
+        let mut model = l.model.read::<N>(values)?;
+        model.elastic = SVector::repeat(false);
+        let mut stiffness = SVector::<f64, N>::zeros();
+        for i in 0..N {
+            stiffness[i] = finite(values, l.stiffness[i], &format!("K[{}]", i + 1))?;
+        }
+        let law = ImpactLaw {
+            model,
+            gains: ImpactGains { stiffness, rho: finite(values, l.rho, "rho")?, scale_with_rho: values.flag(l.scale_with_rho) },
+            options: ImpactOptions {
+                normal: Vector2::new(finite(values, l.normal[0], "surface.normal[1]")?, finite(values, l.normal[1], "surface.normal[2]")?),
+                damping: Damping::Automatic {
+                    alpha0: finite_nonneg(values, l.alpha0, "damping.alpha0")?,
+                    sigma0: finite_nonneg(values, l.sigma0, "damping.sigma0")?,
+                },
+            },
+        };
+        law.validate().map_err(UnitError::Error)?;
+        Ok(law)
+    }
+
+    fn command(&self, values: &Values) -> Result<ImpactCommand<N>, UnitError> {
+        let l = &self.layout;
+        let law = self.law.as_ref().ok_or_else(|| UnitError::Error("the controller is not initialized".into()))?;
+        let read = |vrs: &[u32], name: &str| -> Result<SVector<f64, N>, UnitError> {
+            let mut v = SVector::<f64, N>::zeros();
+            for i in 0..N {
+                v[i] = values.get(vrs[i]);
+                if !v[i].is_finite() {
+                    return Err(UnitError::Error(format!("input {name}[{}] = {} is not finite", i + 1, v[i])));
+                }
+            }
+            Ok(v)
+        };
+        let (q, dq) = (read(&l.q, "q")?, read(&l.dq, "dq")?);
+        let force = Vector2::new(values.get(l.contact_force[0]), values.get(l.contact_force[1]));
+        if !(force.x.is_finite() && force.y.is_finite()) {
+            return Err(UnitError::Error(format!("input contact_force = ({}, {}) is not finite", force.x, force.y)));
+        }
+        let xd = l.reference.read(values)?;
+        law.command(&self.state, &q, &dq, &force, &[xd[0], xd[1], xd[2]]).map_err(UnitError::Error)
+    }
+
+    fn write(&self, values: &mut Values, cmd: &ImpactCommand<N>) {
+        let l = &self.layout;
+        for i in 0..N {
+            values.set(l.tau[i], cmd.tau[i]);
+        }
+        values.set(l.e_x[0], cmd.error[0]);
+        values.set(l.e_x[1], cmd.error[1]);
+        for (j, &vr) in l.z.iter().enumerate() {
+            values.set(vr, cmd.y[j + 2]);
+        }
+        values.set(l.impulse_mass, cmd.impulse_mass);
+        values.set(l.contact_angle, cmd.contact_angle.to_radians());
+        values.set(l.cond_ja, cmd.condition);
+        values.set(l.damping, cmd.damping_factor);
+    }
+
+    /// Computes and writes the outputs; logs a warning when the damped inverse takes over.
+    fn output(&mut self, values: &mut Values, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+        let cmd = self.command(values)?;
+        self.write(values, &cmd);
+        if cmd.damped && !self.damped {
+            log.push(LogEntry {
+                category: "logStatusWarning",
+                message: format!(
+                    "the augmented Jacobian is near singular (smallest singular value {:.3e}, condition {:.3e}): damped inverse with α = {:.3e}",
+                    cmd.sigma_min, cmd.condition, cmd.damping_factor
+                ),
+            });
+        }
+        self.damped = cmd.damped;
+        self.pending = Some(cmd.state);
+        Ok(())
+    }
+}
+
+impl<const N: usize> Unit for ImpactImpedance<N> {
+    fn spec_for(joints: usize) -> ModelSpec {
+        spec(joints)
+    }
+    fn new() -> Self {
+        Self { layout: layout_for::<N>(), law: None, state: ImpactState::default(), pending: None, damped: false }
+    }
+    fn initialize(&mut self, values: &mut Values, _time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+        let mut next = self.clone();
+        next.law = Some(next.read_law(values)?);
+        next.state = ImpactState::default();
+        next.damped = false;
+        next.output(values, log)?;
+        *self = next;
+        Ok(())
+    }
+    fn update_outputs(&mut self, values: &mut Values, _time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+        self.output(values, log)
+    }
+    fn parameters_changed(&mut self, values: &Values) -> Result<(), UnitError> {
+        self.law = Some(self.read_law(values)?);
+        Ok(())
+    }
+    fn step(&mut self, values: &mut Values, _time: f64, _step_size: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+        if self.pending.is_none() {
+            // The master stepped without reading: take the rows of this instant all the same.
+            let mut scratch = values.clone();
+            self.output(&mut scratch, log)?;
+        }
+        if let Some(state) = self.pending.take() {
+            self.state = state;
+        }
+        Ok(())
+    }
+}

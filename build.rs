@@ -3,10 +3,16 @@ fn main() {
     let map = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fmi2.map");
     println!("cargo:rerun-if-changed={}", map.display());
     println!("cargo:rerun-if-env-changed=FLEXARM_JOINTS");
+    println!("cargo:rerun-if-env-changed=CARGO_ZIGBUILD_TARGET");
     if std::env::var("CARGO_CFG_TARGET_OS").as_deref() == Ok("linux") {
         println!("cargo:rustc-cdylib-link-arg=-Wl,--version-script={}", map.display());
         // rustc's own version script exports every #[no_mangle] symbol of every dependency
-        // (fmi-sys exports `callback_log`); hide all symbols coming from dependency archives.
-        println!("cargo:rustc-cdylib-link-arg=-Wl,--exclude-libs=ALL");
+        // (fmi-sys exports `callback_log`). GNU ld and lld merge it with ours, so hide all symbols
+        // coming from dependency archives. `zig cc` (fmu_build links through `cargo zigbuild`)
+        // rejects --exclude-libs but needs no such thing: it keeps only the last version script
+        // given, which is ours. tests/python/test_library.py checks the exported set either way.
+        if std::env::var_os("CARGO_ZIGBUILD_TARGET").is_none() {
+            println!("cargo:rustc-cdylib-link-arg=-Wl,--exclude-libs=ALL");
+        }
     }
 }

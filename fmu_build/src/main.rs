@@ -31,13 +31,45 @@ fn workspace_root() -> PathBuf {
     manifest.parent().unwrap_or(manifest).to_path_buf()
 }
 
-/// Runs `cargo build --release --lib -p flexarm` for `joints`; returns the built library.
+/// What the library is built for: x86_64 Linux against glibc 2.17 (`cargo zigbuild` links it
+/// with zig's glibc stubs of that version), so that it loads on RHEL 8 (glibc 2.28), Ubuntu 20.04
+/// (2.31) and newer, whatever glibc the build machine has.
+const LIBRARY_TARGET: &str = "x86_64-unknown-linux-gnu.2.17";
+
+/// The build tools, from the project venv only (`./dev` installs fmu_build/requirements.txt
+/// there): the pinned cargo-zigbuild and zig link the same way on every machine, and no silent
+/// fallback to the host linker produces a library that needs the host's newer glibc.
+fn zigbuild_tools(root: &Path) -> Result<(PathBuf, PathBuf), String> {
+    let bin = root.join(".venv").join("bin");
+    let (zigbuild, python) = (bin.join("cargo-zigbuild"), bin.join("python"));
+    let zig = Command::new(&python).args(["-m", "ziglang", "version"]).output();
+    match zig {
+        Ok(output) if output.status.success() && zigbuild.is_file() => Ok((zigbuild, python)),
+        _ => Err(format!(
+            "cargo-zigbuild and zig (Python package ziglang) are not installed in {}.\n\
+             The FMU library is linked by `cargo zigbuild` against glibc 2.17 so that it loads on \
+             older Linux. Set up with `./dev demo`, or by hand:\n  \
+             python3 -m venv .venv && .venv/bin/pip install -r fmu_build/requirements.txt",
+            bin.parent().unwrap_or(&bin).display()
+        )),
+    }
+}
+
+/// Runs `cargo zigbuild --release --lib -p flexarm --target LIBRARY_TARGET` for `joints`;
+/// returns the built library.
 fn build_library(root: &Path, joints: usize) -> Result<PathBuf, String> {
-    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-    let mut command = Command::new(cargo);
+    platform()?; // before a long build that could not be packed
+    let (zigbuild, python) = zigbuild_tools(root)?;
+    let mut command = Command::new(zigbuild);
+    // Not from `root`: zig reports its include directories relative to the working directory
+    // when they lie below it (.venv/lib/...), and cargo-zigbuild hands them so to bindgen, which
+    // runs in fmi-sys's source directory and then cannot find stddef.h. fmu_build/ is inside the
+    // workspace (same cargo configuration) but not above .venv.
+    command.current_dir(root.join("fmu_build")).env("CARGO_ZIGBUILD_PYTHON_PATH", &python);
     // `-p fmu_build` too: the same package set as `cargo run -p fmu_build`, hence the same
-    // feature unification, so the two builds do not invalidate each other's flexarm.
-    command.current_dir(root).args(["build", "--release", "--lib", "-p", "flexarm", "-p", "fmu_build"]);
+    // feature unification: the library's dependencies get the features the host rlib has.
+    command.args(["zigbuild", "--release", "--lib", "-p", "flexarm", "-p", "fmu_build"]);
+    command.args(["--target", LIBRARY_TARGET]).arg("--manifest-path").arg(root.join("Cargo.toml"));
     let target_dir = if joints == DEFAULT_JOINTS {
         // Leave FLEXARM_JOINTS unset: setting it, even to 3, would rebuild the default target.
         command.env_remove("FLEXARM_JOINTS");
@@ -48,31 +80,31 @@ fn build_library(root: &Path, joints: usize) -> Result<PathBuf, String> {
         dir
     };
     let target_dir = if target_dir.is_absolute() { target_dir } else { root.join(target_dir) };
-    eprintln!("building libflexarm for {joints} joints in {}", target_dir.display());
-    let status = command.status().map_err(|e| format!("cannot run cargo: {e}"))?;
+    // cargo-zigbuild passes the target to cargo without the glibc suffix.
+    let rust_target = LIBRARY_TARGET.split_once('.').map_or(LIBRARY_TARGET, |(triple, _glibc)| triple);
+    eprintln!("building libflexarm for {joints} joints, {LIBRARY_TARGET}, in {}", target_dir.display());
+    let status = command.status().map_err(|e| format!("cannot run cargo-zigbuild: {e}"))?;
     if !status.success() {
-        return Err(format!("cargo build failed ({status})"));
+        return Err(format!("cargo zigbuild failed ({status})"));
     }
-    let library = target_dir.join("release").join(format!(
-        "{}flexarm{}",
-        std::env::consts::DLL_PREFIX,
-        std::env::consts::DLL_SUFFIX
-    ));
+    let library = target_dir.join(rust_target).join("release").join("libflexarm.so");
     if !library.is_file() {
         return Err(format!("{} was not produced", library.display()));
     }
     Ok(library)
 }
 
-/// Platform folder of the FMI 2.0 binaries directory.
+/// Platform folder of the FMI 2.0 binaries directory, for LIBRARY_TARGET. Only an x86_64 Linux
+/// host builds it (its Rust toolchain has that target's std, and the tests can load the result);
+/// elsewhere this is an error rather than a binary filed under a wrong folder (FMI 2.0 names only
+/// win32, win64, linux32, linux64, darwin32 and darwin64: none fits aarch64).
 fn platform() -> Result<&'static str, String> {
     match (std::env::consts::OS, std::env::consts::ARCH) {
         ("linux", "x86_64") => Ok("linux64"),
-        ("linux", "x86") => Ok("linux32"),
-        ("linux", "aarch64") => Ok("linux64"), // common convention; FMI 2.0 has no aarch64 folder
-        ("macos", _) => Ok("darwin64"),
-        ("windows", "x86_64") => Ok("win64"),
-        (os, arch) => Err(format!("no FMI 2.0 platform folder for {os}/{arch}")),
+        (os, arch) => Err(format!(
+            "the FMUs are built for {LIBRARY_TARGET} (binaries/linux64) on an x86_64 Linux host only, \
+             not on {os}/{arch}"
+        )),
     }
 }
 

@@ -222,6 +222,12 @@ impl ArmTable {
 
     /// The parameters, validated; an error names the variable with its prefix.
     pub fn read<const N: usize>(&self, values: &Values) -> Result<ArmParams<N>, UnitError> {
+        self.read_with(values, |_| {})
+    }
+
+    /// As [`Self::read`], with `settle` applied before validation (e.g. a rigid model, which
+    /// has no spring rows to read the joint kinds from).
+    pub fn read_with<const N: usize>(&self, values: &Values, settle: impl FnOnce(&mut ArmParams<N>)) -> Result<ArmParams<N>, UnitError> {
         assert_eq!(self.joints, N, "arm table built for {} joints, read for {N}", self.joints);
         let mut arm = ArmParams::<N>::thesis();
         let fill = |target: &mut SVector<f64, N>, vrs: &[u32]| {
@@ -247,6 +253,7 @@ impl ArmTable {
         if let Some([x, y]) = self.gravity {
             arm.gravity = Vector2::new(values.get(x), values.get(y));
         }
+        settle(&mut arm);
         arm.validate(&self.prefix).map_err(UnitError::Error)?;
         Ok(arm)
     }

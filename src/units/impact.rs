@@ -182,8 +182,7 @@ pub struct ImpactImpedance<const N: usize> {
 impl<const N: usize> ImpactImpedance<N> {
     fn read_law(&self, values: &Values) -> Result<ImpactLaw<N>, UnitError> {
         let l = &self.layout;
-        let mut model = l.model.read::<N>(values)?;
-        model.elastic = SVector::repeat(false);
+        let model = l.model.read_with::<N>(values, |arm| arm.elastic = SVector::repeat(false))?;
         let mut stiffness = SVector::<f64, N>::zeros();
         for i in 0..N {
             stiffness[i] = finite(values, l.stiffness[i], &format!("K[{}]", i + 1))?;
@@ -293,5 +292,33 @@ impl<const N: usize> Unit for ImpactImpedance<N> {
             self.state = state;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn initializes_at_the_default_pose_and_refuses_bad_parameters() {
+        let (spec, layout) = build(3);
+        let mut values = spec.start_values();
+        let mut unit = ImpactImpedance::<3>::new();
+        let mut log = Vec::new();
+        unit.initialize(&mut values, 0.0, &mut log).unwrap();
+        // At rest on the reference: no torque (g = 0), z and L finite.
+        for &vr in &layout.tau {
+            assert!(values.get(vr).abs() < 1e-6, "tau = {}", values.get(vr));
+        }
+        assert!(values.get(layout.impulse_mass) > 0.0);
+        unit.step(&mut values, 0.0, 1e-3, &mut log).unwrap();
+        let mut bad = spec.start_values();
+        bad.set(layout.rho, -1.0);
+        let e = ImpactImpedance::<3>::new().initialize(&mut bad, 0.0, &mut log).unwrap_err();
+        assert!(e.to_string().contains("rho"), "{e}");
+        let mut bad = spec.start_values();
+        bad.set(layout.model.mass[1], 0.0);
+        let e = ImpactImpedance::<3>::new().initialize(&mut bad, 0.0, &mut log).unwrap_err();
+        assert!(e.to_string().contains("model.link[2].mass"), "{e}");
     }
 }

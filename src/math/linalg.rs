@@ -7,7 +7,13 @@
 //! - damped least squares (2.3.11) `J* = Jᵀ(JJᵀ + αI)⁻¹` with a fixed damping α, or the automatic
 //!   damping (2.3.14) `α = α₀(1 − h/h₀)` for h < h₀, else 0, with the manipulability
 //!   `h = sqrt(det(JJᵀ))`;
-//! - the unit null vector of a 2×3 Jacobian (r = 1 in the plane), `±(J₁ × J₂)/‖J₁ × J₂‖`.
+//! - the unit null vector of a 2×3 Jacobian (r = 1 in the plane), `±(J₁ × J₂)/‖J₁ × J₂‖`;
+//! - an orthonormal null-space basis P (n×r, r = n − 2) of any 2×n Jacobian, `PPᵀ = I − J⁺J`,
+//!   by Gram–Schmidt on the columns of `N R` for a reference basis R (the previous P), so that
+//!   P is a smooth function of q for a fixed R, keeps its signs and ordering along a run, and is
+//!   differentiable on jets ([`null_space_basis`], [`projector_basis`]);
+//! - eigenvalues of a small symmetric matrix by cyclic Jacobi rotations, differentiable on jets
+//!   (for the smallest singular value of a tall matrix, [`symmetric_eigenvalues`]).
 use super::Scalar;
 use nalgebra::{SMatrix, SVector, Vector3};
 
@@ -81,6 +87,170 @@ pub fn null_vector_2x3<T: Scalar>(jac: &SMatrix<T, 2, 3>, reference: Option<&Vec
     Some(n)
 }
 
+/// An orthonormal basis of the range of a rank-`rank` projector, padded to N×N: columns
+/// `0..rank` hold the basis, the others are zero (const generics cannot spell N − 2).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Basis<T: Scalar, const N: usize> {
+    pub basis: SMatrix<T, N, N>,
+    pub rank: usize,
+    /// The smallest Gram–Schmidt pivot ‖(I − Σ p pᵀ) N r_j‖ of the reference columns, in
+    /// [0, 1]: 1 when the reference spans the range, small when the reference is out of date
+    /// (then some columns came from the coordinate axes instead, and the basis may jump).
+    /// 1 without a reference.
+    pub conditioning: f64,
+}
+
+/// Below this Gram–Schmidt pivot a reference column is useless: the coordinate axes take over.
+const USELESS_PIVOT: f64 = 1e-6;
+
+/// Orthonormal basis of the range of a (nearly) symmetric projector `projector` of rank `rank`
+/// (e.g. `N = I − J⁺J`, rank n − m), by Gram–Schmidt (two passes, "twice is enough") on the
+/// columns of `projector · R`.
+///
+/// - With a reference R (N×N, columns `0..rank` orthonormal, typically the previous basis):
+///   P is a smooth function of the projector for this fixed R, and column j stays on the side
+///   of r_j (its dot product with r_j is positive), so signs and ordering continue along a
+///   run. If R is the range itself, P = R.
+/// - Without one, or for a reference column nearly orthogonal to what is left of the range:
+///   the coordinate axis e_k with the largest residual is taken (pivoting decided on the real
+///   parts, so on jets the choice is frozen and the result stays differentiable), its sign
+///   chosen against the reference column if there is one.
+///
+/// Every operation is a smooth function of the entries, so on dual numbers the derivative of
+/// the basis is exact.
+pub fn projector_basis<T: Scalar, const N: usize>(
+    projector: &SMatrix<T, N, N>,
+    rank: usize,
+    reference: Option<&SMatrix<f64, N, N>>,
+) -> Basis<T, N> {
+    let rank = rank.min(N);
+    let mut basis = SMatrix::<T, N, N>::zeros();
+    let mut conditioning: f64 = 1.0;
+    let mut used_axis = [false; N];
+    let orthogonalize = |basis: &SMatrix<T, N, N>, count: usize, mut v: SVector<T, N>| {
+        for _pass in 0..2 {
+            for i in 0..count {
+                let p = basis.column(i);
+                let dot = p.dot(&v);
+                v -= p * dot;
+            }
+        }
+        v
+    };
+    for j in 0..rank {
+        let mut candidate = None;
+        if let Some(r) = reference {
+            let rj = SVector::<T, N>::from_fn(|i, _| T::from(r[(i, j)]));
+            let v = orthogonalize(&basis, j, projector * rj);
+            let norm = v.norm();
+            conditioning = conditioning.min(norm.re());
+            if norm.re() > USELESS_PIVOT {
+                candidate = Some(v / norm);
+            }
+        }
+        let column = match candidate {
+            Some(c) => c,
+            None => {
+                // The coordinate axis with the largest residual in the range.
+                let mut best: Option<(usize, SVector<T, N>, f64)> = None;
+                for k in (0..N).filter(|&k| !used_axis[k]) {
+                    let v = orthogonalize(&basis, j, projector.column(k).into_owned());
+                    let norm = v.norm().re();
+                    if best.as_ref().is_none_or(|b| norm > b.2) {
+                        best = Some((k, v, norm));
+                    }
+                }
+                let Some((k, v, norm)) = best else { break };
+                used_axis[k] = true;
+                if norm <= 0.0 {
+                    break;
+                }
+                let mut c = v / v.norm();
+                if let Some(r) = reference {
+                    let dot: f64 = (0..N).map(|i| c[i].re() * r[(i, j)]).sum();
+                    if dot < 0.0 {
+                        c = -c;
+                    }
+                }
+                c
+            }
+        };
+        basis.set_column(j, &column);
+    }
+    Basis { basis, rank, conditioning }
+}
+
+/// Orthonormal basis P (first n − 2 columns of the padded result) of the null space of a
+/// full-rank 2×n Jacobian: `JP = 0`, `PᵀP = I`, `PPᵀ = I − J⁺J`. `reference` as in
+/// [`projector_basis`]; `None` if JJᵀ is singular.
+pub fn null_space_basis<T: Scalar, const N: usize>(jac: &SMatrix<T, 2, N>, reference: Option<&SMatrix<f64, N, N>>) -> Option<Basis<T, N>> {
+    let pinv = pseudo_inverse(jac)?;
+    Some(projector_basis(&null_space_projector(jac, &pinv), N.saturating_sub(2), reference))
+}
+
+/// The same basis as an N×R matrix, R = N − 2 checked at compile time.
+pub fn null_space_basis_fixed<T: Scalar, const N: usize, const R: usize>(
+    jac: &SMatrix<T, 2, N>,
+    reference: Option<&SMatrix<f64, N, R>>,
+) -> Option<SMatrix<T, N, R>> {
+    const { assert!(R + 2 == N, "a 2×N Jacobian has a null space of dimension N − 2") };
+    let padded = reference.map(|r| SMatrix::<f64, N, N>::from_fn(|i, j| if j < R { r[(i, j)] } else { 0.0 }));
+    let basis = null_space_basis(jac, padded.as_ref())?;
+    Some(basis.basis.fixed_columns::<R>(0).into_owned())
+}
+
+/// Eigenvalues of the symmetric leading `size`×`size` block of `m` (entries `0..size` of the
+/// result, unsorted; the rest 0), by cyclic Jacobi rotations. Each rotation is a smooth function
+/// of the entries (the tangent `t = a_pq / (d + sgn(d)√(d² + a_pq²))`, d = (a_qq − a_pp)/2, is
+/// applied even when a_pq vanishes, so that the jet parts of the off-diagonal are annihilated
+/// too), so on dual numbers the iteration converges to the exact derivatives of simple
+/// eigenvalues.
+pub fn symmetric_eigenvalues<T: Scalar, const N: usize>(m: &SMatrix<T, N, N>, size: usize) -> SVector<T, N> {
+    let size = size.min(N);
+    let mut a = *m;
+    let scale: f64 = (0..size).flat_map(|i| (0..size).map(move |j| (i, j))).map(|(i, j)| a[(i, j)].re().abs()).fold(0.0, f64::max);
+    for sweep in 0..30 {
+        let off: f64 = (0..size).flat_map(|i| (0..i).map(move |j| (i, j))).map(|(i, j)| a[(i, j)].re().powi(2)).sum();
+        // The real part converges quadratically; two more sweeps settle the jet parts.
+        if sweep > 0 && off.sqrt() <= 1e-300 + 1e-17 * scale {
+            for _ in 0..2 {
+                jacobi_sweep(&mut a, size);
+            }
+            break;
+        }
+        jacobi_sweep(&mut a, size);
+    }
+    SVector::from_fn(|i, _| if i < size { a[(i, i)] } else { T::zero() })
+}
+
+fn jacobi_sweep<T: Scalar, const N: usize>(a: &mut SMatrix<T, N, N>, size: usize) {
+    for p in 0..size {
+        for q in p + 1..size {
+            let apq = a[(p, q)];
+            let d = (a[(q, q)] - a[(p, p)]) * T::from(0.5);
+            if apq.re() == 0.0 && d.re() == 0.0 {
+                // A degenerate pair: its eigenvalues are not differentiable anyway.
+                continue;
+            }
+            let root = (d * d + apq * apq).sqrt();
+            let t = if d.re() >= 0.0 { apq / (d + root) } else { apq / (d - root) };
+            let cos = T::one() / (T::one() + t * t).sqrt();
+            let sin = t * cos;
+            // A ← Gᵀ A G with the rotation G in the (p, q) plane.
+            for k in 0..size {
+                let (akp, akq) = (a[(k, p)], a[(k, q)]);
+                a[(k, p)] = akp * cos - akq * sin;
+                a[(k, q)] = akp * sin + akq * cos;
+            }
+            for k in 0..size {
+                let (apk, aqk) = (a[(p, k)], a[(q, k)]);
+                a[(p, k)] = apk * cos - aqk * sin;
+                a[(q, k)] = apk * sin + aqk * cos;
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -122,5 +292,133 @@ mod tests {
         let h = 1e-6;
         let fd = (pseudo_inverse(&(j0 + j1 * h)).unwrap() - pseudo_inverse(&(j0 - j1 * h)).unwrap()) / (2.0 * h);
         assert!((pd.map(|x| x.eps) - fd).norm() < 1e-8);
+    }
+
+    /// A 2×N Jacobian of a generic planar arm at q, on any scalar.
+    fn arm_jacobian<T: Scalar, const N: usize>(q: &SVector<T, N>) -> SMatrix<T, 2, N> {
+        let lengths = [1.0, 0.8, 1.2, 0.7, 0.9, 1.1, 0.6];
+        let mut theta = T::zero();
+        let mut angles = [T::zero(); N];
+        for i in 0..N {
+            theta += q[i];
+            angles[i] = theta;
+        }
+        SMatrix::from_fn(|row, k| {
+            let mut sum = T::zero();
+            for j in k..N {
+                let l = T::from(lengths[j % lengths.len()]);
+                sum += if row == 0 { -angles[j].sin() * l } else { angles[j].cos() * l };
+            }
+            sum
+        })
+    }
+
+    fn check_basis<const N: usize>(q: SVector<f64, N>) {
+        let j = arm_jacobian(&q);
+        let r = N - 2;
+        let b = null_space_basis(&j, None).unwrap();
+        let p = b.basis;
+        assert_eq!(b.rank, r);
+        let n = null_space_projector(&j, &pseudo_inverse(&j).unwrap());
+        assert!((j * p).norm() < 1e-13, "JP = {}", (j * p).norm());
+        let ptp = p.transpose() * p;
+        for a in 0..N {
+            for c in 0..N {
+                let expected = if a == c && a < r { 1.0 } else { 0.0 };
+                assert!((ptp[(a, c)] - expected).abs() < 1e-13, "PᵀP[{a},{c}] = {}", ptp[(a, c)]);
+            }
+        }
+        assert!((p * p.transpose() - n).norm() < 1e-13, "PPᵀ − N = {}", (p * p.transpose() - n).norm());
+        // With itself as reference the basis is reproduced exactly (continuity along a run).
+        let again = null_space_basis(&j, Some(&p)).unwrap();
+        assert!((again.basis - p).norm() < 1e-13);
+        assert!((again.conditioning - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn null_space_basis_properties() {
+        check_basis(nalgebra::Vector3::new(0.4, -1.1, 0.9));
+        check_basis(nalgebra::Vector4::new(0.4, -1.1, 0.9, 0.3));
+        check_basis(SVector::<f64, 5>::from_column_slice(&[1.0, -0.4, 0.7, -1.3, 0.2]));
+        check_basis(SVector::<f64, 7>::from_column_slice(&[0.3, 0.5, -0.7, 1.1, -0.2, 0.4, -0.9]));
+        // r = 1: ± the normalised cross product of J's rows.
+        let j = sample();
+        let p = null_space_basis(&j, None).unwrap().basis.column(0).into_owned();
+        let v = null_vector_2x3(&j, None).unwrap();
+        assert!((p.dot(&v).abs() - 1.0).abs() < 1e-13);
+        let fixed: SMatrix<f64, 3, 1> = null_space_basis_fixed(&j, None).unwrap();
+        assert!((fixed.column(0) - p).norm() < 1e-15);
+    }
+
+    #[test]
+    fn null_space_basis_follows_its_reference() {
+        // Along a path q(s) with the previous basis as reference, the columns move
+        // continuously: consecutive bases differ by O(Δs), never by a sign flip or a swap.
+        let q0 = SVector::<f64, 5>::from_column_slice(&[1.0, -0.4, 0.7, -1.3, 0.2]);
+        let dir = SVector::<f64, 5>::from_column_slice(&[0.3, 0.8, -0.5, 0.4, -0.9]);
+        let mut previous = null_space_basis(&arm_jacobian(&q0), None).unwrap().basis;
+        for k in 1..=400 {
+            let q = q0 + dir * (k as f64 * 0.01);
+            let b = null_space_basis(&arm_jacobian(&q), Some(&previous)).unwrap();
+            assert!((b.basis - previous).norm() < 0.1, "step {k}: jump {}", (b.basis - previous).norm());
+            assert!(b.conditioning > 0.99);
+            previous = b.basis;
+        }
+    }
+
+    #[test]
+    fn null_space_basis_derivative_matches_central_differences() {
+        // d/ds P(q0 + s v) with a fixed reference, on duals, against central differences.
+        let q0 = SVector::<f64, 5>::from_column_slice(&[1.0, -0.4, 0.7, -1.3, 0.2]);
+        let v = SVector::<f64, 5>::from_column_slice(&[0.3, 0.8, -0.5, 0.4, -0.9]);
+        let reference = null_space_basis(&arm_jacobian(&(q0 - v * 0.05)), None).unwrap().basis;
+        let at = |s: f64| null_space_basis(&arm_jacobian(&(q0 + v * s)), Some(&reference)).unwrap().basis;
+        let qd = SVector::<Dual64, 5>::from_fn(|i, _| Dual64::new(q0[i], v[i]));
+        let pd = null_space_basis(&arm_jacobian(&qd), Some(&reference)).unwrap().basis.map(|x| x.eps);
+        let mut errors = Vec::new();
+        for h in [2e-4, 1e-4] {
+            let fd = (at(h) - at(-h)) / (2.0 * h);
+            errors.push((pd - fd).norm());
+        }
+        assert!(errors[1] < 1e-7, "{errors:?}");
+        let ratio = errors[0] / errors[1];
+        assert!(ratio > 3.5 && ratio < 4.5, "error ratio {ratio} (∝ h² expected), {errors:?}");
+        // Second derivative on a second-order jet.
+        let q2 = SVector::<num_dual::Dual2_64, 5>::from_fn(|i, _| num_dual::Dual2_64::new(q0[i], v[i], 0.0));
+        let p2 = null_space_basis(&arm_jacobian(&q2), Some(&reference)).unwrap().basis.map(|x| x.v2);
+        let h = 1e-3;
+        let fd2 = (at(h) - at(0.0) * 2.0 + at(-h)) / (h * h);
+        assert!((p2 - fd2).norm() < 1e-4, "{}", (p2 - fd2).norm());
+    }
+
+    #[test]
+    fn jacobi_eigenvalues_and_their_derivatives() {
+        let m0 = nalgebra::Matrix3::new(4.0, 1.0, 0.5, 1.0, 3.0, -0.7, 0.5, -0.7, 1.0);
+        let m1 = nalgebra::Matrix3::new(0.3, -0.2, 0.1, -0.2, 0.5, 0.4, 0.1, 0.4, -0.6);
+        let eig = |s: f64| {
+            let mut e: Vec<f64> = symmetric_eigenvalues(&(m0 + m1 * s), 3).iter().copied().collect();
+            e.sort_by(f64::total_cmp);
+            e
+        };
+        let mut reference: Vec<f64> = (m0).symmetric_eigenvalues().iter().copied().collect();
+        reference.sort_by(f64::total_cmp);
+        for (a, b) in eig(0.0).iter().zip(&reference) {
+            assert!((a - b).abs() < 1e-13);
+        }
+        // Smallest eigenvalue's derivative on duals against central differences.
+        let md = m0.map(Dual64::from) + m1.map(|x| Dual64::new(0.0, x));
+        let ed = symmetric_eigenvalues(&md, 3);
+        let smallest = (0..3).min_by(|&a, &b| ed[a].re.total_cmp(&ed[b].re)).unwrap();
+        let h = 1e-5;
+        let fd = (eig(h)[0] - eig(-h)[0]) / (2.0 * h);
+        assert!((ed[smallest].eps - fd).abs() < 1e-8, "{} vs {fd}", ed[smallest].eps);
+        // The leading block only.
+        let two = symmetric_eigenvalues(&m0, 2);
+        let mut lead: Vec<f64> = vec![two[0], two[1]];
+        lead.sort_by(f64::total_cmp);
+        let exact = nalgebra::Matrix2::new(4.0, 1.0, 1.0, 3.0).symmetric_eigenvalues();
+        let mut exact: Vec<f64> = exact.iter().copied().collect();
+        exact.sort_by(f64::total_cmp);
+        assert!((lead[0] - exact[0]).abs() < 1e-13 && (lead[1] - exact[1]).abs() < 1e-13 && two[2] == 0.0);
     }
 }

@@ -7,7 +7,7 @@
 //! `τ_i − F_f,i(q̇_i)` for a rigid one, whose rotor inertia is added to `D_ii` (thesis 6.3.1).
 //! `D`, `C` and `G` come from the Newton–Euler form Σ m Jᵀ a: `C = Σ m_i J_ciᵀ J̇_ci q̇`.
 use super::{ArmParams, ArmState, kinematics::*};
-use crate::math::{Scalar, c};
+use crate::math::{Scalar, c, tanh};
 use nalgebra::{SMatrix, SVector, Vector2};
 
 /// Link inertia matrix D(q) of the links alone (no rotors).
@@ -66,7 +66,8 @@ pub fn gravity_forces<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector
 /// Viscous + smoothed Coulomb friction torque opposing `rate`, joint by joint.
 pub fn friction<T: Scalar, const N: usize>(arm: &ArmParams<N>, rate: &SVector<T, N>) -> SVector<T, N> {
     SVector::from_fn(|i, _| {
-        rate[i] * c::<T>(arm.viscous[i]) + (rate[i] / c::<T>(arm.coulomb_velocity)).tanh() * c::<T>(arm.coulomb[i])
+        let coulomb = if arm.coulomb[i] == 0.0 { T::zero() } else { tanh(rate[i] / c::<T>(arm.coulomb_velocity)) * c::<T>(arm.coulomb[i]) };
+        rate[i] * c::<T>(arm.viscous[i]) + coulomb
     })
 }
 

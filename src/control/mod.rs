@@ -2,3 +2,4 @@
 //! (model, state, reference, gains).
 pub mod hybrid;
 pub mod trajectory;
+pub mod compensation;

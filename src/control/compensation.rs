@@ -1,0 +1,968 @@
+//! Chapter 6: redundancy resolved to compensate for joint flexibility, for an N-joint planar arm
+//! whose joints are each rigid or elastic (s elastic joints, r = N − 2 degrees of redundancy).
+//!
+//! # The law (thesis 6.4–6.6, as read here)
+//! With `e_x = x_d − Λ(q_l)`, `ė_x = ẋ_d − J q̇_l` and the resolved acceleration
+//! `a = J⁺(ẍ_d + β_v ė_x + β_p e_x − J̇ q̇_l) + N ξ`, `N = I − J⁺J = P Pᵀ`, `ξ = P ξ_p`:
+//! - rigid joints (6.4.1): `τ_l1 = [D11+D_mr D12] a + C_1 + G_1` (+ the model's friction of the
+//!   driven shaft, zero on the thesis arm);
+//! - elastic joints (6.4.2): `q_md = K_t⁻¹{[D21 D22] a + C_2 + G_2} + q_l2`;
+//! - motor law (6.4.5, [`MotorLaw::Compensate`]): `τ_m = D_mf(q̈_md + K_vm(q̇_md − q̇_m) + K_pm(q_md − q_m))`,
+//!   or the cancel-spring baseline (6.4.4, [`MotorLaw::CancelSpring`]): the same `+ K_t(q_m − q_l2)`
+//!   (+ the model's motor friction in both).
+//!
+//! D is the arm's [`arm::mass_matrix`]: the links plus the rotor inertia D_mr of each rigid
+//! joint on its diagonal (6.3.1). D_mr sits only on the diagonal of the rigid rows, so the
+//! elastic rows `[D21 D22]` are the same with or without it, and `τ_l1` contains it.
+//!
+//! ## Indirect approach (6.4.15–6.4.18, 6.5.5) — [`Compensation::Indirect`]
+//! With `A = [D21 D22] P` (s×r), 6.4.7 reads `q_md = q_md° + K_t⁻¹ A ξ_p`. The controller state γ
+//! (s×1) obeys `γ̈ + K_vm γ̇ + K_pm γ = D_mf⁻¹ K_t (q_m − q_l2)` (6.4.18) and ξ_p solves
+//! `A ξ_p = K_t γ` (6.5.1) in the damped least-squares sense (6.5.3):
+//! - r ≥ s (6.6.1–6.6.3): `ξ_p = Aᵀ(αI + AAᵀ)⁻¹ K_t γ` (= `(αI + AᵀA)⁻¹Aᵀ K_t γ` of 6.5.5),
+//!   `h = √det(AAᵀ)`; for r > s the remaining freedom (6.6.2) `+ (I − A_d⁺A) σ` with
+//!   `σ = Pᵀ ξ_2`, ξ_2 the secondary criterion ([`Secondary`]: 0, or `−λ q`, 5.8.1);
+//! - r < s (6.6.4–6.6.5): `ξ_p = (αI + AᵀA)⁻¹Aᵀ K_t γ`, h = the smallest singular value of A;
+//! - `α = α₀(1 − h/h₀)` for h < h₀, else 0 (2.3.14). A floor [`DAMPING_FLOOR`] is always added
+//!   so that α₀ = 0 with A = 0 gives ξ_p = 0 instead of 0/0.
+//!
+//! Then q_md is 6.4.2 with ξ = P ξ_p, i.e. `q_md° + K_t⁻¹ A ξ_p`, which equals 6.4.16
+//! (`q_md° + γ`) when A has full row rank and α = 0, and stays exactly `q_md°` when A = 0
+//! (the thesis arm, below): the compensation then changes nothing.
+//!
+//! Why it works (6.8): with 6.4.5 the motor error `e_m = q_md − q_m` obeys
+//! `ë_m + K_vm ė_m + K_pm e_m = D_mf⁻¹K_t(q_m − q_l2)`, the same equation as γ, so e_m = γ
+//! from rest; the torsion `K_t(q_m − q_l2) = [D21 D22] q̈_l + C_2 + G_2` then contains
+//! `A ξ_p − K_t γ`, which the self-motion cancels.
+//!
+//! ## Direct approach (6.4.6–6.4.14) — [`Compensation::Direct`]
+//! The controller states are ξ_p and ξ̇_p. Inserting `q_md = q_md° + K_t⁻¹ A ξ_p` and its two
+//! exact time derivatives into 6.4.5 gives `τ_m = D_mf(q̈_md° + K_vm(q̇_md° − q̇_m) + K_pm(q_md° − q_m)) + T_N`
+//! (6.4.8) with `T_N = Ψ₁ ξ̈_p + Ψ₂ ξ̇_p + Ψ₃ ξ_p` and, as read here,
+//! - `Ψ₁ = D_mf K_t⁻¹ A`,
+//! - `Ψ₂ = D_mf K_t⁻¹ (2Ȧ + K_vm A)`,
+//! - `Ψ₃ = D_mf K_t⁻¹ (Ä + K_vm Ȧ + K_pm A)`,
+//!
+//! and requiring `T_N = Γ` (6.4.13–6.4.14) with `Γ = K_t(q_m − q_l2)`. Differences from the OCR:
+//! (i) the OCR's 6.4.13 prints `Γ = K_t(q_l2 − q_m)`; the sign here is the one of 6.4.4 and
+//! 6.4.18 (T_N must supply the spring torque that 6.4.4 adds, or the motor would not track
+//! q_md°), and it makes the direct approach coincide with the indirect one when A is
+//! invertible (then `A ξ_p = K_t γ` solves both); (ii) 6.4.10–6.4.12 are written for ξ with the
+//! projector's rate approximated by `−J⁺J̇` (`Ω₂ = 2K_t⁻¹([Ḋ21 Ḋ22] − [D21 D22]J⁺J̇) + K_vm K_t⁻¹[D21 D22]`);
+//! in the coordinates ξ_p the same expansion is exact with `Ȧ = d/dt([D21 D22] P)` and `Ä`,
+//! obtained here on a second-order jet of q through the same code (Ψ_i = D_mf Ω_i P with the
+//! exact rates). ξ̈_p is solved with the same DLS as γ (6.5, last paragraph): multiplying by
+//! `K_t D_mf⁻¹` (diagonal),
+//! `ξ̈_p = A_d⁺(K_t D_mf⁻¹ Γ − (2Ȧ + K_vm A) ξ̇_p − (Ä + K_vm Ȧ + K_pm A) ξ_p) + (I − A_d⁺A)(K_pm(σ − ξ_p) − K_vm ξ̇_p)`.
+//! The last term is this project's addition: the DLS leaves the part of ξ_p in A's (near) null
+//! space without dynamics; this drives it to σ (0, or the secondary criterion for r > s) with
+//! the motor gains. It vanishes where A has full column rank and α = 0.
+//!
+//! ## The thesis arm cannot compensate (a proof) and the second algorithmic singularity
+//! Only link N's centre of mass c_N (at s along link N, inertia I_N) moves with q_N, so the
+//! last row of D is `D_N· = m_N (∂c_N/∂q_N)ᵀ J_cN + I_N 1ᵀ` with `∂c_N/∂q_N = s e_N⊥` (e_N⊥ ⟂ link N)
+//! and `J_cN = J − (l_N − s) e_N⊥ 1ᵀ` (the tip Jacobian minus the rest of link N, which turns at
+//! θ̇_N = 1ᵀq̇). Hence `D_N· = m_N s e_N⊥ᵀ J + (I_N − m_N s (l_N − s)) 1ᵀ`, and since JP = 0,
+//! `A_N = D_N· P = (I_N − m_N s(l_N − s)) 1ᵀP`. For a point mass at the tip (s = l_N, I_N = 0) the
+//! row is `m_N (∂p_N/∂q_N)ᵀ J`, a combination of J's rows, and A ≡ 0: self-motion cannot change
+//! that joint's torque, and the scheme does nothing on the thesis' own arm (S6-line). With the
+//! mass at mid-link (S6-line-midmass) `A_3 = −m₃ l₃²/4 · 1ᵀP`. `1ᵀp` is the rate of link N's
+//! angle in the self-motion; it vanishes only if the self-motion keeps link N still, i.e. the
+//! joint-N point fixed, i.e. the two-link chain before it moves with both ends fixed: sin q₂ = 0
+//! (for N = 3). So A ∝ sin q₂ — a second algorithmic singularity besides A ≡ 0; the DLS handles it.
+//!
+//! ## Exact higher derivatives (6.7)
+//! q̈_l and q_l⁽³⁾ of the model depend on the controller's own rigid-joint torque τ_l1 and its
+//! rate (6.7.1–6.7.4). τ_l1 depends on (q_l, q̇_l, x_d … ẍ_d, γ) — not on q̈_l — so:
+//! 1. τ_l1 on f64, then `q̈_l = D⁻¹([τ_l1; K_t(q_m − q_l2)] − C − G)` through [`arm::accelerations`];
+//! 2. τ_l1 on first-order jets of (q_l, q̇_l), (q̇_l, q̈_l), x_d…x_d⁽³⁾, (γ, γ̇), and the same
+//!    forward dynamics on those jets give τ̇_l1 and q_l⁽³⁾ exactly;
+//! 3. q_md on second-order jets (q_l, q̇_l, q̈_l), (q̇_l, q̈_l, q_l⁽³⁾), x_d…x_d⁽⁴⁾,
+//!    (γ, γ̇, γ̈) gives q̇_md and q̈_md, as in chapter 5 (γ̈ from 6.4.18 at the measured torsion;
+//!    direct approach: (ξ_p, ξ̇_p, ξ̈_p)).
+//!
+//! No finite differences anywhere. The model has no spring damping (its rate would need q̈_m,
+//! which depends on τ_m itself): the law treats q̈_m as 0 there.
+//!
+//! ## Singularities
+//! - J: below the manipulability `w = √det(JJᵀ) < w₀` ([`JacobianDamping`], default
+//!   w₀ = 0.05 m², α₀ = 0.01 m²) J⁺ is replaced by the DLS `Jᵀ(JJᵀ + α_J I)⁻¹` with
+//!   `α_J = α₀(1 − w/w₀)` (2.3.11, 2.3.14) and N by `I − J*J`; the command reports it
+//!   ([`CompensationCommand::jacobian_damped`]). The S6 paths stay far above w₀.
+//! - A: the DLS above.
+//!
+//! Both damping laws have a kink at their threshold (α continuous, α̇ not): q̇_md is exact on
+//! either side.
+//!
+//! ## The null-space basis along a run
+//! P comes from [`projector_basis`] (Gram–Schmidt on N·R) with the reference R kept in the
+//! controller state: for fixed R it is a smooth function of q, so its jets are exact. After a
+//! step, R is renewed (set to the current P) when the Gram–Schmidt pivots fall below
+//! [`Options::rebase_below`]; P's value does not change then, only its in-null-space rotation
+//! rate. The indirect law's ξ = Pξ_p is independent of the basis (P → PQ leaves it unchanged),
+//! so only the diagnostics A, ξ_p and the direct approach's states depend on it; those states
+//! are transformed at a renewal so that ξ = Pξ_p and ξ̇ stay continuous.
+//!
+//! ## Integration of the controller states ([`CompensationLaw::advance`])
+//! Over a communication step the master holds τ. The states (γ, γ̇) or (ξ_p, ξ̇_p) are
+//! integrated by the project's DOPRI5 ([`crate::solver`]) together with a prediction of the
+//! plant by the controller's own model under that held τ ([`InStep::Predicted`], default): the
+//! torsion driving 6.4.18 and the Ψ of the direct approach are then those the plant goes
+//! through, and with an exact model the states are exact; holding the measured state
+//! ([`InStep::Held`]) instead makes γ's forcing piecewise constant, an O(h) error. The
+//! reference x_d enters neither ODE (6.4.18 and 6.4.14 contain only the arm's state), so the
+//! Taylor extrapolation of x_d used inside the chapter-5 generator's step
+//! ([`super::hybrid::extrapolate`]) has nothing to act on here.
+use crate::arm::{self, ArmParams, ArmState};
+use crate::math::jets::{jet1, jet2};
+use crate::math::linalg::{Basis, automatic_damping, damped_least_squares, manipulability, projector_basis, symmetric_eigenvalues};
+use crate::math::{Scalar, c};
+use crate::solver::{Dopri5, RhsError, SolverError, SolverOptions};
+use nalgebra::{SMatrix, SVector, Vector2};
+use num_dual::{Dual2_64, Dual64};
+use serde::{Deserialize, Serialize};
+
+/// Always added to the DLS damping of A, so that the solve is defined when α₀ = 0 and A = 0
+/// (then ξ_p = 0); negligible against AAᵀ (kg²·m⁴) wherever the compensation acts.
+pub const DAMPING_FLOOR: f64 = 1e-12;
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Gains {
+    pub beta_p: f64,
+    pub beta_v: f64,
+    pub k_pm: f64,
+    pub k_vm: f64,
+}
+
+impl Gains {
+    /// Thesis §6.9: β_p = 700, β_v = 135, K_pm = 730, K_vm = 90.
+    pub const THESIS: Gains = Gains { beta_p: 700.0, beta_v: 135.0, k_pm: 730.0, k_vm: 90.0 };
+}
+
+/// How ξ is found.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Compensation {
+    /// ξ = 0 (minimum-norm joint acceleration); γ is still integrated, as a diagnostic.
+    Off,
+    /// γ from 6.4.18, ξ_p from the DLS of 6.5.5.
+    Indirect,
+    /// ξ_p from the differential equation 6.4.14.
+    Direct,
+}
+
+/// The motor law of the elastic joints.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum MotorLaw {
+    /// 6.4.5: no spring term; the self-motion is meant to cancel the torsion.
+    Compensate,
+    /// 6.4.4: `+ K_t(q_m − q_l2)` cancels the spring torque (baseline).
+    CancelSpring,
+}
+
+/// The remaining redundancy for r > s (σ of 6.6.2).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Secondary {
+    /// σ = 0: the minimum-norm ξ_p.
+    Zero,
+    /// `σ = Pᵀ(−λ q)`, the joint-range criterion (5.8.1).
+    JointRange { lambda: f64 },
+}
+
+/// What the controller assumes about the plant inside a communication step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum InStep {
+    /// The measured state at the step's start, held.
+    Held,
+    /// The controller's model integrated under the held torque.
+    Predicted,
+}
+
+/// Automatic damping `α = α₀(1 − h/h₀)` for h < h₀, else 0 (2.3.14).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AutoDamping {
+    pub alpha0: f64,
+    pub h0: f64,
+}
+
+/// The DLS of J near kinematic singularities: `α_J = α₀(1 − w/w₀)` for w = √det(JJᵀ) < w₀.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct JacobianDamping {
+    pub alpha0: f64,
+    pub w0: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Options {
+    pub compensation: Compensation,
+    pub motor_law: MotorLaw,
+    /// Damping of the solve for ξ_p (thesis: α₀ = 0.25, h₀ = 0.5).
+    pub damping: AutoDamping,
+    pub jacobian_damping: JacobianDamping,
+    pub secondary: Secondary,
+    pub in_step: InStep,
+    /// The null-space reference is renewed after a step when the Gram–Schmidt conditioning
+    /// falls below this (in [0, 1); 0.9: after the null space turned by about 25°).
+    pub rebase_below: f64,
+    /// Tolerances of the DOPRI5 that advances the controller states.
+    pub solver: SolverOptions,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            compensation: Compensation::Indirect,
+            motor_law: MotorLaw::Compensate,
+            damping: AutoDamping { alpha0: 0.25, h0: 0.5 },
+            jacobian_damping: JacobianDamping { alpha0: 0.01, w0: 0.05 },
+            secondary: Secondary::Zero,
+            in_step: InStep::Predicted,
+            rebase_below: 0.9,
+            solver: SolverOptions { rtol: 1e-10, atol: 1e-12, ..SolverOptions::default() },
+        }
+    }
+}
+
+/// Why the law could not produce a command or advance.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum LawError {
+    #[error("singular configuration: {0}")]
+    Singular(&'static str),
+    #[error("non-finite result: {0}")]
+    NonFinite(&'static str),
+    #[error("integrating the controller states failed: {0}")]
+    Solver(SolverError),
+}
+
+/// The law with its own copy of the arm model (which joints are elastic, K_t = stiffness,
+/// D_mf, D_mr = motor_inertia).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CompensationLaw<const N: usize> {
+    pub model: ArmParams<N>,
+    pub gains: Gains,
+    pub options: Options,
+}
+
+/// The controller's state between communication points.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CompensationState<const N: usize> {
+    /// γ and γ̇ (6.4.18), indexed by joint (0 for rigid joints). Off/Indirect.
+    pub gamma: SVector<f64, N>,
+    pub dgamma: SVector<f64, N>,
+    /// ξ_p and ξ̇_p (6.4.14), entries 0..r. Direct.
+    pub xi_p: SVector<f64, N>,
+    pub dxi_p: SVector<f64, N>,
+    /// Reference for the null-space basis (columns 0..r).
+    pub basis_reference: SMatrix<f64, N, N>,
+    /// The DOPRI5 with its step-size memory.
+    pub integrator: Dopri5,
+}
+
+/// Everything the law produces at one instant. Per-joint vectors hold values at the elastic
+/// joints (q_md, γ, torsion) or the rigid ones (τ_l1) and 0 elsewhere; ξ_p entries 0..r; the
+/// coupling A is padded to N×N (rows: elastic joints, columns 0..r).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CompensationCommand<const N: usize> {
+    /// τ_l1 at the rigid joints, τ_m at the elastic ones.
+    pub tau: SVector<f64, N>,
+    pub e_x: Vector2<f64>,
+    pub tau_rigid: SVector<f64, N>,
+    pub dtau_rigid: SVector<f64, N>,
+    pub q_md: SVector<f64, N>,
+    pub dq_md: SVector<f64, N>,
+    pub d2q_md: SVector<f64, N>,
+    /// Model link acceleration (6.7.1) and its rate (6.7.3) at the measured state.
+    pub ddq_l: SVector<f64, N>,
+    pub d3q_l: SVector<f64, N>,
+    pub gamma: SVector<f64, N>,
+    pub dgamma: SVector<f64, N>,
+    pub d2gamma: SVector<f64, N>,
+    pub xi_p: SVector<f64, N>,
+    pub dxi_p: SVector<f64, N>,
+    pub d2xi_p: SVector<f64, N>,
+    /// ξ = P ξ_p, the null-space term of the resolved acceleration.
+    pub xi: SVector<f64, N>,
+    /// A = [D21 D22] P.
+    pub coupling: SMatrix<f64, N, N>,
+    /// α of the solve for ξ_p, and the measure h it was computed from.
+    pub damping: f64,
+    pub measure: f64,
+    /// q_m − q_l at the elastic joints.
+    pub torsion: SVector<f64, N>,
+    /// √det(JJᵀ), the damping of J, and whether J was damped (near a kinematic singularity).
+    pub manipulability: f64,
+    pub jacobian_damping: f64,
+    pub jacobian_damped: bool,
+    /// P (columns 0..r) and its Gram–Schmidt conditioning against the reference.
+    pub basis: SMatrix<f64, N, N>,
+    pub basis_conditioning: f64,
+}
+
+/// The null-space part of the law's input.
+#[derive(Clone, Copy, Debug)]
+enum NullInput<T: Scalar, const N: usize> {
+    /// ξ = 0.
+    Zero,
+    /// γ (indirect): ξ_p from the DLS.
+    Gamma(SVector<T, N>),
+    /// ξ_p itself (direct).
+    Coordinates(SVector<T, N>),
+}
+
+/// Kinematic and inertial quantities of the null space at one configuration.
+#[derive(Clone, Copy, Debug)]
+struct Coupling<T: Scalar, const N: usize> {
+    jacobian: SMatrix<T, 2, N>,
+    /// J⁺, or its DLS near a singularity.
+    inverse: SMatrix<T, N, 2>,
+    manipulability: T,
+    jacobian_damping: T,
+    basis: Basis<T, N>,
+    coupling: SMatrix<T, N, N>,
+    measure: T,
+    damping: T,
+}
+
+/// The law's terms at one instant, on any scalar.
+#[derive(Clone, Copy, Debug)]
+struct Resolved<T: Scalar, const N: usize> {
+    coupling: Coupling<T, N>,
+    xi_p: SVector<T, N>,
+    tau_rigid: SVector<T, N>,
+    q_md: SVector<T, N>,
+}
+
+impl<const N: usize> CompensationLaw<N> {
+    /// S6-line: the thesis arm with joints 1…N−1 rigid (D_mr = 1) and joint N elastic
+    /// (K_t = 100, D_mf = 1), thesis gains, indirect compensation with law 6.4.5.
+    pub fn thesis() -> Self {
+        let mut model = ArmParams::<N>::thesis();
+        for i in 0..N - 1 {
+            model.elastic[i] = false;
+        }
+        Self { model, gains: Gains::THESIS, options: Options::default() }
+    }
+
+    /// Degrees of redundancy r = N − 2 and number of elastic joints s.
+    pub fn redundancy(&self) -> usize {
+        N.saturating_sub(2)
+    }
+
+    pub fn flexible_joints(&self) -> usize {
+        self.model.elastic.iter().filter(|&&e| e).count()
+    }
+
+    /// Checks the parameters; the error names the offending one.
+    pub fn validate(&self) -> Result<(), String> {
+        self.model.validate("model.")?;
+        let nonneg = |name: &str, v: f64| if v.is_finite() && v >= 0.0 { Ok(()) } else { Err(format!("{name} = {v} is invalid: it must be finite and >= 0")) };
+        let g = &self.gains;
+        nonneg("beta_p", g.beta_p)?;
+        nonneg("beta_v", g.beta_v)?;
+        nonneg("K_pm", g.k_pm)?;
+        nonneg("K_vm", g.k_vm)?;
+        let o = &self.options;
+        nonneg("alpha0", o.damping.alpha0)?;
+        nonneg("h0", o.damping.h0)?;
+        nonneg("jacobian.alpha0", o.jacobian_damping.alpha0)?;
+        nonneg("jacobian.w0", o.jacobian_damping.w0)?;
+        if let Secondary::JointRange { lambda } = o.secondary {
+            nonneg("lambda", lambda)?;
+        }
+        if !(o.rebase_below >= 0.0 && o.rebase_below < 1.0) {
+            return Err(format!("rebase_below = {} is invalid: it must be in [0, 1)", o.rebase_below));
+        }
+        o.solver.validate().map_err(|e| format!("{e}"))?;
+        if N < 3 {
+            return Err(format!("the law needs redundancy: {N} joints for a planar position task leave none"));
+        }
+        Ok(())
+    }
+
+    /// The state at rest at the start: γ = γ̇ = 0, ξ_p = ξ̇_p = 0, the basis at q.
+    pub fn initial_state(&self, q: &SVector<f64, N>) -> Result<CompensationState<N>, LawError> {
+        let mut state = CompensationState {
+            gamma: SVector::zeros(),
+            dgamma: SVector::zeros(),
+            xi_p: SVector::zeros(),
+            dxi_p: SVector::zeros(),
+            basis_reference: SMatrix::zeros(),
+            integrator: Dopri5::new(self.options.solver),
+        };
+        state.basis_reference = self.coupling::<f64>(q, None)?.basis.basis;
+        Ok(state)
+    }
+
+    /// J, its (damped) inverse, the null-space basis P, A = [D21 D22] P, h and α at q.
+    fn coupling<T: Scalar>(&self, q: &SVector<T, N>, reference: Option<&SMatrix<f64, N, N>>) -> Result<Coupling<T, N>, LawError> {
+        let jacobian = arm::jacobian(&self.model, q);
+        let w = manipulability(&jacobian);
+        let jd = self.options.jacobian_damping;
+        let jacobian_damping = automatic_damping(w, jd.alpha0, jd.w0);
+        let inverse = damped_least_squares(&jacobian, jacobian_damping)
+            .ok_or(LawError::Singular("J Jᵀ is singular and the Jacobian damping is off (jacobian_damping.alpha0 = 0)"))?;
+        let projector = SMatrix::<T, N, N>::identity() - inverse * jacobian;
+        let r = self.redundancy();
+        let basis = projector_basis(&projector, r, reference);
+        let dp = arm::mass_matrix(&self.model, q) * basis.basis;
+        let elastic = self.model.elastic;
+        let coupling = SMatrix::<T, N, N>::from_fn(|i, j| if elastic[i] && j < r { dp[(i, j)] } else { T::zero() });
+        let s = self.flexible_joints();
+        let measure = if s == 0 || r == 0 {
+            T::zero()
+        } else if r >= s {
+            // det(AAᵀ) on the elastic block; the rigid rows contribute an identity.
+            let mut m = coupling * coupling.transpose();
+            for i in (0..N).filter(|&i| !elastic[i]) {
+                m[(i, i)] = T::one();
+            }
+            // √det = Π L_ii of its Cholesky factor; a singular AAᵀ has h = 0.
+            match m.cholesky() {
+                Some(ch) => {
+                    let l = ch.l();
+                    let product = (0..N).fold(T::one(), |acc, i| acc * l[(i, i)]);
+                    if product.re() > 1e-100 { product } else { T::zero() }
+                }
+                None => T::zero(),
+            }
+        } else {
+            let eig = symmetric_eigenvalues(&(coupling.transpose() * coupling), r);
+            let smallest = (0..r).map(|k| eig[k]).fold(None, |best: Option<T>, x| match best {
+                Some(b) if b.re() <= x.re() => Some(b),
+                _ => Some(x),
+            });
+            guarded_sqrt(smallest.unwrap_or(T::zero()))
+        };
+        let damping = automatic_damping(measure, self.options.damping.alpha0, self.options.damping.h0);
+        Ok(Coupling { jacobian, inverse, manipulability: w, jacobian_damping, basis, coupling, measure, damping })
+    }
+
+    /// The damped least-squares solution x (entries 0..r) of `A x = rhs` (rhs at the elastic
+    /// rows): `Aᵀ(αI + AAᵀ)⁻¹ rhs` for r ≥ s, `(αI + AᵀA)⁻¹Aᵀ rhs` for r < s.
+    fn damped_solve<T: Scalar>(&self, a: &SMatrix<T, N, N>, damping: T, rhs: &SVector<T, N>) -> Result<SVector<T, N>, LawError> {
+        let elastic = self.model.elastic;
+        let (r, s) = (self.redundancy(), self.flexible_joints());
+        let alpha = damping + c::<T>(DAMPING_FLOOR);
+        let rhs = SVector::<T, N>::from_fn(|i, _| if elastic[i] { rhs[i] } else { T::zero() });
+        let fail = LawError::NonFinite("the damped least-squares matrix of A is not positive definite");
+        if r >= s {
+            let mut m = a * a.transpose();
+            for i in 0..N {
+                m[(i, i)] += if elastic[i] { alpha } else { T::one() };
+            }
+            Ok(a.transpose() * m.cholesky().ok_or(fail)?.solve(&rhs))
+        } else {
+            let mut m = a.transpose() * a;
+            for j in 0..N {
+                m[(j, j)] += if j < r { alpha } else { T::one() };
+            }
+            Ok(m.cholesky().ok_or(fail)?.solve(&(a.transpose() * rhs)))
+        }
+    }
+
+    /// σ of 6.6.2 in the basis' coordinates (entries 0..r); 0 unless r > s.
+    fn secondary<T: Scalar>(&self, q: &SVector<T, N>, basis: &SMatrix<T, N, N>) -> SVector<T, N> {
+        match self.options.secondary {
+            Secondary::JointRange { lambda } if self.redundancy() > self.flexible_joints() => basis.transpose() * (q * c::<T>(-lambda)),
+            _ => SVector::zeros(),
+        }
+    }
+
+    /// 6.4.1 and 6.4.2 with ξ = P ξ_p: τ_l1, q_md and the quantities they come from.
+    fn resolve<T: Scalar>(
+        &self,
+        q: &SVector<T, N>,
+        dq: &SVector<T, N>,
+        xd: &[Vector2<T>; 3],
+        null: NullInput<T, N>,
+        reference: &SMatrix<f64, N, N>,
+    ) -> Result<Resolved<T, N>, LawError> {
+        let cp = self.coupling(q, Some(reference))?;
+        let p = &cp.basis.basis;
+        let xi_p = match null {
+            NullInput::Zero => SVector::zeros(),
+            NullInput::Coordinates(x) => x,
+            NullInput::Gamma(gamma) => {
+                let rhs = SVector::<T, N>::from_fn(|i, _| gamma[i] * c::<T>(self.model.stiffness[i]));
+                let mut xi_p = self.damped_solve(&cp.coupling, cp.damping, &rhs)?;
+                if self.redundancy() > self.flexible_joints() {
+                    let sigma = self.secondary(q, p);
+                    xi_p += sigma - self.damped_solve(&cp.coupling, cp.damping, &(cp.coupling * sigma))?;
+                }
+                xi_p
+            }
+        };
+        let g = &self.gains;
+        let e = xd[0] - arm::tip(&self.model, q);
+        let de = xd[1] - cp.jacobian * dq;
+        let task = xd[2] + de * c::<T>(g.beta_v) + e * c::<T>(g.beta_p) - arm::tip_bias_acceleration(&self.model, q, dq);
+        let accel = cp.inverse * task + p * xi_p;
+        let torque = arm::mass_matrix(&self.model, q) * accel + arm::bias_forces(&self.model, q, dq) + arm::gravity_forces(&self.model, q);
+        let friction = arm::friction(&self.model, dq);
+        let m = &self.model;
+        let tau_rigid = SVector::from_fn(|i, _| if m.elastic[i] { T::zero() } else { torque[i] + friction[i] });
+        let q_md = SVector::from_fn(|i, _| if m.elastic[i] { torque[i] / c::<T>(m.stiffness[i]) + q[i] } else { T::zero() });
+        Ok(Resolved { coupling: cp, xi_p, tau_rigid, q_md })
+    }
+
+    /// The model's link acceleration under the rigid-joint torque (6.7.1); the elastic joints'
+    /// motor torques do not enter the link side.
+    fn link_acceleration<T: Scalar>(&self, state: &ArmState<T, N>, tau_rigid: &SVector<T, N>) -> Result<SVector<T, N>, LawError> {
+        arm::accelerations(&self.model, state, tau_rigid, &Vector2::zeros())
+            .map(|(ddq, _)| ddq)
+            .ok_or(LawError::Singular("the model's inertia matrix is not positive definite"))
+    }
+
+    /// γ̈ from 6.4.18 at the torsion q_m − q_l.
+    fn gamma_acceleration(&self, q: &SVector<f64, N>, qm: &SVector<f64, N>, gamma: &SVector<f64, N>, dgamma: &SVector<f64, N>) -> SVector<f64, N> {
+        let m = &self.model;
+        let g = &self.gains;
+        SVector::from_fn(|i, _| {
+            if m.elastic[i] { m.stiffness[i] / m.motor_inertia[i] * (qm[i] - q[i]) - g.k_vm * dgamma[i] - g.k_pm * gamma[i] } else { 0.0 }
+        })
+    }
+
+    /// ξ̈_p of the direct approach (6.4.14 solved by the DLS, see the module doc) at the
+    /// link state (q, q̇, q̈) and motor angles q_m.
+    fn direct_acceleration(
+        &self,
+        jets: [&SVector<f64, N>; 3],
+        qm: &SVector<f64, N>,
+        xi_p: &SVector<f64, N>,
+        dxi_p: &SVector<f64, N>,
+        reference: &SMatrix<f64, N, N>,
+    ) -> Result<SVector<f64, N>, LawError> {
+        let cp = self.coupling::<Dual2_64>(&jet2(jets), Some(reference))?;
+        let a = cp.coupling.map(|x| x.re);
+        let da = cp.coupling.map(|x| x.v1);
+        let d2a = cp.coupling.map(|x| x.v2);
+        let damping = cp.damping.re;
+        let (m, g) = (&self.model, &self.gains);
+        let q = jets[0];
+        let forcing = SVector::<f64, N>::from_fn(|i, _| if m.elastic[i] { m.stiffness[i].powi(2) / m.motor_inertia[i] * (qm[i] - q[i]) } else { 0.0 });
+        let rhs = forcing - (da * 2.0 + a * g.k_vm) * dxi_p - (d2a + da * g.k_vm + a * g.k_pm) * xi_p;
+        let particular = self.damped_solve(&a, damping, &rhs)?;
+        let sigma = self.secondary(q, &cp.basis.basis.map(|x| x.re));
+        let drive = (sigma - xi_p) * g.k_pm - dxi_p * g.k_vm;
+        let homogeneous = drive - self.damped_solve(&a, damping, &(a * drive))?;
+        Ok(particular + homogeneous)
+    }
+
+    /// The law at one instant: the controller state, the measured plant state and the
+    /// reference `xd = [x_d, ẋ_d, ẍ_d, x_d⁽³⁾, x_d⁽⁴⁾]`.
+    pub fn command(&self, state: &CompensationState<N>, meas: &ArmState<f64, N>, xd: &[Vector2<f64>; 5]) -> Result<CompensationCommand<N>, LawError> {
+        let reference = &state.basis_reference;
+        let compensation = self.options.compensation;
+        let d2gamma = self.gamma_acceleration(&meas.q, &meas.qm, &state.gamma, &state.dgamma);
+        let zero = SVector::<f64, N>::zeros();
+
+        // 1. τ_l1 and q̈_l on f64.
+        let null0 = match compensation {
+            Compensation::Off => NullInput::Zero,
+            Compensation::Indirect => NullInput::Gamma(state.gamma),
+            Compensation::Direct => NullInput::Coordinates(state.xi_p),
+        };
+        let r0 = self.resolve(&meas.q, &meas.dq, &[xd[0], xd[1], xd[2]], null0, reference)?;
+        let ddq = self.link_acceleration(meas, &r0.tau_rigid)?;
+        let d2xi_p = match compensation {
+            Compensation::Direct => self.direct_acceleration([&meas.q, &meas.dq, &ddq], &meas.qm, &state.xi_p, &state.dxi_p, reference)?,
+            _ => zero,
+        };
+
+        // 2. τ̇_l1 and q_l⁽³⁾ on first-order jets, through the same code.
+        let null1 = match compensation {
+            Compensation::Off => NullInput::Zero,
+            Compensation::Indirect => NullInput::Gamma(jet1(&state.gamma, &state.dgamma)),
+            Compensation::Direct => NullInput::Coordinates(jet1(&state.xi_p, &state.dxi_p)),
+        };
+        let x1: [Vector2<Dual64>; 3] = std::array::from_fn(|k| jet1(&xd[k], &xd[k + 1]));
+        let (q1, dq1) = (jet1(&meas.q, &meas.dq), jet1(&meas.dq, &ddq));
+        let r1 = self.resolve(&q1, &dq1, &x1, null1, reference)?;
+        let state1 = ArmState { q: q1, dq: dq1, qm: jet1(&meas.qm, &meas.dqm), dqm: jet1(&meas.dqm, &zero) };
+        let d3q = self.link_acceleration(&state1, &r1.tau_rigid)?.map(|x| x.eps);
+
+        // 3. q_md, q̇_md, q̈_md on second-order jets.
+        let null2 = match compensation {
+            Compensation::Off => NullInput::Zero,
+            Compensation::Indirect => NullInput::Gamma(jet2([&state.gamma, &state.dgamma, &d2gamma])),
+            Compensation::Direct => NullInput::Coordinates(jet2([&state.xi_p, &state.dxi_p, &d2xi_p])),
+        };
+        let x2: [Vector2<Dual2_64>; 3] = std::array::from_fn(|k| jet2([&xd[k], &xd[k + 1], &xd[k + 2]]));
+        let r2 = self.resolve(&jet2([&meas.q, &meas.dq, &ddq]), &jet2([&meas.dq, &ddq, &d3q]), &x2, null2, reference)?;
+        let (q_md, dq_md, d2q_md) = (r2.q_md.map(|x| x.re), r2.q_md.map(|x| x.v1), r2.q_md.map(|x| x.v2));
+
+        let (m, g) = (&self.model, &self.gains);
+        let motor_friction = arm::friction(m, &meas.dqm);
+        let tau = SVector::<f64, N>::from_fn(|i, _| {
+            if !m.elastic[i] {
+                return r0.tau_rigid[i];
+            }
+            let tracking = m.motor_inertia[i] * (d2q_md[i] + g.k_vm * (dq_md[i] - meas.dqm[i]) + g.k_pm * (q_md[i] - meas.qm[i])) + motor_friction[i];
+            match self.options.motor_law {
+                MotorLaw::Compensate => tracking,
+                MotorLaw::CancelSpring => tracking + m.stiffness[i] * (meas.qm[i] - meas.q[i]),
+            }
+        });
+        if !tau.iter().chain(d2q_md.iter()).all(|x: &f64| x.is_finite()) {
+            return Err(LawError::NonFinite("the torque"));
+        }
+        let cp = &r0.coupling;
+        let (gamma, dgamma, d2gamma) = match compensation {
+            Compensation::Direct => (zero, zero, zero),
+            _ => (state.gamma, state.dgamma, d2gamma),
+        };
+        Ok(CompensationCommand {
+            tau,
+            e_x: xd[0] - arm::tip(m, &meas.q),
+            tau_rigid: r0.tau_rigid,
+            dtau_rigid: r1.tau_rigid.map(|x| x.eps),
+            q_md,
+            dq_md,
+            d2q_md,
+            ddq_l: ddq,
+            d3q_l: d3q,
+            gamma,
+            dgamma,
+            d2gamma,
+            xi_p: r0.xi_p,
+            dxi_p: r1.xi_p.map(|x| x.eps),
+            d2xi_p: r2.xi_p.map(|x| x.v2),
+            xi: cp.basis.basis * r0.xi_p,
+            coupling: cp.coupling,
+            damping: cp.damping,
+            measure: cp.measure,
+            torsion: SVector::from_fn(|i, _| if m.elastic[i] { meas.qm[i] - meas.q[i] } else { 0.0 }),
+            manipulability: cp.manipulability,
+            jacobian_damping: cp.jacobian_damping,
+            jacobian_damped: cp.manipulability < self.options.jacobian_damping.w0,
+            basis: cp.basis.basis,
+            basis_conditioning: cp.basis.conditioning,
+        })
+    }
+
+    /// Advances the controller state over a communication step `dt` during which the plant
+    /// receives the held torque `tau` (the command at the step's start), starting from the
+    /// measured state `meas` (see the module doc for what happens inside the step).
+    pub fn advance(&self, state: &CompensationState<N>, meas: &ArmState<f64, N>, tau: &SVector<f64, N>, dt: f64) -> Result<CompensationState<N>, LawError> {
+        let direct = self.options.compensation == Compensation::Direct;
+        let predicted = self.options.in_step == InStep::Predicted;
+        let reference = state.basis_reference;
+        let model_accel = |s: &ArmState<f64, N>| arm::accelerations(&self.model, s, tau, &Vector2::zeros());
+        let held_accel = model_accel(meas).ok_or(LawError::Singular("the model's inertia matrix is not positive definite"))?;
+        let (z, dz) = if direct { (state.xi_p, state.dxi_p) } else { (state.gamma, state.dgamma) };
+        let columns = [meas.q, meas.dq, meas.qm, meas.dqm, z, dz];
+        let mut y = SMatrix::<f64, N, 6>::from_fn(|i, k| columns[k][i]);
+        let rhs = |_t: f64, y: &SMatrix<f64, N, 6>| -> Result<SMatrix<f64, N, 6>, RhsError> {
+            let col = |k: usize| y.column(k).into_owned();
+            let (s, (ddq, ddqm)) = if predicted {
+                let s = ArmState { q: col(0), dq: col(1), qm: col(2), dqm: col(3) };
+                let accel = model_accel(&s).ok_or(RhsError("the model's inertia matrix is not positive definite"))?;
+                (s, accel)
+            } else {
+                (*meas, held_accel)
+            };
+            let (z, dz) = (col(4), col(5));
+            let d2z = if direct {
+                self.direct_acceleration([&s.q, &s.dq, &ddq], &s.qm, &z, &dz, &reference)
+                    .map_err(|_| RhsError("the direct approach's ξ̈_p could not be solved"))?
+            } else {
+                self.gamma_acceleration(&s.q, &s.qm, &z, &dz)
+            };
+            let zero = SVector::<f64, N>::zeros();
+            let rates = if predicted { [s.dq, ddq, s.dqm, ddqm, dz, d2z] } else { [zero, zero, zero, zero, dz, d2z] };
+            Ok(SMatrix::from_fn(|i, k| rates[k][i]))
+        };
+        let mut integrator = state.integrator.clone();
+        integrator.options = self.options.solver;
+        integrator.integrate(rhs, 0.0, &mut y, dt).map_err(LawError::Solver)?;
+
+        let mut next = state.clone();
+        next.integrator = integrator;
+        let (z, dz) = (y.column(4).into_owned(), y.column(5).into_owned());
+        if direct {
+            (next.xi_p, next.dxi_p) = (z, dz);
+        } else {
+            (next.gamma, next.dgamma) = (z, dz);
+        }
+        // Renew the null-space reference at the end of the step if it has gone out of date.
+        let (q_end, dq_end) = (y.column(0).into_owned(), y.column(1).into_owned());
+        let old = self.coupling::<Dual64>(&jet1(&q_end, &dq_end), Some(&reference))?.basis;
+        if old.conditioning < self.options.rebase_below {
+            let renewed_reference = old.basis.map(|x| x.re);
+            let new = self.coupling::<Dual64>(&jet1(&q_end, &dq_end), Some(&renewed_reference))?.basis;
+            if direct {
+                // Keep ξ = Pξ_p and ξ̇ = Ṗξ_p + Pξ̇_p continuous.
+                let (p_old, dp_old) = (old.basis.map(|x| x.re), old.basis.map(|x| x.eps));
+                let (p_new, dp_new) = (new.basis.map(|x| x.re), new.basis.map(|x| x.eps));
+                let xi = p_old * next.xi_p;
+                let dxi = dp_old * next.xi_p + p_old * next.dxi_p;
+                next.xi_p = p_new.transpose() * xi;
+                next.dxi_p = p_new.transpose() * (dxi - dp_new * next.xi_p);
+            }
+            next.basis_reference = renewed_reference;
+        }
+        if !(next.gamma.iter().chain(next.dgamma.iter()).chain(next.xi_p.iter()).chain(next.dxi_p.iter()).all(|x| x.is_finite())) {
+            return Err(LawError::NonFinite("the controller state"));
+        }
+        Ok(next)
+    }
+}
+
+/// √x, and a constant 0 (no infinite rate on jets) for x ≤ 0 or below roundoff.
+fn guarded_sqrt<T: Scalar>(x: T) -> T {
+    if x.re() > 1e-200 { x.sqrt() } else { T::zero() }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::trajectory::Path;
+    use crate::math::timing::TimingLaw;
+
+    fn deg<const N: usize>(v: [f64; N]) -> SVector<f64, N> {
+        SVector::from_fn(|i, _| v[i].to_radians())
+    }
+
+    /// The S6 arm: joints 1, 2 rigid (D_mr = 1), joint 3 elastic (K_t = 100, D_mf = 1), link 3's
+    /// mass at `com3` from joint 3 (1: the thesis arm, 0.5: midmass).
+    fn s6_arm(com3: f64) -> ArmParams<3> {
+        let mut arm = ArmParams::<3>::thesis();
+        arm.elastic = SVector::from([false, false, true]);
+        arm.com[2] = com3;
+        arm
+    }
+
+    fn law_for<const N: usize>(model: &ArmParams<N>, compensation: Compensation, motor_law: MotorLaw) -> CompensationLaw<N> {
+        CompensationLaw { model: model.clone(), gains: Gains::THESIS, options: Options { compensation, motor_law, ..Options::default() } }
+    }
+
+    fn s6_path() -> Path {
+        Path::Line { start: Vector2::new(2.0, 0.0), end: Vector2::new(0.0, -1.0), duration: 4.0, law: TimingLaw::Nonic }
+    }
+
+    /// Plant right-hand side under a held torque: (q̇, q̈, q̇_m, q̈_m).
+    fn plant_rhs<const N: usize>(arm: &ArmParams<N>, s: &ArmState<f64, N>, tau: &SVector<f64, N>) -> ArmState<f64, N> {
+        let (ddq, ddqm) = arm::accelerations(arm, s, tau, &Vector2::zeros()).unwrap();
+        ArmState { q: s.dq, dq: ddq, qm: s.dqm, dqm: ddqm }
+    }
+
+    fn axpy<const N: usize>(s: &ArmState<f64, N>, k: &ArmState<f64, N>, h: f64) -> ArmState<f64, N> {
+        ArmState { q: s.q + k.q * h, dq: s.dq + k.dq * h, qm: s.qm + k.qm * h, dqm: s.dqm + k.dqm * h }
+    }
+
+    /// Classical RK4 step of the plant with the torque held.
+    fn plant_step<const N: usize>(arm: &ArmParams<N>, s: &ArmState<f64, N>, tau: &SVector<f64, N>, h: f64) -> ArmState<f64, N> {
+        let k1 = plant_rhs(arm, s, tau);
+        let k2 = plant_rhs(arm, &axpy(s, &k1, h / 2.0), tau);
+        let k3 = plant_rhs(arm, &axpy(s, &k2, h / 2.0), tau);
+        let k4 = plant_rhs(arm, &axpy(s, &k3, h), tau);
+        let mut out = *s;
+        for (k, w) in [(k1, 1.0), (k2, 2.0), (k3, 2.0), (k4, 1.0)] {
+            out = axpy(&out, &k, w * h / 6.0);
+        }
+        out
+    }
+
+    #[derive(Debug)]
+    struct Figures<const N: usize> {
+        max_ex: f64,
+        final_ex: f64,
+        /// max |q_m − q_l| over the elastic joints (rad).
+        max_torsion: f64,
+        max_coupling: f64,
+        max_tau: f64,
+        max_motor_error: f64,
+        max_damping: f64,
+        jacobian_damped: bool,
+        links: Vec<SVector<f64, N>>,
+    }
+
+    impl<const N: usize> Figures<N> {
+        fn print(&self, name: &str) {
+            eprintln!(
+                "{name}: max|e_x| {:.3e} m, final {:.3e} m, max|q_m − q_l| {:.4}° ({:.4e} rad), max|A| {:.4}, max α {:.3}, max|τ| {:.1} N·m, max|q_md − q_m| {:.3e} rad, J damped: {}",
+                self.max_ex,
+                self.final_ex,
+                self.max_torsion.to_degrees(),
+                self.max_torsion,
+                self.max_coupling,
+                self.max_damping,
+                self.max_tau,
+                self.max_motor_error,
+                self.jacobian_damped
+            );
+        }
+
+        fn max_link_difference(&self, other: &Self) -> f64 {
+            self.links.iter().zip(&other.links).map(|(a, b)| (a - b).amax()).fold(0.0, f64::max)
+        }
+    }
+
+    /// Master loop of scenarios.md: the plant at rest on the path, the torque read at t_k and
+    /// held over [t_k, t_k + h] (plant: 4 RK4 substeps), then the controller advanced.
+    fn run_zoh<const N: usize>(law: &CompensationLaw<N>, plant: &ArmParams<N>, path: &Path, q0: &SVector<f64, N>, t_end: f64, h: f64) -> Figures<N> {
+        let mut s = ArmState { q: *q0, dq: SVector::zeros(), qm: *q0, dqm: SVector::zeros() };
+        let mut state = law.initial_state(q0).unwrap();
+        let steps = (t_end / h).round() as usize;
+        let mut f = Figures {
+            max_ex: 0.0,
+            final_ex: 0.0,
+            max_torsion: 0.0,
+            max_coupling: 0.0,
+            max_tau: 0.0,
+            max_motor_error: 0.0,
+            max_damping: 0.0,
+            jacobian_damped: false,
+            links: Vec::with_capacity(steps + 1),
+        };
+        for k in 0..=steps {
+            let t = k as f64 * h;
+            let cmd = law.command(&state, &s, &path.sample(t)).unwrap_or_else(|e| panic!("t = {t}: {e}"));
+            f.max_ex = f.max_ex.max(cmd.e_x.norm());
+            f.final_ex = cmd.e_x.norm();
+            f.max_torsion = f.max_torsion.max(cmd.torsion.amax());
+            f.max_coupling = f.max_coupling.max(cmd.coupling.amax());
+            f.max_tau = f.max_tau.max(cmd.tau.amax());
+            f.max_damping = f.max_damping.max(cmd.damping);
+            f.jacobian_damped |= cmd.jacobian_damped;
+            let motor_error = SVector::<f64, N>::from_fn(|i, _| if plant.elastic[i] { cmd.q_md[i] - s.qm[i] } else { 0.0 });
+            f.max_motor_error = f.max_motor_error.max(motor_error.amax());
+            f.links.push(s.q);
+            if k == steps {
+                break;
+            }
+            let start = s;
+            for _ in 0..4 {
+                s = plant_step(plant, &s, &cmd.tau, h / 4.0);
+            }
+            state = law.advance(&state, &start, &cmd.tau, h).unwrap_or_else(|e| panic!("t = {t}: {e}"));
+        }
+        f
+    }
+
+    /// The plant and controller states after running the ZOH loop to `t0`.
+    fn state_at<const N: usize>(law: &CompensationLaw<N>, path: &Path, q0: &SVector<f64, N>, t0: f64, h: f64) -> (ArmState<f64, N>, CompensationState<N>) {
+        let mut s = ArmState { q: *q0, dq: SVector::zeros(), qm: *q0, dqm: SVector::zeros() };
+        let mut state = law.initial_state(q0).unwrap();
+        for k in 0..(t0 / h).round() as usize {
+            let cmd = law.command(&state, &s, &path.sample(k as f64 * h)).unwrap();
+            let start = s;
+            for _ in 0..4 {
+                s = plant_step(&law.model, &s, &cmd.tau, h / 4.0);
+            }
+            state = law.advance(&state, &start, &cmd.tau, h).unwrap();
+        }
+        (s, state)
+    }
+
+    /// Every derivative the law uses against central differences of its f64 evaluation along
+    /// the true continuous closed loop (plant = model, law evaluated at every instant, the
+    /// controller states integrated with it) through (s0, c0) at t0; returns the relative
+    /// errors for δ = 2e-4 and 1e-4 with the quantities' names.
+    fn central_difference_errors<const N: usize>(
+        law: &CompensationLaw<N>,
+        path: &Path,
+        s0: &ArmState<f64, N>,
+        c0: &CompensationState<N>,
+        t0: f64,
+    ) -> (Vec<&'static str>, [Vec<f64>; 2]) {
+        let direct = law.options.compensation == Compensation::Direct;
+        type X<const N: usize> = (ArmState<f64, N>, SVector<f64, N>, SVector<f64, N>);
+        let controller = |x: &X<N>| {
+            let mut c = c0.clone();
+            if direct {
+                (c.xi_p, c.dxi_p) = (x.1, x.2);
+            } else {
+                (c.gamma, c.dgamma) = (x.1, x.2);
+            }
+            c
+        };
+        let command = |t: f64, x: &X<N>| law.command(&controller(x), &x.0, &path.sample(t)).unwrap();
+        let rhs = |t: f64, x: &X<N>| -> X<N> {
+            let cmd = command(t, x);
+            (plant_rhs(&law.model, &x.0, &cmd.tau), x.2, if direct { cmd.d2xi_p } else { cmd.d2gamma })
+        };
+        let add = |x: &X<N>, k: &X<N>, h: f64| -> X<N> { (axpy(&x.0, &k.0, h), x.1 + k.1 * h, x.2 + k.2 * h) };
+        let advance = |x0: &X<N>, dt: f64| -> X<N> {
+            let n = 200;
+            let h = dt / n as f64;
+            let mut x = *x0;
+            for i in 0..n {
+                let t = t0 + i as f64 * h;
+                let k1 = rhs(t, &x);
+                let k2 = rhs(t + h / 2.0, &add(&x, &k1, h / 2.0));
+                let k3 = rhs(t + h / 2.0, &add(&x, &k2, h / 2.0));
+                let k4 = rhs(t + h, &add(&x, &k3, h));
+                x = add(&x, &k1, h / 6.0);
+                x = add(&x, &k2, h / 3.0);
+                x = add(&x, &k3, h / 3.0);
+                x = add(&x, &k4, h / 6.0);
+            }
+            x
+        };
+        let x0: X<N> = if direct { (*s0, c0.xi_p, c0.dxi_p) } else { (*s0, c0.gamma, c0.dgamma) };
+        let at = command(t0, &x0);
+        let names = vec!["q̈_l", "q_l⁽³⁾", "τ̇_l1", "q̇_md", "q̈_md", "ξ̇_p", "ξ̈_p", "γ̈ / ξ̈_p state"];
+        let mut errors = [Vec::new(), Vec::new()];
+        for (slot, delta) in [2e-4, 1e-4].into_iter().enumerate() {
+            let (xp, xm) = (advance(&x0, delta), advance(&x0, -delta));
+            let (cp, cm) = (command(t0 + delta, &xp), command(t0 - delta, &xm));
+            let rel = |plus: &SVector<f64, N>, minus: &SVector<f64, N>, exact: &SVector<f64, N>| ((plus - minus) / (2.0 * delta) - exact).amax() / exact.amax();
+            errors[slot] = vec![
+                rel(&xp.0.dq, &xm.0.dq, &at.ddq_l),
+                rel(&cp.ddq_l, &cm.ddq_l, &at.d3q_l),
+                rel(&cp.tau_rigid, &cm.tau_rigid, &at.dtau_rigid),
+                rel(&cp.q_md, &cm.q_md, &at.dq_md),
+                rel(&cp.dq_md, &cm.dq_md, &at.d2q_md),
+                rel(&cp.xi_p, &cm.xi_p, &at.dxi_p),
+                rel(&cp.dxi_p, &cm.dxi_p, &at.d2xi_p),
+                rel(&xp.2, &xm.2, if direct { &at.d2xi_p } else { &at.d2gamma }),
+            ];
+        }
+        (names, errors)
+    }
+
+    fn assert_second_order(case: &str, names: &[&str], errors: &[Vec<f64>; 2]) {
+        for (k, name) in names.iter().enumerate() {
+            let (coarse, fine) = (errors[0][k], errors[1][k]);
+            eprintln!("{case}: {name}: relative error {coarse:.2e} (δ = 2e-4), {fine:.2e} (δ = 1e-4), ratio {:.2}", coarse / fine);
+            assert!(fine < 1e-5, "{case}: {name}: relative error {fine:e}");
+            let ratio = coarse / fine;
+            assert!(ratio > 3.5 && ratio < 4.5, "{case}: {name}: error ratio {ratio} (∝ δ² expected), {errors:?}");
+        }
+    }
+
+    #[test]
+    fn jets_match_central_differences_indirect() {
+        let law = law_for(&s6_arm(0.5), Compensation::Indirect, MotorLaw::Compensate);
+        let path = s6_path();
+        let q0 = deg([60.0, -120.0, 60.0]);
+        for t0 in [1.2, 2.5] {
+            let (s0, c0) = state_at(&law, &path, &q0, t0, 1e-3);
+            let cmd = law.command(&c0, &s0, &path.sample(t0)).unwrap();
+            eprintln!("t0 = {t0}: h = {:.3}, α = {:.3}, ξ_p = {:.3e}", cmd.measure, cmd.damping, cmd.xi_p[0]);
+            // Away from the kink of α at h = h₀, with the DLS active at t0 = 1.2.
+            assert!((cmd.measure - 0.5).abs() > 0.02 && !cmd.jacobian_damped);
+            let (names, errors) = central_difference_errors(&law, &path, &s0, &c0, t0);
+            assert_second_order(&format!("indirect, midmass, t0 = {t0}"), &names, &errors);
+        }
+    }
+
+    #[test]
+    fn explore() {
+        let path = s6_path();
+        let q0 = deg([60.0, -120.0, 60.0]);
+        for com in [1.0, 0.5] {
+            let arm = s6_arm(com);
+            for (name, comp, ml) in [
+                ("comp 6.4.5", Compensation::Indirect, MotorLaw::Compensate),
+                ("xi=0 6.4.5", Compensation::Off, MotorLaw::Compensate),
+                ("xi=0 6.4.4", Compensation::Off, MotorLaw::CancelSpring),
+                ("comp 6.4.4", Compensation::Indirect, MotorLaw::CancelSpring),
+                ("direct 6.4.5", Compensation::Direct, MotorLaw::Compensate),
+            ] {
+                let f = run_zoh(&law_for(&arm, comp, ml), &arm, &path, &q0, 6.0, 1e-3);
+                f.print(&format!("com {com} {name}"));
+            }
+        }
+    }
+}

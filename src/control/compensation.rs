@@ -31,10 +31,17 @@
 //! (`q_md° + γ`) when A has full row rank and α = 0, and stays exactly `q_md°` when A = 0
 //! (the thesis arm, below): the compensation then changes nothing.
 //!
-//! Why it works (6.8): with 6.4.5 the motor error `e_m = q_md − q_m` obeys
-//! `ë_m + K_vm ė_m + K_pm e_m = D_mf⁻¹K_t(q_m − q_l2)`, the same equation as γ, so e_m = γ
-//! from rest; the torsion `K_t(q_m − q_l2) = [D21 D22] q̈_l + C_2 + G_2` then contains
-//! `A ξ_p − K_t γ`, which the self-motion cancels.
+//! What it does (6.8, continuous time, exact model): with 6.4.5 the motor error
+//! `e_m = q_md − q_m` obeys `ë_m + K_vm ė_m + K_pm e_m = D_mf⁻¹K_t(q_m − q_l2)`, the same
+//! equation as γ, so e_m = γ from rest. The link equations then give
+//! `q̈_l = a − D⁻¹[0; K_t γ]` and `ë_x + β_v ė_x + β_p e_x = J D⁻¹[0; K_t γ]` (6.8.2), and the
+//! torsion `K_t(q_m − q_l2) = T° + A ξ_p − K_t γ` with `T° = [D21 D22] J⁺(ẍ_d + β_v ė_x + β_p e_x − J̇ q̇_l) + C_2 + G_2`.
+//! Without compensation (ξ = 0) the filtered torsion K_t γ is subtracted from T°; the
+//! self-motion cancels that term (A ξ_p = K_t γ), so the motor follows q_md° and the torsion is
+//! T° — the expression of the cancel-spring baseline 6.4.4, which has e_m → 0. Whatever the
+//! scheme gains on the torsion it gains through the self-motion's effect on the state (q, q̇)
+//! at which T° is taken; on S6-line-midmass that is 9 % against ξ = 0 with 6.4.5 and 20 %
+//! against ξ = 0 with 6.4.4 (tests below).
 //!
 //! ## Direct approach (6.4.6–6.4.14) — [`Compensation::Direct`]
 //! The controller states are ξ_p and ξ̇_p. Inserting `q_md = q_md° + K_t⁻¹ A ξ_p` and its two
@@ -879,13 +886,14 @@ mod tests {
     /// Every derivative the law uses against central differences of its f64 evaluation along
     /// the true continuous closed loop (plant = model, law evaluated at every instant, the
     /// controller states integrated with it) through (s0, c0) at t0; returns the relative
-    /// errors for δ = 2e-4 and 1e-4 with the quantities' names.
+    /// errors for the two steps δ (the second half the first) with the quantities' names.
     fn central_difference_errors<const N: usize>(
         law: &CompensationLaw<N>,
         path: &Path,
         s0: &ArmState<f64, N>,
         c0: &CompensationState<N>,
         t0: f64,
+        deltas: [f64; 2],
     ) -> (Vec<&'static str>, [Vec<f64>; 2]) {
         let direct = law.options.compensation == Compensation::Direct;
         type X<const N: usize> = (ArmState<f64, N>, SVector<f64, N>, SVector<f64, N>);
@@ -925,7 +933,7 @@ mod tests {
         let at = command(t0, &x0);
         let names = vec!["q̈_l", "q_l⁽³⁾", "τ̇_l1", "q̇_md", "q̈_md", "ξ̇_p", "ξ̈_p", "γ̈ / ξ̈_p state"];
         let mut errors = [Vec::new(), Vec::new()];
-        for (slot, delta) in [2e-4, 1e-4].into_iter().enumerate() {
+        for (slot, delta) in deltas.into_iter().enumerate() {
             let (xp, xm) = (advance(&x0, delta), advance(&x0, -delta));
             let (cp, cm) = (command(t0 + delta, &xp), command(t0 - delta, &xm));
             let rel = |plus: &SVector<f64, N>, minus: &SVector<f64, N>, exact: &SVector<f64, N>| ((plus - minus) / (2.0 * delta) - exact).amax() / exact.amax();
@@ -946,7 +954,7 @@ mod tests {
     fn assert_second_order(case: &str, names: &[&str], errors: &[Vec<f64>; 2]) {
         for (k, name) in names.iter().enumerate() {
             let (coarse, fine) = (errors[0][k], errors[1][k]);
-            eprintln!("{case}: {name}: relative error {coarse:.2e} (δ = 2e-4), {fine:.2e} (δ = 1e-4), ratio {:.2}", coarse / fine);
+            eprintln!("{case}: {name}: relative error {coarse:.2e} (δ), {fine:.2e} (δ/2), ratio {:.2}", coarse / fine);
             assert!(fine < 1e-4, "{case}: {name}: relative error {fine:e}");
             let ratio = coarse / fine;
             assert!(ratio > 3.5 && ratio < 4.5, "{case}: {name}: error ratio {ratio} (∝ δ² expected), {errors:?}");
@@ -964,7 +972,7 @@ mod tests {
             eprintln!("t0 = {t0}: h = {:.3}, α = {:.3}, ξ_p = {:.3e}", cmd.measure, cmd.damping, cmd.xi_p[0]);
             // Away from the kink of α at h = h₀, with the DLS active at t0 = 1.2.
             assert!((cmd.measure - 0.5).abs() > 0.02 && !cmd.jacobian_damped);
-            let (names, errors) = central_difference_errors(&law, &path, &s0, &c0, t0);
+            let (names, errors) = central_difference_errors(&law, &path, &s0, &c0, t0, [2e-4, 1e-4]);
             assert_second_order(&format!("indirect, midmass, t0 = {t0}"), &names, &errors);
         }
     }
@@ -1000,7 +1008,7 @@ mod tests {
             let (s0, c0) = state_at(&law, &path, &q0, t0, 1e-3);
             let cmd = law.command(&c0, &s0, &path.sample(t0)).unwrap();
             eprintln!("t0 = {t0}: h = {:.3}, α = {:.3}, ξ_p = {:?}", cmd.measure, cmd.damping, cmd.xi_p.as_slice());
-            let (names, errors) = central_difference_errors(&law, &path, &s0, &c0, t0);
+            let (names, errors) = central_difference_errors(&law, &path, &s0, &c0, t0, [2e-4, 1e-4]);
             assert_second_order(&format!("indirect, N = 4, t0 = {t0}"), &names, &errors);
         }
     }
@@ -1010,20 +1018,32 @@ mod tests {
         let q0 = deg([60.0, -120.0, 60.0]);
         let direct = law_for(&s6_arm(0.5), Compensation::Direct, MotorLaw::Compensate);
         let (s0, c0) = state_at(&direct, &path, &q0, 1.2, 1e-3);
-        let (names, errors) = central_difference_errors(&direct, &path, &s0, &c0, 1.2);
+        let (names, errors) = central_difference_errors(&direct, &path, &s0, &c0, 1.2, [2e-4, 1e-4]);
         assert_second_order("direct, midmass, t0 = 1.2", &names, &errors);
         let few = law_for(&two_elastic_arm(), Compensation::Indirect, MotorLaw::Compensate);
         let (s0, c0) = state_at(&few, &path, &q0, 1.2, 1e-3);
         let cmd = few.command(&c0, &s0, &path.sample(1.2)).unwrap();
         assert!((cmd.measure - 0.5).abs() > 0.02, "h = {}", cmd.measure);
-        let (names, errors) = central_difference_errors(&few, &path, &s0, &c0, 1.2);
+        let (names, errors) = central_difference_errors(&few, &path, &s0, &c0, 1.2, [2e-4, 1e-4]);
         assert_second_order("indirect, r < s, t0 = 1.2", &names, &errors);
+        // r = 2 < s = 3 (N = 4, joints 2–4 elastic): h from the Jacobi eigenvalues on jets.
+        let mut arm = four_joint_arm();
+        arm.elastic = SVector::from([false, true, true, true]);
+        let (q4, path4) = four_joint_path();
+        let mut three = law_for(&arm, Compensation::Indirect, MotorLaw::Compensate);
+        three.options.damping.h0 = 0.8;
+        let (s0, c0) = state_at(&three, &path4, &q4, 1.5, 1e-3);
+        let cmd = three.command(&c0, &s0, &path4.sample(1.5)).unwrap();
+        eprintln!("r = 2 < s = 3 at t0 = 1.5: h = {:.3} (smallest singular value of A), α = {:.3}", cmd.measure, cmd.damping);
+        assert!(cmd.damping > 0.0 && (cmd.measure - 0.8).abs() > 0.02);
+        let (names, errors) = central_difference_errors(&three, &path4, &s0, &c0, 1.5, [8e-4, 4e-4]);
+        assert_second_order("indirect, r = 2 < s = 3, t0 = 1.5", &names, &errors);
         // r > s with the secondary criterion (it depends on q̇, so it enters every jet).
         let mut more = law_for(&four_joint_arm(), Compensation::Indirect, MotorLaw::Compensate);
         more.options.secondary = Secondary::SelfMotion { lambda: 0.5, damping: 5.0 };
         let (q4, path4) = four_joint_path();
         let (s0, c0) = state_at(&more, &path4, &q4, 1.0, 1e-3);
-        let (names, errors) = central_difference_errors(&more, &path4, &s0, &c0, 1.0);
+        let (names, errors) = central_difference_errors(&more, &path4, &s0, &c0, 1.0, [2e-4, 1e-4]);
         assert_second_order("indirect, r > s, secondary criterion, t0 = 1.0", &names, &errors);
     }
 

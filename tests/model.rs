@@ -139,7 +139,7 @@ fn set_tau<const N: usize>(values: &mut Values, l: &PlantLayout, tau: &SVector<f
 /// A fresh plant and its start values, after `setup` edits the table, initialised at t = 0.
 fn initialised<const N: usize>(setup: impl FnOnce(&mut Values, &PlantLayout)) -> (Plant<N>, Values) {
     let mut plant = <Plant<N> as Unit>::new();
-    let mut values = <Plant<N> as Unit>::spec().start_values();
+    let mut values = <Plant<N> as Unit>::spec_for(N).start_values();
     setup(&mut values, &plant.layout().clone());
     plant.initialize(&mut values, 0.0, &mut Vec::new()).expect("initialize");
     (plant, values)
@@ -446,7 +446,7 @@ fn energy_changes_at_the_rate_of_input_minus_friction_power() {
         let state = random_state(&mut rng, &arm);
         let tau = if trial % 2 == 0 { SVector::zeros() } else { rng.vector(-3.0, 3.0) };
         let y = plant::pack(&state);
-        let f = plant::state_derivative(&arm, &y, &tau, &Vector2::zeros()).unwrap();
+        let f = plant::state_derivative(&arm, None, &y, &tau).unwrap();
         let delta = 1e-5;
         let energy_at = |y: &State<3, 4>| arm::energy(&arm, &plant::unpack(y));
         let rate = (energy_at(&(y + f * delta)) - energy_at(&(y - f * delta))) / (2.0 * delta);
@@ -522,7 +522,7 @@ fn rigid_reference_trajectory() {
     }
 
     // Independent integration: classic RK4 with 1e-5 s steps.
-    let f = |y: &State<3, 4>| plant::state_derivative(&arm, y, &tau, &Vector2::zeros()).unwrap();
+    let f = |y: &State<3, 4>| plant::state_derivative(&arm, None, y, &tau).unwrap();
     let mut y = plant::pack(&start);
     let h = 1e-5;
     for _ in 0..100_000 {
@@ -555,10 +555,12 @@ fn table_has_the_documented_variables() {
             if v.causality == Causality::Output {
                 assert_eq!(v.dependencies, Some(Vec::new()), "{} must not depend on an input", v.name);
             }
-            let allowed = ["rad", "rad/s", "N.m", "m", "m/s", "kg", "kg.m2", "N.m/rad", "N.m.s/rad", "m/s2", "J"];
+            let allowed = ["rad", "rad/s", "N.m", "m", "m/s", "kg", "kg.m2", "N.m/rad", "N.m.s/rad", "m/s2", "J", "1", "s", "N", "N/m", "s/m"];
             if let Some(unit) = v.unit {
                 assert!(allowed.contains(&unit), "{}: unit {unit}", v.name);
             }
+            // Importers show and convert units: every Real has one ("1" for pure numbers).
+            assert!(v.kind != flexarm::units::Kind::Real || v.unit.is_some(), "{} has no unit", v.name);
         }
         let by = |name: &str| spec.by_name(name).unwrap_or_else(|| panic!("missing {name}"));
         for i in 1..=joints {
@@ -589,20 +591,20 @@ fn table_has_the_documented_variables() {
             assert_eq!(by(&format!("tau[{i}]")).causality, Causality::Input);
             assert_eq!(by(&format!("q_start[{i}]")).display_unit, Some("deg"));
         }
-        for name in ["joint.coulomb_velocity", "gravity[1]", "gravity[2]", "qm_start_relaxed", "solver.rtol", "solver.atol", "solver.max_steps", "tip[1]", "tip[2]", "tip_velocity[1]", "tip_velocity[2]", "energy"] {
+        for name in ["friction.coulomb_velocity", "gravity[1]", "gravity[2]", "qm_start_relaxed", "solver.rtol", "solver.atol", "solver.max_steps", "tip[1]", "tip[2]", "tip_velocity[1]", "tip_velocity[2]", "energy"] {
             by(name);
         }
         assert_eq!(by("solver.max_steps").kind, Kind::Integer);
         assert_eq!(by("solver.rtol").start, Some(1e-10));
         assert_eq!(by("solver.atol").start, Some(1e-12));
-        assert_eq!(by("joint.coulomb_velocity").start, Some(1e-3));
+        assert_eq!(by("friction.coulomb_velocity").start, Some(1e-3));
     }
     let spec = plant::spec(3);
     let start: Vec<f64> = (1..=3).map(|i| spec.by_name(&format!("q_start[{i}]")).unwrap().start.unwrap().to_degrees()).collect();
     for (a, b) in start.iter().zip([60.0, -120.0, 60.0]) {
         assert!((a - b).abs() < 1e-12);
     }
-    assert_eq!(<Plant<3> as Unit>::spec(), spec);
+    assert_eq!(<Plant<3> as Unit>::spec_for(3), spec);
 }
 
 #[test]
@@ -622,7 +624,7 @@ fn initialization_writes_outputs_and_rejects_bad_values() {
 
     let error_of = |edit: &dyn Fn(&mut Values, &PlantLayout)| -> String {
         let mut plant = <Plant<3> as Unit>::new();
-        let mut values = <Plant<3> as Unit>::spec().start_values();
+        let mut values = <Plant<3> as Unit>::spec_for(3).start_values();
         edit(&mut values, &plant.layout().clone());
         match plant.initialize(&mut values, 0.0, &mut Vec::new()) {
             Err(UnitError::Error(message)) => message,
@@ -784,16 +786,16 @@ fn controller_and_trajectory_steps_do_not_allocate() {
     values.set(layout.xd[1][0], -0.2);
     values.set(layout.qm[1], values.get(layout.qm[1]) + 0.01);
     let mut trajectory = CartesianTrajectory::new();
-    let mut path_values = CartesianTrajectory::spec().start_values();
+    let mut path_values = CartesianTrajectory::spec_for(3).start_values();
     trajectory.initialize(&mut path_values, 0.0, &mut log).unwrap();
 
     let before = allocations();
     let h = 1e-3;
     for k in 0..500 {
         let t = k as f64 * h;
-        controller.update_outputs(&mut values, t).unwrap();
+        controller.update_outputs(&mut values, t, &mut Vec::new()).unwrap();
         controller.step(&mut values, t, h, &mut log).unwrap();
-        trajectory.update_outputs(&mut path_values, t).unwrap();
+        trajectory.update_outputs(&mut path_values, t, &mut Vec::new()).unwrap();
         trajectory.step(&mut path_values, t, h, &mut log).unwrap();
     }
     let counted = allocations() - before;
@@ -805,7 +807,7 @@ fn controller_and_trajectory_steps_do_not_allocate() {
 fn ignored_motor_start_values_are_reported() {
     let mut plant = <Plant<3> as Unit>::new();
     let layout = plant.layout().clone();
-    let mut values = <Plant<3> as Unit>::spec().start_values();
+    let mut values = <Plant<3> as Unit>::spec_for(3).start_values();
     let mut log = Vec::new();
     plant.initialize(&mut values, 0.0, &mut log).unwrap();
     assert!(log.is_empty(), "{log:?}");

@@ -17,9 +17,10 @@ use sys::{
 
 use super::instance::{Component, Fmi2Result, Snapshot, emit};
 use super::state::{State, mask};
-use super::{Status, registry};
+use super::{Status, find_entry};
 use crate::units::Kind;
 
+#[cfg(test)]
 const OK: Status = sys::fmi2Status_fmi2OK;
 const ERROR: Status = sys::fmi2Status_fmi2Error;
 const FATAL: Status = sys::fmi2Status_fmi2Fatal;
@@ -54,9 +55,10 @@ fn guarded_traced(
             component.error(format_args!("{function}: illegal call in state {}", state.name()));
             return ERROR;
         }
+        component.begin_call();
         component.trace(describe);
         match body(component) {
-            Ok(()) => OK,
+            Ok(()) => component.success_status(),
             Err(status) => status,
         }
     }));
@@ -201,17 +203,19 @@ pub unsafe extern "C" fn fmi2Instantiate(
             return refuse("fmuGUID is NULL".into());
         };
         let guid = guid.to_string_lossy();
-        let Some(entry) = registry().iter().find(|e| e.guid == guid) else {
-            let known: Vec<String> =
-                registry().iter().map(|e| format!("{} {}", e.spec.model_identifier, e.guid)).collect();
-            return refuse(format!(
-                "GUID {guid} matches no unit of this binary (compiled for {} joints: {}); rebuild the FMU",
-                crate::JOINTS,
-                known.join(", ")
-            ));
+        let entry = match find_entry(&guid) {
+            Ok(entry) => entry,
+            Err(known) => {
+                let known: Vec<String> = known.iter().map(|(id, guid)| format!("{id} {guid}")).collect();
+                return refuse(format!(
+                    "GUID {guid} matches no unit of this binary (compiled for {} joints: {}); rebuild the FMU",
+                    crate::JOINTS,
+                    known.join(", ")
+                ));
+            }
         };
         let component = Component::new(entry, name, &functions, loggingOn != 0);
-        component.trace(|| format!("{F}: {} (GUID {guid})", entry.spec.model_identifier));
+        component.trace(|| format!("{F}: {} (GUID {guid})", component.entry.spec.model_identifier));
         Box::into_raw(component) as fmi2Component
     }))
     .unwrap_or(ptr::null_mut())
@@ -671,7 +675,7 @@ mod tests {
     struct PanickingUnit;
 
     impl Unit for PanickingUnit {
-        fn spec() -> ModelSpec {
+        fn spec_for(_joints: usize) -> ModelSpec {
             let mut table = TableBuilder::new();
             table.input("u", None, 0.0, "a positive value makes the next step panic");
             table.output("y", None, "copy of u");
@@ -681,7 +685,8 @@ mod tests {
                 description: "test unit".into(),
                 variables: table.finish(),
                 default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 1.0, tolerance: 1e-6, step_size: 1e-3 },
-                log_categories: crate::units::table::standard_log_categories(),
+                log_categories: crate::units::table::standard_log_categories(false),
+                tolerance_parameter: None,
                 doc: UnitDoc::default(),
             }
         }
@@ -701,19 +706,18 @@ mod tests {
     /// The messages of one test, reached through componentEnvironment.
     type Messages = Mutex<Vec<String>>;
 
-    // The layer always calls the logger as (…, "%s", text): on x86-64 SysV a non-variadic
-    // function with that one extra argument receives it correctly.
+    // The layer calls the logger with the message as its format string ('%' doubled) and no
+    // further argument, so a logger without variadic arguments receives it whole.
     unsafe extern "C" fn record(
         environment: fmi2ComponentEnvironment,
         _instance: fmi2String,
         _status: fmi2Status,
         _category: fmi2String,
-        _format: fmi2String,
-        text: *const std::ffi::c_char,
+        format: fmi2String,
     ) {
-        // SAFETY: the environment is the test's `Messages`, the text a C string from the layer.
+        // SAFETY: the environment is the test's `Messages`, the format a C string from the layer.
         let messages = unsafe { &*(environment as *const Messages) };
-        let text = unsafe { CStr::from_ptr(text) }.to_string_lossy().into_owned();
+        let text = unsafe { CStr::from_ptr(format) }.to_string_lossy().replace("%%", "%");
         messages.lock().unwrap().push(text);
     }
 
@@ -732,13 +736,13 @@ mod tests {
 
     #[test]
     fn a_panicking_unit_gives_an_error_and_the_error_state() {
-        let entry: &'static super::super::Entry = Box::leak(Box::new(super::super::Entry::of::<PanickingUnit>()));
+        let entry = std::sync::Arc::new(super::super::Entry::of::<PanickingUnit>());
         let messages: Messages = Mutex::new(Vec::new());
         let functions = fmi2CallbackFunctions {
-            // SAFETY: see `record`: same ABI for the "%s" calls the layer makes.
+            // SAFETY: see `record`: same ABI for the calls without variadic arguments the layer makes.
             logger: Some(unsafe {
                 std::mem::transmute::<
-                    unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, *const std::ffi::c_char),
+                    unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String),
                     unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...),
                 >(record)
             }),

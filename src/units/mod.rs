@@ -6,8 +6,10 @@ pub mod arm_table;
 pub mod plant;
 pub mod trajectory;
 pub mod hybrid;
+pub mod impact;
+pub mod reference;
 
-pub use table::{Causality, DefaultExperiment, Initial, Kind, ModelSpec, TableBuilder, UnitDoc, Values, Variability, Variable};
+pub use table::{Causality, DefaultExperiment, EnumItem, Enumeration, Initial, Kind, ModelSpec, TableBuilder, UnitDoc, Values, Variability, Variable};
 
 use serde::{Serialize, de::DeserializeOwned};
 
@@ -41,23 +43,55 @@ pub struct LogEntry {
 /// - `update_outputs` is called before a getter after an input was set or a step was taken:
 ///   units with direct feedthrough compute those outputs there (and `step` need not); others
 ///   write every output in `step` and do nothing here.
+/// - `inputs_set` tells the unit which inputs the master has just written (for example to tell
+///   a Gauss–Seidel master, which sets inputs between a step and the next read, from a Jacobi
+///   one, which reads outputs right after the step).
+/// - `parameters_changed` runs when the master sets tunable parameters in Step Mode: the unit
+///   re-reads and validates them; on error the layer restores the previous values.
+/// - A `LogEntry` in category `logStatusWarning` makes the call return fmi2Warning.
 /// - `step` advances from `time` to `time + step_size`, reading the inputs held in `values`.
 ///   On error the unit's state and `values` must be as before the call.
 /// - The unit is `Clone` + serde so that FMU states are copies and serialise pointer-free.
 ///   Scratch buffers belong in `#[serde(skip)]` fields.
 pub trait Unit: Clone + Send + Serialize + DeserializeOwned + 'static {
-    /// The table for the compiled number of joints.
-    fn spec() -> ModelSpec;
+    /// The unit's table for `joints` joints (the FMI layer asks for the compiled number;
+    /// `fmu_build` packs the table of the number it compiles the library for).
+    fn spec_for(joints: usize) -> ModelSpec;
     /// A fresh unit (before initialization) for that table.
     fn new() -> Self;
     fn initialize(&mut self, values: &mut Values, time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError>;
-    fn update_outputs(&mut self, _values: &mut Values, _time: f64) -> Result<(), UnitError> {
+    fn update_outputs(&mut self, _values: &mut Values, _time: f64, _log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+        Ok(())
+    }
+    fn inputs_set(&mut self, _value_references: &[u32]) {}
+    fn parameters_changed(&mut self, _values: &Values) -> Result<(), UnitError> {
         Ok(())
     }
     fn step(&mut self, values: &mut Values, time: f64, step_size: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError>;
 }
 
+/// The one list of units: calls `$then!` with every unit type, generic over the joint count
+/// `N` it is given. `catalog` below and the FMI layer's registry both expand it, so adding a
+/// unit is one line here.
+#[macro_export]
+macro_rules! with_units {
+    ($then:ident, $N:expr) => {
+        $then![
+            $crate::units::plant::Plant<{ $N }>,
+            $crate::units::trajectory::CartesianTrajectory,
+            $crate::units::hybrid::HybridCartesianJoint<{ $N }>,
+            $crate::units::impact::ImpactImpedance<{ $N }>,
+        ]
+    };
+}
+
 /// The table of every unit for `joints` joints (what `fmu_build` packages).
 pub fn catalog(joints: usize) -> Vec<ModelSpec> {
-    vec![plant::spec(joints), trajectory::spec(joints), hybrid::spec(joints)]
+    macro_rules! specs {
+        ($($unit:ty),* $(,)?) => {
+            vec![$(<$unit as Unit>::spec_for(joints)),*]
+        };
+    }
+    // The types' own joint count does not matter here: only their tables are asked for.
+    with_units!(specs, 3)
 }

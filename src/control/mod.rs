@@ -3,3 +3,4 @@
 pub mod hybrid;
 pub mod impact;
 pub mod trajectory;
+pub mod compensation;

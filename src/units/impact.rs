@@ -88,9 +88,7 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
     let contact_force = std::array::from_fn(|k| {
         b.input(format!("contact_force[{}]", k + 1), Some("N"), 0.0, format!("Measured force of the surface on the tip, {} component (used for ρ ≠ 1)", ["x", "y"][k])).vr()
     });
-    let tip = crate::arm::tip(&crate::arm::ArmParams::<1>::thesis(), &SVector::<f64, 1>::zeros());
-    let default_tip = default_tip(&start_pose, tip.x);
-    let reference = ReferenceInputs::add(&mut b, default_tip);
+    let reference = ReferenceInputs::add(&mut b, super::plant::default_tip(n));
 
     let inputs: Vec<u32> = q_dq_force(&q, &dq, &contact_force).chain(reference.all()).collect();
     let tau = (1..=n).map(|i| b.output(format!("tau[{i}]"), Some("N.m"), format!("Joint torque {i}")).depends_on(&inputs).vr()).collect();
@@ -143,18 +141,6 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
 
 fn q_dq_force<'a>(q: &'a [u32], dq: &'a [u32], force: &'a [u32; 2]) -> impl Iterator<Item = u32> + 'a {
     q.iter().chain(dq).chain(force.iter()).copied()
-}
-
-/// The tip of the default pose with links of `length`.
-fn default_tip(pose: &[f64], length: f64) -> [f64; 2] {
-    let mut theta = 0.0;
-    let mut tip = [0.0; 2];
-    for angle in pose {
-        theta += angle;
-        tip[0] += length * theta.cos();
-        tip[1] += length * theta.sin();
-    }
-    tip
 }
 
 pub fn spec(joints: usize) -> ModelSpec {

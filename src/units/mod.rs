@@ -7,6 +7,7 @@ pub mod plant;
 pub mod trajectory;
 pub mod hybrid;
 pub mod impact;
+pub mod compensation;
 pub mod reference;
 
 pub use table::{Causality, DefaultExperiment, EnumItem, Enumeration, Initial, Kind, ModelSpec, TableBuilder, UnitDoc, Values, Variability, Variable};
@@ -80,6 +81,7 @@ macro_rules! with_units {
             $crate::units::plant::Plant<{ $N }>,
             $crate::units::trajectory::CartesianTrajectory,
             $crate::units::hybrid::HybridCartesianJoint<{ $N }>,
+            $crate::units::compensation::FlexCompensation<{ $N }>,
             $crate::units::impact::ImpactImpedance<{ $N }>,
         ]
     };

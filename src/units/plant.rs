@@ -113,6 +113,19 @@ pub fn default_start_angle(joint_index: usize) -> f64 {
     degrees * std::f64::consts::PI / 180.0
 }
 
+/// The tip of the default start pose with the default (thesis) link lengths: the default
+/// reference of the controllers' inputs, so that their defaults agree with the plant's.
+pub fn default_tip(joints: usize) -> [f64; 2] {
+    let length = ArmParams::<1>::thesis().length[0];
+    let (mut theta, mut tip) = (0.0, [0.0; 2]);
+    for i in 0..joints {
+        theta += default_start_angle(i);
+        tip[0] += length * theta.cos();
+        tip[1] += length * theta.sin();
+    }
+    tip
+}
+
 /// Defaults of the solver parameters.
 pub const DEFAULT_RTOL: f64 = 1e-10;
 pub const DEFAULT_ATOL: f64 = 1e-12;

@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="FlexArm"
-  guid="{86740c49-d955-5807-95a7-c018f8d9fb4c}"
+  guid="{abcbee08-bd58-5a86-9482-a6ccff12e4c7}"
   description="Planar 3-link arm with elastic (Spong model) or rigid joints, viscous and Coulomb friction and gravity, driven by motor torques (zero-order hold), integrated by an adaptive Dormand-Prince 5(4) solver inside doStep (Z. Lin, Dynamic Control of Kinematically Redundant Manipulators, 1993, ch. 3)"
   author="The flexarm developers"
   version="0.1.0"
@@ -338,10 +338,13 @@
     <ScalarVariable name="contact_force[2]" valueReference="83" description="Force of the surface on the tip, y" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <ScalarVariable name="penetration" valueReference="84" description="Depth d of the tip inside the surface (negative: distance above it; 0 without a surface)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="peak_contact_force" valueReference="84" description="Largest magnitude of the contact force during the last communication step, at the integrator&apos;s internal steps and located events (independent of the communication step, unlike samples of contact_force)" causality="output" variability="continuous" initial="calculated">
+      <Real unit="N"/>
+    </ScalarVariable>
+    <ScalarVariable name="penetration" valueReference="85" description="Depth d of the tip inside the surface (negative: distance above it; 0 without a surface)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="in_contact" valueReference="85" description="The tip is inside the surface (d &gt; 0)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="in_contact" valueReference="86" description="The tip is inside the surface (d &gt; 0)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
   </ModelVariables>
@@ -371,6 +374,7 @@
       <Unknown index="84" dependencies=""/>
       <Unknown index="85" dependencies=""/>
       <Unknown index="86" dependencies=""/>
+      <Unknown index="87" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
       <Unknown index="63"/>
@@ -397,6 +401,7 @@
       <Unknown index="84"/>
       <Unknown index="85"/>
       <Unknown index="86"/>
+      <Unknown index="87"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

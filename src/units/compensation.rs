@@ -47,6 +47,8 @@ pub struct Layout {
     pub q_md: Vec<u32>,
     pub gamma: Vec<u32>,
     pub xi_p: Vec<u32>,
+    /// `A[i,k]`, row-major over joints i and redundant coordinates k.
+    pub coupling: Vec<u32>,
     pub damping: u32,
     pub measure: u32,
     pub torsion: Vec<u32>,
@@ -136,13 +138,21 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
     let q_md = out(&mut b, "q_md", n, "rad", Some("deg"), "Desired motor angle (6.4.2; 0 for a rigid joint) of joint");
     let gamma = out(&mut b, "gamma", n, "rad", Some("deg"), "State γ of 6.4.18 (0 for a rigid joint) of joint");
     let xi_p = out(&mut b, "xi_p", n.saturating_sub(2), "rad/s2", None, "Self-motion coordinate ξ_p (ξ = P ξ_p), component");
+    let coupling = (1..=n)
+        .flat_map(|i| (1..=n.saturating_sub(2)).map(move |k| (i, k)))
+        .map(|(i, k)| {
+            b.output(format!("A[{i},{k}]"), Some("kg.m2"), format!("Coupling A = [D21 D22] P, row of joint {i} (0 if rigid), column {k}: how self-motion k moves that joint's torque"))
+                .depends_on(&inputs)
+                .vr()
+        })
+        .collect();
     let damping = b.output("damping", Some("1"), "Damping α of the solve for ξ_p (2.3.14)").depends_on(&inputs).vr();
     let measure = b.output("measure", Some("1"), "Measure h of A = [D21 D22] P: sqrt(det(A Aᵀ)), or the smallest singular value for r < s").depends_on(&inputs).vr();
     let torsion = out(&mut b, "torsion", n, "rad", Some("deg"), "Torsion q_m − q_l (0 for a rigid joint) of joint");
 
     let layout = Layout {
         beta_p, beta_v, k_pm, k_vm, approach: approach_vr, motor_law: motor_law_vr, compensation, alpha0, h0, jacobian_alpha0, jacobian_w0,
-        secondary: secondary_vr, lambda, secondary_damping, model, q, dq, qm, dqm, reference, tau, e_x, q_md, gamma, xi_p, damping, measure, torsion,
+        secondary: secondary_vr, lambda, secondary_damping, model, q, dq, qm, dqm, reference, tau, e_x, q_md, gamma, xi_p, coupling, damping, measure, torsion,
     };
     let eq = |n: &str, f: &str, e: &str| (n.to_string(), f.to_string(), e.to_string());
     let spec = ModelSpec {
@@ -286,6 +296,10 @@ impl<const N: usize> FlexCompensation<N> {
         }
         for (k, &vr) in l.xi_p.iter().enumerate() {
             values.set(vr, cmd.xi_p[k]);
+        }
+        let r = l.xi_p.len();
+        for (index, &vr) in l.coupling.iter().enumerate() {
+            values.set(vr, cmd.coupling[(index / r, index % r)]);
         }
         values.set(l.e_x[0], cmd.e_x[0]);
         values.set(l.e_x[1], cmd.e_x[1]);

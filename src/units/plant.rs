@@ -49,6 +49,7 @@ pub struct PlantLayout {
     pub spring_torque: Vec<u32>,
     pub energy: u32,
     pub contact_force: [u32; 2],
+    pub peak_contact_force: u32,
     pub penetration: u32,
     pub in_contact: u32,
 }
@@ -204,6 +205,13 @@ pub fn table(joints: usize) -> (ModelSpec, PlantLayout) {
         b.output("contact_force[1]", Some("N"), "Force of the surface on the tip, x").vr(),
         b.output("contact_force[2]", Some("N"), "Force of the surface on the tip, y").vr(),
     ];
+    let peak_contact_force = b
+        .output(
+            "peak_contact_force",
+            Some("N"),
+            "Largest magnitude of the contact force during the last communication step, at the integrator's internal steps and located events (independent of the communication step, unlike samples of contact_force)",
+        )
+        .vr();
     let penetration = b.output("penetration", Some("m"), "Depth d of the tip inside the surface (negative: distance above it; 0 without a surface)").vr();
     let in_contact = b.boolean_output("in_contact", "The tip is inside the surface (d > 0)").vr();
 
@@ -232,6 +240,7 @@ pub fn table(joints: usize) -> (ModelSpec, PlantLayout) {
         spring_torque,
         energy,
         contact_force,
+        peak_contact_force,
         penetration,
         in_contact,
     };
@@ -495,8 +504,15 @@ impl<const N: usize> Plant<N> {
         values.set(l.energy, arm::energy(&self.arm, s) + surface_energy);
         values.set(l.contact_force[0], contact.force.x);
         values.set(l.contact_force[1], contact.force.y);
+        // The step raises it to the largest value inside the step.
+        values.set(l.peak_contact_force, contact.force.norm());
         values.set(l.penetration, if self.surface.is_some() { contact.penetration } else { 0.0 });
         values.set(l.in_contact, if self.in_contact { 1.0 } else { 0.0 });
+    }
+
+    /// The contact force's magnitude at the packed state `y`.
+    fn contact_magnitude(&self, y: &State<N, 4>) -> f64 {
+        contact(&self.arm, self.surface.as_ref(), &unpack(y)).force.norm()
     }
 }
 
@@ -560,16 +576,27 @@ impl<const N: usize> Unit for Plant<N> {
         let mut solver = self.solver.clone();
         let mut y = pack(&self.state);
         let mut in_contact = self.in_contact;
+        let mut peak = 0.0f64;
         match surface {
             None => {
                 solver.integrate(rhs, time, &mut y, end).map_err(failed)?;
             }
             Some(surface) => {
                 let penetration = |_t: f64, y: &State<N, 4>| surface.penetration(&arm::tip(arm, &y.column(0).into_owned()));
+                // The event function is evaluated at the end of every accepted internal step:
+                // there the peak force is tracked too, at the integrator's own resolution.
+                let mut peak_force = self.contact_magnitude(&y);
+                let mut watch = |t: f64, y: &State<N, 4>| {
+                    let d = penetration(t, y);
+                    if d > 0.0 {
+                        peak_force = peak_force.max(self.contact_magnitude(y));
+                    }
+                    d
+                };
                 let mut t = time;
                 let mut events = 0;
                 while t < end {
-                    let report = solver.integrate_until_event(rhs, penetration, EventDirection::Either, t, &mut y, end).map_err(failed)?;
+                    let report = solver.integrate_until_event(rhs, &mut watch, EventDirection::Either, t, &mut y, end).map_err(failed)?;
                     let Some(at) = report.event else { break };
                     events += 1;
                     if events > MAX_EVENTS_PER_STEP {
@@ -587,12 +614,15 @@ impl<const N: usize> Unit for Plant<N> {
                     solver.reset();
                     t = at;
                 }
+                peak = peak_force;
             }
         }
         self.solver = solver;
         self.state = unpack(&y);
         self.in_contact = in_contact;
         self.write_outputs(values);
+        let l = &self.layout.0;
+        values.set(l.peak_contact_force, peak.max(values.get(l.peak_contact_force)));
         Ok(())
     }
 }

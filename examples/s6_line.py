@@ -1,0 +1,155 @@
+#!/usr/bin/env python3
+"""S6-line (shared/design/scenarios.md): joints 1, 2 rigid and joint 3 elastic, from q = [60, −120, 60] deg
+(tip (2, 0)) straight to (0, −1) with the nonic law over 4 s, hold 2 s; the chapter-6 controller that
+resolves the redundancy to cancel the joint torsion, against ξ = 0 with the motor laws 6.4.5 and 6.4.4.
+
+    python examples/s6_line.py [--link3-com 0.5] [--dist dist] [--out results/s6_line] [--step 1e-3]
+
+--link3-com 0.5 runs S6-line-midmass (link 3's mass at 0.5 m from joint 3, in the plant and in the
+controller's model), the variant where the scheme acts: on the thesis arm A = [D21 D22] P ≡ 0.
+Writes results/<scenario>/{<case>.csv, <case>_*.png, summary.json} and prints a table.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _scenario import joints_of, load_scenario, save_csv, scenario_simulation  # noqa: E402
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+CASES = ['compensation', 'direct', 'baseline_645', 'baseline_644']
+
+
+def record_list(n):
+    rec = ['traj.xd[1]', 'traj.xd[2]', 'plant.tip[1]', 'plant.tip[2]']
+    for s in ('q', 'qm'):
+        rec += [f'plant.{s}[{i}]' for i in range(1, n + 1)]
+    for s in ('tau', 'q_md', 'gamma'):
+        rec += [f'ctrl.{s}[{i}]' for i in range(1, n + 1)]
+    rec += [f'ctrl.xi_p[{k}]' for k in range(1, n - 1)]
+    rec += [f'ctrl.A[{i},{k}]' for i in range(1, n + 1) for k in range(1, n - 1)]
+    rec += ['ctrl.damping', 'ctrl.measure']
+    return rec
+
+
+def columns(data, prefix, count):
+    return np.column_stack([data[f'{prefix}[{i}]'] for i in range(1, count + 1)])
+
+
+def metrics(data, n, elastic):
+    ex = np.column_stack([data['traj.xd[1]'] - data['plant.tip[1]'], data['traj.xd[2]'] - data['plant.tip[2]']])
+    exn = np.linalg.norm(ex, axis=1)
+    q, qm = columns(data, 'plant.q', n), columns(data, 'plant.qm', n)
+    q_md, tau = columns(data, 'ctrl.q_md', n), columns(data, 'ctrl.tau', n)
+    a = np.column_stack([data[f'ctrl.A[{i},{k}]'] for i in range(1, n + 1) for k in range(1, n - 1)])
+    xi_p = columns(data, 'ctrl.xi_p', n - 2)
+    torsion = np.degrees(np.abs(qm - q)).max(axis=0)
+    return {
+        'max_abs_ex_m': float(exn.max()),
+        'final_abs_ex_m': float(exn[-1]),
+        # The chapter-6 law has no desired link motion (no q_ld generator): no link error.
+        'max_abs_link_err_rad': None,
+        'final_abs_link_err_rad': None,
+        'max_abs_motor_err_rad': float(np.abs(q_md - qm)[:, elastic].max()),
+        'max_abs_tau_Nm': [float(x) for x in np.abs(tau).max(axis=0)],
+        'max_abs_torsion_deg': [float(torsion[i]) for i in range(n) if elastic[i]],
+        'max_abs_A': float(np.abs(a).max()),
+        'max_abs_xi_p': float(np.abs(xi_p).max()),
+    }
+
+
+def plot_case(data, n, elastic, lengths, out_dir, case, title, snapshot_every=0.5):
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    t = data['time']
+    q, qm = columns(data, 'plant.q', n), columns(data, 'plant.qm', n)
+    tau = columns(data, 'ctrl.tau', n)
+    fig, axes = plt.subplots(2, 3, figsize=(15, 8))
+    ax = axes[0, 0]
+    every = max(1, int(round(snapshot_every / (t[1] - t[0]))))
+    for k in range(0, len(t), every):
+        theta = np.cumsum(q[k])
+        pts = np.vstack([[0.0, 0.0], np.cumsum(np.column_stack([lengths * np.cos(theta), lengths * np.sin(theta)]), axis=0)])
+        ax.plot(pts[:, 0], pts[:, 1], '-o', color='0.6', lw=0.8, ms=2)
+    ax.plot(data['traj.xd[1]'], data['traj.xd[2]'], 'b--', lw=1, label='desired')
+    ax.plot(data['plant.tip[1]'], data['plant.tip[2]'], 'r-', lw=1, label='tip')
+    ax.set_aspect('equal')
+    ax.set_title('tip path, arm every %g s' % snapshot_every)
+    ax.legend(fontsize=8)
+    for i in range(n):
+        if elastic[i]:
+            axes[0, 1].plot(t, np.degrees(qm[:, i] - q[:, i]), label=f'joint {i + 1}')
+        axes[0, 2].plot(t, tau[:, i], label=f'joint {i + 1}')
+        if elastic[i]:
+            axes[1, 0].plot(t, data[f'ctrl.gamma[{i + 1}]'], label=f'γ, joint {i + 1}')
+    for k in range(1, n - 1):
+        axes[1, 1].plot(t, data[f'ctrl.xi_p[{k}]'], label=f'ξ_p[{k}]')
+    axes[1, 2].plot(t, data['ctrl.damping'], label='α')
+    axes[1, 2].plot(t, data['ctrl.measure'], label='h')
+    for a, label in zip(axes.flat[1:], ['torsion $q_m - q_l$ [deg]', 'torque [N·m]', 'γ [rad]', 'ξ_p', 'damping α, measure h']):
+        a.set_title(label)
+        a.set_xlabel('t [s]')
+        a.grid(True, alpha=0.3)
+        a.legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(os.path.join(out_dir, f'{case}.png'), dpi=100)
+    plt.close(fig)
+
+
+def run(scenario_name, dist, out_dir, step, plots=True, cases=CASES, csv=True):
+    scenario = load_scenario(scenario_name)
+    os.makedirs(out_dir, exist_ok=True)
+    n = joints_of(os.path.join(dist, 'FlexArm.fmu'), 'q')
+    plant_start = {c['name']: c for c in scenario['component']}['plant']['start']
+    elastic = np.array([bool(plant_start.get(f'joint[{i}].elastic', True)) for i in range(1, n + 1)])
+    lengths = np.array([plant_start.get(f'link[{i}].length', 1.0) for i in range(1, n + 1)])
+    summary = {}
+    for case in cases:
+        sim = scenario_simulation(scenario, dist, case=case, step=step)
+        data = sim.run(scenario['stop_time'], record_list(n), label=f"{scenario['name']} {case}")
+        summary[case] = metrics(data, n, elastic)
+        if csv:
+            save_csv(os.path.join(out_dir, f'{case}.csv'), data)
+        if plots:
+            plot_case(data, n, elastic, lengths, out_dir, case, f"{scenario['name']}, {case}")
+    with open(os.path.join(out_dir, 'summary.json'), 'w') as f:
+        json.dump(summary, f, indent=2)
+    return summary
+
+
+def print_table(title, summary):
+    print(f"\n{title}")
+    keys = ['max_abs_ex_m', 'final_abs_ex_m', 'max_abs_motor_err_rad', 'max_abs_A', 'max_abs_xi_p']
+    print(f"{'case':14s} " + ' '.join(f'{k:>22s}' for k in keys) + '   max torsion [deg]   max|tau| [N.m]')
+    for case, m in summary.items():
+        print(f"{case:14s} " + ' '.join(f'{m[k]:22.3e}' for k in keys)
+              + f"   {np.round(m['max_abs_torsion_deg'], 4).tolist()}   {np.round(m['max_abs_tau_Nm'], 2).tolist()}")
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description='S6-line: redundancy that cancels the joint torsion vs the ξ = 0 baselines')
+    p.add_argument('--link3-com', type=float, default=1.0, help="link 3's centre of mass from joint 3 [m]: 1 (thesis) or 0.5 (S6-line-midmass)")
+    p.add_argument('--dist', default=os.path.join(ROOT, 'dist'))
+    p.add_argument('--out', default=None)
+    p.add_argument('--step', type=float, default=1e-3)
+    p.add_argument('--no-plots', action='store_true')
+    a = p.parse_args(argv)
+    if a.link3_com not in (1.0, 0.5):
+        p.error('--link3-com: the scenario files define 1.0 (s6_line) and 0.5 (s6_line_midmass)')
+    slug = 's6_line' if a.link3_com == 1.0 else 's6_line_midmass'
+    out = a.out or os.path.join(ROOT, 'results', slug)
+    summary = run(slug, a.dist, out, a.step, plots=not a.no_plots)
+    print_table(f'{slug} (h = {a.step:g} s)', summary)
+    return summary
+
+
+if __name__ == '__main__':
+    main()

@@ -17,19 +17,26 @@ Initialization follows the same order: each unit leaves initialization mode afte
 feed-forward inputs were set from the already initialised units (so a controller can take its
 initial state from the plant's initial outputs).
 
-Usage::
+Usage, from a scenario file (examples/scenarios/<slug>.toml, format in examples/scenarios/README.md)::
 
-    from _scenario import Model, Simulation
+    from _scenario import load_scenario, scenario_simulation
+    scenario = load_scenario('examples/scenarios/s5_line.toml')
+    sim = scenario_simulation(scenario, 'dist', case='hybrid')
+    data = sim.run(t_end=scenario['stop_time'], record=['plant.q[1]', 'ctrl.tau[1]'])   # dict name -> np.ndarray
+
+or wired by hand::
+
     sim = Simulation([Model('traj', 'dist/CartesianTrajectory.fmu', {'shape': 1}), ...],
                      connections=[('traj.xd[1]', 'ctrl.xd[1]'), ...], step=1e-3)
-    data = sim.run(t_end=6.0, record=['plant.q[1]', 'ctrl.tau[1]'])   # dict name -> np.ndarray
 """
 from __future__ import annotations
 
 import ctypes
+import os
 import shutil
 import sys
 import time as _time
+import tomllib
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -240,3 +247,93 @@ def joints_of(fmu_path: str, prefix: str = 'q') -> int:
     while f"{prefix}[{n + 1}]" in names:
         n += 1
     return n
+
+
+SCENARIOS = os.path.join(os.path.dirname(os.path.abspath(__file__)), 'scenarios')
+
+
+def load_scenario(path: str) -> dict:
+    """Reads examples/scenarios/<slug>.toml (or a bare slug); adds 'slug' (the file stem)."""
+    if not path.endswith('.toml'):
+        path = os.path.join(SCENARIOS, f'{path}.toml')
+    with open(path, 'rb') as f:
+        scenario = tomllib.load(f)
+    scenario['slug'] = os.path.splitext(os.path.basename(path))[0]
+    for key in ('name', 'stop_time', 'step', 'component', 'connections'):
+        if key not in scenario:
+            raise KeyError(f"{path}: missing key {key!r}")
+    names = [c['name'] for c in scenario['component']]
+    for table in [scenario.get('jacobi', {})] + list(scenario.get('case', {}).values()):
+        for component in table:
+            if component not in names:
+                raise KeyError(f"{path}: override for unknown component {component!r}")
+    return scenario
+
+
+def component(scenario: dict, name: str) -> dict:
+    """The [[component]] table named name."""
+    for c in scenario['component']:
+        if c['name'] == name:
+            return c
+    raise KeyError(f"{scenario['slug']}: no component {name!r}")
+
+
+def start_values(scenario: dict, case: str | None = None, jacobi: bool = False) -> dict:
+    """{component: {variable: value}}: the components' start values, then the case's overrides,
+    then (jacobi=True, for masters that feed every input one step late) the [jacobi] ones."""
+    starts = {c['name']: dict(c.get('start', {})) for c in scenario['component']}
+    layers = []
+    if case is not None:
+        cases = scenario.get('case', {})
+        if case not in cases:
+            raise KeyError(f"{scenario['slug']}: no case {case!r} (cases: {', '.join(cases)})")
+        layers.append(cases[case])
+    if jacobi:
+        layers.append(scenario.get('jacobi', {}))
+    for layer in layers:
+        for component, values in layer.items():
+            starts[component].update(values)
+    return starts
+
+
+def _indexed(names, base: str) -> int:
+    """How many of base[1], base[2], … are in names (contiguous from 1)."""
+    n = 0
+    while f"{base}[{n + 1}]" in names:
+        n += 1
+    return n
+
+
+def expand_connections(connections, variables: dict) -> list:
+    """[('u.x', 'v.y'), …] with whole arrays expanded element-wise over the indices both sides have.
+    variables: {component: set of variable names of its FMU}."""
+    out = []
+    for src, dst in connections:
+        (su, sv), (du, dv) = src.split('.', 1), dst.split('.', 1)
+        for unit in (su, du):
+            if unit not in variables:
+                raise KeyError(f"connection {src} -> {dst}: unknown component {unit!r}")
+        if sv in variables[su] and dv in variables[du]:
+            out.append((src, dst))
+            continue
+        n = min(_indexed(variables[su], sv), _indexed(variables[du], dv))
+        if n == 0:
+            raise KeyError(f"connection {src} -> {dst}: neither two scalars nor two arrays of these FMUs")
+        out += [(f"{su}.{sv}[{i}]", f"{du}.{dv}[{i}]") for i in range(1, n + 1)]
+    return out
+
+
+def fmu_path(dist: str, component: dict) -> str:
+    return os.path.join(dist, f"{component['fmu']}.fmu")
+
+
+def scenario_simulation(scenario: dict, dist: str, case: str | None = None, step: float | None = None,
+                        jacobi: bool = False, starts: dict | None = None) -> Simulation:
+    """The scenario's Simulation on the FMUs in dist (the file's step unless given). starts replaces
+    start_values(scenario, case, jacobi) when given ({component: {variable: value}})."""
+    starts = start_values(scenario, case, jacobi) if starts is None else starts
+    paths = {c['name']: fmu_path(dist, c) for c in scenario['component']}
+    variables = {name: {v.name for v in read_model_description(path).modelVariables} for name, path in paths.items()}
+    models = [Model(c['name'], paths[c['name']], starts.get(c['name'], {})) for c in scenario['component']]
+    return Simulation(models, expand_connections(scenario['connections'], variables),
+                      step=scenario['step'] if step is None else step)

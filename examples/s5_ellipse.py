@@ -12,19 +12,16 @@ import os
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _scenario import component, load_scenario  # noqa: E402
 from s5_line import scenario_main  # noqa: E402
 
-ELLIPSE_TRAJECTORY = {'shape': 2, 'timing_law': 1, 'duration': 10.0,
-                      'ellipse.center[1]': 1.6, 'ellipse.center[2]': 0.0,
-                      'ellipse.semi_axis[1]': 0.4, 'ellipse.semi_axis[2]': 0.25,
-                      'ellipse.start_angle': 0.0, 'ellipse.clockwise': True,
-                      'ellipse.loops': 2.0, 'ellipse.ramp': 1.0}
-ELLIPSE_CONTROLLERS = {'hybrid': {'mode': 1, 'criterion': 2, 'lambda': 0.2},
-                       'naive': {'mode': 2, 'criterion': 2, 'lambda': 0.2}}
+SCENARIO = load_scenario('s5_ellipse')   # examples/scenarios/s5_ellipse.toml
+ELLIPSE_TRAJECTORY = component(SCENARIO, 'traj')['start']
+ELLIPSE_CONTROLLERS = {case: overrides['ctrl'] for case, overrides in SCENARIO['case'].items()}
 
 
 def main(argv=None):
-    return scenario_main('S5-ellipse', ELLIPSE_TRAJECTORY, ELLIPSE_CONTROLLERS, 12.0, argv, snapshot_every=0.5)
+    return scenario_main(SCENARIO, argv, snapshot_every=0.5)
 
 
 if __name__ == '__main__':

@@ -18,26 +18,24 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from _scenario import Model, Simulation, joints_of, save_csv  # noqa: E402
+from _scenario import component, joints_of, load_scenario, save_csv, scenario_simulation, start_values  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DERIVS = ['xd', 'dxd', 'd2xd', 'd3xd', 'd4xd']
 
+SCENARIO = load_scenario('s5_line')   # examples/scenarios/s5_line.toml
+LINE_TRAJECTORY = component(SCENARIO, 'traj')['start']
+LINE_CONTROLLERS = {case: overrides['ctrl'] for case, overrides in SCENARIO['case'].items()}
+
 
 def ch5_simulation(dist, trajectory, controller, step, plant=None):
-    """FlexArm + CartesianTrajectory + HybridCartesianJoint wired as in scenarios.md."""
-    plant_fmu = os.path.join(dist, 'FlexArm.fmu')
-    n = joints_of(plant_fmu, 'q')
-    models = [
-        Model('traj', os.path.join(dist, 'CartesianTrajectory.fmu'), trajectory),
-        Model('plant', plant_fmu, {'solver.rtol': 1e-11, 'solver.atol': 1e-13, **(plant or {})}),
-        Model('ctrl', os.path.join(dist, 'HybridCartesianJoint.fmu'), controller),
-    ]
-    conn = [(f'traj.{d}[{k}]', f'ctrl.{d}[{k}]') for d in DERIVS for k in (1, 2)]
-    for s in ('q', 'dq', 'qm', 'dqm'):
-        conn += [(f'plant.{s}[{i}]', f'ctrl.{s}[{i}]') for i in range(1, n + 1)]
-    conn += [(f'ctrl.tau[{i}]', f'plant.tau[{i}]') for i in range(1, n + 1)]
-    return Simulation(models, conn, step=step), n
+    """S5-line's FlexArm + CartesianTrajectory + HybridCartesianJoint and wiring, with the given
+    trajectory and controller start values (replacing the file's) and plant ones (added)."""
+    starts = start_values(SCENARIO)
+    starts['traj'] = dict(trajectory)
+    starts['ctrl'] = dict(controller)
+    starts['plant'].update(plant or {})
+    return scenario_simulation(SCENARIO, dist, step=step, starts=starts), joints_of(os.path.join(dist, 'FlexArm.fmu'), 'q')
 
 
 def record_list(n):
@@ -136,46 +134,44 @@ def print_table(scenario, summary):
               f"max|qm - q| [deg] = {np.round(m['max_abs_torsion_deg'], 3).tolist()}")
 
 
-def run_scenario(scenario, trajectory, controllers, t_end, dist, out_dir, step, plots=True, progress=None, csv=True,
+def run_scenario(scenario, dist, out_dir, step=None, cases=None, t_end=None, plots=True, progress=None, csv=True,
                  snapshot_every=0.5):
-    """Runs every case {name: controller start values}; writes CSV, plots and summary.json."""
+    """Runs the scenario's cases (all, or those named) on the FMUs in dist with the Gauss–Seidel
+    master of _scenario.py; writes CSV, plots and summary.json."""
     os.makedirs(out_dir, exist_ok=True)
+    t_end = scenario['stop_time'] if t_end is None else t_end
+    n = joints_of(os.path.join(dist, 'FlexArm.fmu'), 'q')
     summary = {}
-    for case, controller in controllers.items():
-        sim, n = ch5_simulation(dist, trajectory, controller, step)
-        data = sim.run(t_end, record_list(n), progress=progress, label=f'{scenario} {case}')
+    for case in (cases or list(scenario['case'])):
+        sim = scenario_simulation(scenario, dist, case=case, step=step)
+        data = sim.run(t_end, record_list(n), progress=progress, label=f"{scenario['name']} {case}")
         summary[case] = metrics(data, n)
         if csv:
             save_csv(os.path.join(out_dir, f'{case}.csv'), data)
         if plots:
-            plot_case(data, n, out_dir, case, f'{scenario}, {case}', snapshot_every=snapshot_every)
+            plot_case(data, n, out_dir, case, f"{scenario['name']}, {case}", snapshot_every=snapshot_every)
     with open(os.path.join(out_dir, 'summary.json'), 'w') as f:
         json.dump(summary, f, indent=2)
     return summary
 
 
-LINE_TRAJECTORY = {'shape': 1, 'timing_law': 1, 'duration': 4.0,
-                   'line.start[1]': 2.0, 'line.start[2]': 0.0, 'line.end[1]': 1.0, 'line.end[2]': 0.5}
-LINE_CONTROLLERS = {'hybrid': {'mode': 1, 'criterion': 1}, 'naive': {'mode': 2, 'criterion': 1}}
-
-
-def scenario_main(name, trajectory, controllers, t_end, argv=None, **options):
+def scenario_main(scenario, argv=None, **options):
     """Command line shared by the chapter-5 scenario scripts."""
-    slug = name.lower().replace('-', '_')
+    name, slug = scenario['name'], scenario['slug']
     p = argparse.ArgumentParser(description=f'{name}: hybrid Cartesian-joint control vs the naive baseline')
     p.add_argument('--dist', default=os.path.join(ROOT, 'dist'))
     p.add_argument('--out', default=os.path.join(ROOT, 'results', slug))
-    p.add_argument('--step', type=float, default=1e-3, help='communication step h [s]')
-    p.add_argument('--t-end', type=float, default=t_end)
+    p.add_argument('--step', type=float, default=scenario['step'], help='communication step h [s]')
+    p.add_argument('--t-end', type=float, default=scenario['stop_time'])
     p.add_argument('--no-plots', action='store_true')
     a = p.parse_args(argv)
-    summary = run_scenario(name, trajectory, controllers, a.t_end, a.dist, a.out, a.step, plots=not a.no_plots, **options)
+    summary = run_scenario(scenario, a.dist, a.out, a.step, t_end=a.t_end, plots=not a.no_plots, **options)
     print_table(f'{name} (h = {a.step:g} s)', summary)
     return summary
 
 
 def main(argv=None):
-    return scenario_main('S5-line', LINE_TRAJECTORY, LINE_CONTROLLERS, 6.0, argv)
+    return scenario_main(SCENARIO, argv)
 
 
 if __name__ == '__main__':

@@ -1,5 +1,6 @@
 //! Builds `libflexarm.so` for a number of joints and packs one FMI 2.0 Co-Simulation FMU per
-//! unit of `flexarm::units::catalog(N)`.
+//! unit of `flexarm::units::catalog(N)`, then one SSP package per scenario case
+//! (`<out>/ssp/<slug>_<case>.ssp`, see ssp.rs).
 //!
 //! `cargo run --release -p fmu_build -- [--out DIR] [--joints N] [--write-model-descriptions]`
 use std::io::Write;
@@ -8,6 +9,8 @@ use std::process::{Command, ExitCode};
 
 use clap::Parser;
 use zip::write::SimpleFileOptions;
+
+mod ssp;
 
 #[derive(Parser)]
 #[command(about = "Build the flexarm FMUs (FMI 2.0 Co-Simulation, linux64)")]
@@ -138,6 +141,9 @@ fn run(args: Args) -> Result<(), String> {
             flexarm::fmi::guid(&spec),
             spec.variables.len()
         );
+    }
+    for path in ssp::write_all(&root.join("examples").join("scenarios"), &out)? {
+        println!("wrote {}", path.display());
     }
     Ok(())
 }

@@ -116,11 +116,10 @@ def line_summaries(dist, tmp_path_factory):
     out = {}
     for h in (5e-3, 1e-3):
         d = tmp_path_factory.mktemp(f"s5_line_{h:g}")
-        out[h] = s5_line.run_scenario("S5-line", s5_line.LINE_TRAJECTORY, s5_line.LINE_CONTROLLERS, 6.0, str(dist), str(d), h,
-                                      plots=(h == 1e-3), progress=False)
+        out[h] = s5_line.run_scenario(s5_line.SCENARIO, str(dist), str(d), h, plots=(h == 1e-3), progress=False)
     d = tmp_path_factory.mktemp("s5_line_0.1ms")
-    out[1e-4] = s5_line.run_scenario("S5-line", s5_line.LINE_TRAJECTORY, {"hybrid": s5_line.LINE_CONTROLLERS["hybrid"]}, 6.0,
-                                     str(dist), str(d), 1e-4, plots=False, csv=False, progress=False)
+    out[1e-4] = s5_line.run_scenario(s5_line.SCENARIO, str(dist), str(d), 1e-4, cases=["hybrid"], plots=False, csv=False,
+                                     progress=False)
     return out
 
 
@@ -146,8 +145,7 @@ def test_s5_line_error_proportional_to_h(line_summaries):
 
 
 def test_s5_ellipse(dist, tmp_path):
-    s = s5_line.run_scenario("S5-ellipse", s5_ellipse.ELLIPSE_TRAJECTORY, s5_ellipse.ELLIPSE_CONTROLLERS, 12.0, str(dist),
-                                str(tmp_path), 1e-3, plots=True, progress=False)
+    s = s5_line.run_scenario(s5_ellipse.SCENARIO, str(dist), str(tmp_path), 1e-3, plots=True, progress=False)
     assert s["hybrid"]["final_abs_link_err_rad"] <= 1e-6, s["hybrid"]
     assert s["naive"]["final_abs_link_err_rad"] >= 0.1, s["naive"]
     for case in ("hybrid", "naive"):

@@ -41,6 +41,9 @@ pub struct Scenario {
     /// Component name → start values applied on top of the case for Jacobi masters.
     #[serde(default)]
     pub jacobi: BTreeMap<String, Table>,
+    /// The cases fmu_build packages as SSP files (not used by this master).
+    #[serde(default)]
+    pub ssp: Option<Vec<String>>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

@@ -53,6 +53,9 @@ pub struct Scenario {
     pub case: IndexMap<String, Overrides>,
     #[serde(default)]
     pub jacobi: Overrides,
+    /// The cases packaged as SSP files (default: every case).
+    #[serde(default)]
+    pub ssp: Option<Vec<String>>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -98,6 +101,9 @@ impl Scenario {
         }
         if self.case.is_empty() {
             return Err("no [case.<name>] table: an SSP file is written per case".into());
+        }
+        if let Some(unknown) = self.ssp.iter().flatten().find(|c| !self.case.contains_key(c.as_str())) {
+            return Err(format!("ssp = [..., {unknown:?}]: no such case"));
         }
         // Case names go into file names, component names into dotted variable paths.
         let plain = |s: &str| !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
@@ -651,7 +657,8 @@ pub fn write_all(scenarios: &Path, out: &Path) -> Result<Vec<PathBuf>, String> {
                 fmus.insert(c.fmu.clone(), Fmu::read(&out.join(format!("{}.fmu", c.fmu)))?);
             }
         }
-        for case in scenario.case.keys() {
+        let packaged = |case: &&String| scenario.ssp.as_ref().is_none_or(|list| list.contains(case));
+        for case in scenario.case.keys().filter(packaged) {
             let (bytes, skipped) =
                 package(&scenario, slug, case, &fmus).map_err(|e| format!("{} case {case}: {e}", file.display()))?;
             if !skipped.is_empty() {

@@ -57,7 +57,7 @@ pub fn documentation_html(spec: &ModelSpec) -> String {
     );
     for v in &spec.variables {
         let kind = match (&v.enumeration, v.kind) {
-            (Some(t), _) => format!("Enumeration {}", t.name),
+            (Some(t), _) => format!("Integer (choice {})", t.name),
             (None, Kind::Real) => "Real".into(),
             (None, Kind::Integer) => "Integer".into(),
             (None, Kind::Boolean) => "Boolean".into(),

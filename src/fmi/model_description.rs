@@ -4,7 +4,7 @@ use std::fmt::Write;
 
 use super::guid::guid;
 use super::instance::{causality_name, variability_name};
-use crate::units::{Causality, Enumeration, Initial, Kind, ModelSpec, Variable};
+use crate::units::{Causality, Initial, Kind, ModelSpec, Variable};
 
 /// A unit definition: name, SI base-unit exponents (kg, m, s, rad), display units (name, factor).
 struct UnitDef {
@@ -173,18 +173,6 @@ pub const COPYRIGHT: &str = "Copyright (c) 2026 the flexarm developers";
 /// modelDescription/ stay comparable). Bump it with the version.
 pub const GENERATION_DATE_AND_TIME: &str = "2026-12-15T00:00:00Z";
 
-/// The enumeration types used by the spec, by name, in order of first use.
-fn used_enumerations(spec: &ModelSpec) -> Vec<&Enumeration> {
-    let mut types: Vec<&Enumeration> = Vec::new();
-    for e in spec.variables.iter().filter_map(|v| v.enumeration.as_ref()) {
-        match types.iter().find(|t| t.name == e.name) {
-            Some(t) => assert_eq!(*t, e, "two enumeration types named {}", e.name),
-            None => types.push(e),
-        }
-    }
-    types
-}
-
 /// The complete modelDescription.xml of a unit.
 pub fn model_description_xml(spec: &ModelSpec) -> String {
     let mut x = String::with_capacity(64 * 1024);
@@ -238,19 +226,6 @@ pub fn model_description_xml(spec: &ModelSpec) -> String {
         x.push_str("  </UnitDefinitions>\n");
     }
 
-    let enumerations = used_enumerations(spec);
-    if !enumerations.is_empty() {
-        x.push_str("  <TypeDefinitions>\n");
-        for t in enumerations {
-            let _ = writeln!(x, "    <SimpleType name=\"{}\" description=\"{}\">\n      <Enumeration>", e(&t.name), e(&t.description));
-            for item in &t.items {
-                let _ = writeln!(x, "        <Item name=\"{}\" value=\"{}\" description=\"{}\"/>", e(&item.name), item.value, e(&item.description));
-            }
-            x.push_str("      </Enumeration>\n    </SimpleType>\n");
-        }
-        x.push_str("  </TypeDefinitions>\n");
-    }
-
     if !spec.log_categories.is_empty() {
         x.push_str("  <LogCategories>\n");
         for (name, description) in &spec.log_categories {
@@ -290,14 +265,15 @@ pub fn model_description_xml(spec: &ModelSpec) -> String {
             let _ = write!(x, " initial=\"{}\"", initial_name(initial));
         }
         x.push_str(">\n      <");
-        match (&v.enumeration, v.kind) {
-            (Some(t), _) => {
-                let _ = write!(x, "Enumeration declaredType=\"{}\"", e(&t.name));
-            }
-            (None, Kind::Real) => x.push_str("Real"),
-            (None, Kind::Integer) => x.push_str("Integer"),
-            (None, Kind::Boolean) => x.push_str("Boolean"),
-        }
+        // A choice (`v.enumeration`) is written as an Integer with the range of its items, not as
+        // an FMI Enumeration: libcosim (libcosimpy 0.0.6) drops Enumeration variables from the
+        // model ("FMI 2.0 Enumeration variable type not supported ... will be ignored") and aborts
+        // on an Enumeration value in an SSP parameter set, so no SSP could select a case there.
+        x.push_str(match v.kind {
+            Kind::Real => "Real",
+            Kind::Integer => "Integer",
+            Kind::Boolean => "Boolean",
+        });
         if v.kind == Kind::Real
             && let Some(u) = v.unit
         {
@@ -306,8 +282,7 @@ pub fn model_description_xml(spec: &ModelSpec) -> String {
                 let _ = write!(x, " displayUnit=\"{}\"", e(du));
             }
         }
-        // An enumeration's range is its items.
-        if v.kind != Kind::Boolean && v.enumeration.is_none() {
+        if v.kind != Kind::Boolean {
             if let Some(min) = v.min {
                 let _ = write!(x, " min=\"{}\"", value(v.kind, min));
             }

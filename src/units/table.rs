@@ -57,8 +57,9 @@ pub struct Variable {
     /// For outputs: the inputs (value references) it depends on directly; empty = only on
     /// states (written as `dependencies=""`). `None`: unknown dependency (attribute left out).
     pub dependencies: Option<Vec<u32>>,
-    /// For an Integer that is a choice: its enumeration type (written as an FMI Enumeration,
-    /// read and set with fmi2GetInteger / fmi2SetInteger).
+    /// For an Integer that is a choice: its items (the allowed values, their names for messages
+    /// and documentation). The model description declares it as an Integer with the items'
+    /// range; see `model_description_xml` for why not as an FMI Enumeration.
     pub enumeration: Option<Enumeration>,
 }
 
@@ -287,6 +288,8 @@ impl TableBuilder {
         v.start = Some(start as f64);
         v.initial = Some(Initial::Exact);
         v.description = format!("{} ({})", description.into(), enumeration.listing());
+        v.min = enumeration.items.iter().map(|i| i.value).min().map(|m| m as f64);
+        v.max = enumeration.items.iter().map(|i| i.value).max().map(|m| m as f64);
         v.enumeration = Some(enumeration.clone());
         self.push(v)
     }

@@ -233,10 +233,11 @@ class Simulation:
 
 
 def save_csv(path, data: dict):
-    """Writes a dict of equal-length arrays as CSV (header = keys)."""
+    """Writes a dict of equal-length arrays as CSV (header = keys; the comma of a matrix element's
+    name, A[1,2], is written as ';' so that every name stays one column)."""
     keys = list(data)
     arr = np.column_stack([np.asarray(data[k], dtype=float) for k in keys])
-    np.savetxt(path, arr, delimiter=',', header=','.join(keys), comments='', fmt='%.12e')
+    np.savetxt(path, arr, delimiter=',', header=','.join(k.replace(',', ';') for k in keys), comments='', fmt='%.12e')
 
 
 def joints_of(fmu_path: str, prefix: str = 'q') -> int:

@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="CartesianTrajectory"
-  guid="{64d60fe3-fba2-54ef-8104-957ae082a059}"
+  guid="{c803939c-528e-543a-a84e-ea2a7a3cc285}"
   description="Desired tip path (line, ramped ellipse, circle) with exact 1st-4th time derivatives"
   author="The flexarm developers"
   version="0.1.0"
@@ -56,21 +56,6 @@
       <BaseUnit/>
     </Unit>
   </UnitDefinitions>
-  <TypeDefinitions>
-    <SimpleType name="PathShape" description="Shape of the desired tip path">
-      <Enumeration>
-        <Item name="line" value="1" description="straight line"/>
-        <Item name="ellipse" value="2" description="ramped ellipse (S5-ellipse)"/>
-        <Item name="circle" value="3" description="circle of the thesis (4.7.2)"/>
-      </Enumeration>
-    </SimpleType>
-    <SimpleType name="TimingLaw" description="Time scaling s(τ) of a rest-to-rest motion">
-      <Enumeration>
-        <Item name="nonic" value="1" description="9th-order polynomial: derivatives 1-4 vanish at both ends (C4)"/>
-        <Item name="quintic" value="2" description="5th-order polynomial: derivatives 1-2 vanish at both ends (C2)"/>
-      </Enumeration>
-    </SimpleType>
-  </TypeDefinitions>
   <LogCategories>
     <Category name="logStatusError" description="Errors: invalid parameters, non-finite inputs, failed calls"/>
     <Category name="logStatusWarning" description="Warnings: the call succeeded with a caveat (it returns fmi2Warning)"/>
@@ -80,10 +65,10 @@
   <DefaultExperiment startTime="0.0" stopTime="6.0" tolerance="1e-8" stepSize="0.001"/>
   <ModelVariables>
     <ScalarVariable name="shape" valueReference="0" description="Path (1 = line, 2 = ellipse, 3 = circle)" causality="parameter" variability="fixed" initial="exact">
-      <Enumeration declaredType="PathShape" start="1"/>
+      <Integer min="1" max="3" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="timing_law" valueReference="1" description="Timing law of the line and of the ellipse&apos;s rate ramps (1 = nonic, 2 = quintic)" causality="parameter" variability="fixed" initial="exact">
-      <Enumeration declaredType="TimingLaw" start="1"/>
+      <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="duration" valueReference="2" description="Duration T of the motion; the path holds its end afterwards" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="0.0" start="4.0"/>

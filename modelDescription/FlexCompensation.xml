@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="FlexCompensation"
-  guid="{5fa5b2cf-b4e0-5604-a3f6-b8ef231067b7}"
+  guid="{6ff2c22c-6ffb-56fb-b557-094372ae2fcc}"
   description="Redundancy resolution that cancels the torsion of the elastic joints of a planar arm with rigid and elastic joints (Lin 1993, ch. 6)"
   author="The flexarm developers"
   version="0.1.0"
@@ -75,26 +75,6 @@
       <BaseUnit/>
     </Unit>
   </UnitDefinitions>
-  <TypeDefinitions>
-    <SimpleType name="CompensationApproach" description="How the self-motion that cancels the torsion is found">
-      <Enumeration>
-        <Item name="indirect" value="1" description="γ from 6.4.18, ξ_p from the damped least squares 6.5.5"/>
-        <Item name="direct" value="2" description="ξ_p from the differential equation 6.4.9-6.4.14"/>
-      </Enumeration>
-    </SimpleType>
-    <SimpleType name="MotorLaw" description="The motor law of the elastic joints">
-      <Enumeration>
-        <Item name="compensate" value="1" description="6.4.5: no spring term, the self-motion cancels the torsion"/>
-        <Item name="cancel_spring" value="2" description="6.4.4: + K_t(q_m - q_l) cancels the spring torque (baseline)"/>
-      </Enumeration>
-    </SimpleType>
-    <SimpleType name="SecondaryCriterion" description="What the redundancy left over by the compensation (r &gt; s) does (6.6.2)">
-      <Enumeration>
-        <Item name="minimum_norm" value="1" description="σ = 0"/>
-        <Item name="self_motion" value="2" description="σ = Pᵀ(−λ q − κ q̇): joint range and damping of the remaining self-motion"/>
-      </Enumeration>
-    </SimpleType>
-  </TypeDefinitions>
   <LogCategories>
     <Category name="logStatusError" description="Errors: invalid parameters, non-finite inputs, failed calls"/>
     <Category name="logStatusWarning" description="Warnings: the call succeeded with a caveat (it returns fmi2Warning)"/>
@@ -116,10 +96,10 @@
       <Real unit="1/s" min="0.0" start="90.0"/>
     </ScalarVariable>
     <ScalarVariable name="approach" valueReference="4" description="Compensation approach (1 = indirect, 2 = direct)" causality="parameter" variability="fixed" initial="exact">
-      <Enumeration declaredType="CompensationApproach" start="1"/>
+      <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="motor_law" valueReference="5" description="Motor law (1 = compensate, 2 = cancel_spring)" causality="parameter" variability="fixed" initial="exact">
-      <Enumeration declaredType="MotorLaw" start="1"/>
+      <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="compensation" valueReference="6" description="true: the self-motion cancels the torsion; false: ξ = 0 (minimum joint acceleration), the baselines" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>
@@ -137,7 +117,7 @@
       <Real unit="1" min="0.0" start="0.05"/>
     </ScalarVariable>
     <ScalarVariable name="secondary" valueReference="11" description="Secondary criterion for r &gt; s (1 = minimum_norm, 2 = self_motion)" causality="parameter" variability="fixed" initial="exact">
-      <Enumeration declaredType="SecondaryCriterion" start="1"/>
+      <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="lambda" valueReference="12" description="Gain λ of the joint-range term of the secondary criterion" causality="parameter" variability="tunable" initial="exact">
       <Real unit="1/s2" min="0.0" start="0.0"/>

@@ -30,6 +30,7 @@ def dist() -> pathlib.Path:
         return pathlib.Path(path)
     subprocess.run(["cargo", "run", "--release", "-q", "-p", "fmu_build", "--", "--out", "dist"], cwd=ROOT, check=True)
     subprocess.run(["cargo", "run", "--release", "-q", "-p", "fmu_build", "--", "--out", "dist/joints7", "--joints", "7"], cwd=ROOT, check=True)
+    subprocess.run(["cargo", "run", "--release", "-q", "-p", "fmu_build", "--", "--out", "dist/joints4", "--joints", "4"], cwd=ROOT, check=True)
     return ROOT / "dist"
 
 

@@ -117,6 +117,7 @@ def test_undamped_solve_near_a_zero_warns_and_stays_bounded(dist, load):
 
     ctrl_l = load(dist / "FlexCompensation.fmu")
     fmu = ctrl_l.slave("ctrl")
+    fmu.setDebugLogging(True, ["logStatusWarning"])
     fmu.setupExperiment(startTime=0.0)
     fmu.setReal([ctrl_l.vr["alpha0"]], [0.0])
     fmu.enterInitializationMode()

@@ -298,6 +298,19 @@ mod tests {
         }
         assert!(values.get(layout.impulse_mass) > 0.0);
         unit.step(&mut values, 0.0, 1e-3, &mut log).unwrap();
+        // Near the singular J_a of the thesis circle (tip near (1, 0); a configuration the S4 run
+        // passes at t = 3.1 s): the damped inverse takes over, with one warning, finite torques.
+        let mut near = values.clone();
+        for (i, q) in [3.120214181716, -3.094773444322, -0.04263884350559].into_iter().enumerate() {
+            near.set(layout.q[i], q);
+        }
+        log.clear();
+        unit.update_outputs(&mut near, 1e-3, &mut log).unwrap();
+        assert!(near.get(layout.damping) > 0.0, "damping {}", near.get(layout.damping));
+        assert!(layout.tau.iter().all(|&vr| near.get(vr).is_finite()));
+        assert_eq!(log.iter().filter(|e| e.category == "logStatusWarning").count(), 1, "{log:?}");
+        unit.update_outputs(&mut near, 1e-3, &mut log).unwrap();
+        assert_eq!(log.len(), 1, "warned again without leaving the damped region: {log:?}");
         let mut bad = spec.start_values();
         bad.set(layout.rho, -1.0);
         let e = ImpactImpedance::<3>::new().initialize(&mut bad, 0.0, &mut log).unwrap_err();

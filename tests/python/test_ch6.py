@@ -67,10 +67,10 @@ def other_case(dist, joints, elastic, com, q0, end, controller, record_torsion, 
     ctrl = dict(controller)
     for i in range(1, joints + 1):
         plant[f"joint[{i}].elastic"] = i in elastic
-        plant[f"link[{i}].com"] = com
+        plant[f"link[{i}].com"] = com[i - 1]
         plant[f"q_start[{i}]"] = np.radians(q0[i - 1])
         ctrl[f"model.joint[{i}].elastic"] = i in elastic
-        ctrl[f"model.link[{i}].com"] = com
+        ctrl[f"model.link[{i}].com"] = com[i - 1]
     theta = np.cumsum(np.radians(q0))
     start = (float(np.cos(theta).sum()), float(np.sin(theta).sum()))
     traj = {"shape": 1, "duration": 4.0, "line.start[1]": start[0], "line.start[2]": start[1],
@@ -94,7 +94,7 @@ def test_more_redundancy_than_elastic_joints(dist):
     joints4 = dist / "joints4"
     if not (joints4 / "FlexCompensation.fmu").is_file():
         pytest.skip("no 4-joint FMUs in dist/joints4")
-    args = dict(joints=4, elastic={4}, com=0.5, q0=[60.0, -90.0, 30.0, -60.0], end=(1.0, -1.5), record_torsion=[4])
+    args = dict(joints=4, elastic={4}, com=[0.5] * 4, q0=[60.0, -90.0, 30.0, -60.0], end=(1.0, -1.5), record_torsion=[4])
     ex, torsion = other_case(joints4, controller={"secondary": 2, "secondary.damping": 5.0}, **args)
     ex0, torsion0 = other_case(joints4, controller={"compensation": False, "secondary": 2, "secondary.damping": 5.0}, **args)
     print(f"r > s: max|e_x| {ex:.3e} m, peak torsion {torsion:.3f} deg (xi = 0: {ex0:.3e} m, {torsion0:.3f} deg)")
@@ -102,8 +102,9 @@ def test_more_redundancy_than_elastic_joints(dist):
 
 
 def test_fewer_redundancy_than_elastic_joints(dist):
-    """r < s: N = 3 with joints 2 and 3 elastic (link 3's mass mid-link): least squares (6.6.4–6.6.5)."""
-    args = dict(joints=3, elastic={2, 3}, com=0.5, q0=[60.0, -120.0, 60.0], end=(0.0, -1.0), record_torsion=[2, 3])
+    """r < s: N = 3 with joints 2 and 3 elastic (link 3's mass mid-link, as S6-line-midmass): least
+    squares (6.6.4–6.6.5)."""
+    args = dict(joints=3, elastic={2, 3}, com=[1.0, 1.0, 0.5], q0=[60.0, -120.0, 60.0], end=(0.0, -1.0), record_torsion=[2, 3])
     ex, torsion = other_case(dist, controller={}, **args)
     ex0, torsion0 = other_case(dist, controller={"compensation": False}, **args)
     print(f"r < s: max|e_x| {ex:.3e} m, peak torsion {torsion:.3f} deg (xi = 0: {ex0:.3e} m, {torsion0:.3f} deg)")

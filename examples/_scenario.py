@@ -338,3 +338,19 @@ def scenario_simulation(scenario: dict, dist: str, case: str | None = None, step
     models = [Model(c['name'], paths[c['name']], starts.get(c['name'], {})) for c in scenario['component']]
     return Simulation(models, expand_connections(scenario['connections'], variables),
                       step=scenario['step'] if step is None else step)
+
+
+def plot_arm_path(ax, data, q, lengths, snapshot_every):
+    """The thesis' figure of a run: the arm drawn every snapshot_every seconds (grey), the desired
+    path x_d (dashed) and the tip (red), from the recorded traj.xd and plant.tip."""
+    t = data['time']
+    every = max(1, int(round(snapshot_every / (t[1] - t[0]))))
+    for k in range(0, len(t), every):
+        theta = np.cumsum(q[k])
+        pts = np.vstack([[0.0, 0.0], np.cumsum(np.column_stack([lengths * np.cos(theta), lengths * np.sin(theta)]), axis=0)])
+        ax.plot(pts[:, 0], pts[:, 1], '-o', color='0.6', lw=0.8, ms=2)
+    ax.plot(data['traj.xd[1]'], data['traj.xd[2]'], 'b--', lw=1, label='desired $x_d$')
+    ax.plot(data['plant.tip[1]'], data['plant.tip[2]'], 'r-', lw=1, label='tip')
+    ax.set_aspect('equal')
+    ax.set_xlabel('x [m]')
+    ax.set_ylabel('y [m]')

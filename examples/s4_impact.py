@@ -19,7 +19,7 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from _scenario import load_scenario, save_csv, scenario_simulation  # noqa: E402
+from _scenario import load_scenario, plot_arm_path, save_csv, scenario_simulation  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 N = 3
@@ -76,15 +76,8 @@ def plot_case(data, out_dir, case, title, snapshot_every=0.2):
     q = np.column_stack([data[f'plant.q[{i}]'] for i in range(1, N + 1)])
     fig, axes = plt.subplots(2, 3, figsize=(15, 8))
     ax = axes[0, 0]
-    every = max(1, int(round(snapshot_every / (t[1] - t[0]))))
-    for k in range(0, len(t), every):
-        theta = np.cumsum(q[k])
-        pts = np.vstack([[0.0, 0.0], np.cumsum(np.column_stack([np.cos(theta), np.sin(theta)]), axis=0)])
-        ax.plot(pts[:, 0], pts[:, 1], '-o', color='0.6', lw=0.8, ms=2)
     ax.axhspan(-0.4, 0.0, color='tan', alpha=0.5)
-    ax.plot(data['traj.xd[1]'], data['traj.xd[2]'], 'b--', lw=1, label='desired')
-    ax.plot(data['plant.tip[1]'], data['plant.tip[2]'], 'r-', lw=1, label='tip')
-    ax.set_aspect('equal')
+    plot_arm_path(ax, data, q, np.ones(N), snapshot_every)
     ax.set_title('arm every %g s, floor y ≤ 0' % snapshot_every)
     ax.legend(fontsize=8)
     axes[0, 1].plot(t, data['plant.tip[1]'], label='x')

@@ -18,7 +18,7 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from _scenario import component, joints_of, load_scenario, save_csv, scenario_simulation, start_values  # noqa: E402
+from _scenario import plot_arm_path, component, joints_of, load_scenario, save_csv, scenario_simulation, start_values  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 DERIVS = ['xd', 'dxd', 'd2xd', 'd3xd', 'd4xd']
@@ -84,17 +84,7 @@ def plot_case(data, n, out_dir, case, title, snapshot_every=0.5, lengths=None):
     lengths = np.ones(n) if lengths is None else np.asarray(lengths)
     # Tip path with arm snapshots (thesis figures 5.9 / 5.29).
     fig, ax = plt.subplots(figsize=(7, 6))
-    h = t[1] - t[0]
-    every = max(1, int(round(snapshot_every / h)))
-    for k in range(0, len(t), every):
-        theta = np.cumsum(q[k])
-        pts = np.vstack([[0.0, 0.0], np.cumsum(np.column_stack([lengths * np.cos(theta), lengths * np.sin(theta)]), axis=0)])
-        ax.plot(pts[:, 0], pts[:, 1], '-o', color='0.6', lw=0.8, ms=2)
-    ax.plot(data['traj.xd[1]'], data['traj.xd[2]'], 'b--', lw=1, label='desired $x_d$')
-    ax.plot(data['plant.tip[1]'], data['plant.tip[2]'], 'r-', lw=1, label='tip')
-    ax.set_aspect('equal')
-    ax.set_xlabel('x [m]')
-    ax.set_ylabel('y [m]')
+    plot_arm_path(ax, data, q, lengths, snapshot_every)
     ax.set_title(f'{title}: tip path and arm every {snapshot_every} s')
     ax.legend()
     fig.tight_layout()

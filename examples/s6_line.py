@@ -19,7 +19,7 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from _scenario import joints_of, load_scenario, save_csv, scenario_simulation  # noqa: E402
+from _scenario import joints_of, plot_arm_path, load_scenario, save_csv, scenario_simulation  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CASES = ['compensation', 'direct', 'baseline_645', 'baseline_644']
@@ -73,14 +73,7 @@ def plot_case(data, n, elastic, lengths, out_dir, case, title, snapshot_every=0.
     tau = columns(data, 'ctrl.tau', n)
     fig, axes = plt.subplots(2, 3, figsize=(15, 8))
     ax = axes[0, 0]
-    every = max(1, int(round(snapshot_every / (t[1] - t[0]))))
-    for k in range(0, len(t), every):
-        theta = np.cumsum(q[k])
-        pts = np.vstack([[0.0, 0.0], np.cumsum(np.column_stack([lengths * np.cos(theta), lengths * np.sin(theta)]), axis=0)])
-        ax.plot(pts[:, 0], pts[:, 1], '-o', color='0.6', lw=0.8, ms=2)
-    ax.plot(data['traj.xd[1]'], data['traj.xd[2]'], 'b--', lw=1, label='desired')
-    ax.plot(data['plant.tip[1]'], data['plant.tip[2]'], 'r-', lw=1, label='tip')
-    ax.set_aspect('equal')
+    plot_arm_path(ax, data, q, lengths, snapshot_every)
     ax.set_title('tip path, arm every %g s' % snapshot_every)
     ax.legend(fontsize=8)
     for i in range(n):

@@ -6,8 +6,10 @@
 //! target directory, so that the outer `cargo test` lock is not needed); set
 //! `FLEXARM_FMU_DIR=<dir with the .fmu files>` to test prebuilt FMUs instead.
 //! The tests only use the variable tables (`flexarm::units::catalog(3)`), not unit internals.
+mod common;
+use common::fmu_dir;
 use std::ffi::{CString, c_void};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::{Arc, Mutex, OnceLock};
 
 use fmi::fmi2::import::Fmi2Import;
@@ -18,28 +20,6 @@ use flexarm::units::{Causality, Kind, ModelSpec, Variability};
 
 // ---------------------------------------------------------------- building and loading
 
-fn fmu_dir() -> &'static Path {
-    static DIR: OnceLock<PathBuf> = OnceLock::new();
-    DIR.get_or_init(|| {
-        if let Some(dir) = std::env::var_os("FLEXARM_FMU_DIR") {
-            return PathBuf::from(dir);
-        }
-        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-        let target = root.join("target").join("fmi-layer-test");
-        let out = target.join("dist");
-        let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-        let status = std::process::Command::new(cargo)
-            .current_dir(root)
-            .args(["run", "--release", "-p", "fmu_build", "--", "--joints", "3", "--out"])
-            .arg(&out)
-            .env("CARGO_TARGET_DIR", &target)
-            .env_remove("FLEXARM_JOINTS")
-            .status()
-            .expect("cannot run cargo");
-        assert!(status.success(), "fmu_build failed: {status}");
-        out
-    })
-}
 
 fn specs() -> Vec<ModelSpec> {
     flexarm::units::catalog(3)

@@ -7,35 +7,14 @@
 #[path = "../examples/master/mod.rs"]
 mod master;
 
+mod common;
+use common::fmu_dir;
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 
 use master::cosim::{Master, Method};
 use master::scenario::Scenario;
 use master::{MasterError, Trajectory, format_e12, s5};
 
-fn fmu_dir() -> &'static Path {
-    static DIR: OnceLock<PathBuf> = OnceLock::new();
-    DIR.get_or_init(|| {
-        if let Some(dir) = std::env::var_os("FLEXARM_FMU_DIR") {
-            return PathBuf::from(dir);
-        }
-        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-        let target = root.join("target").join("fmi-layer-test");
-        let out = target.join("dist");
-        let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-        let status = std::process::Command::new(cargo)
-            .current_dir(root)
-            .args(["run", "--release", "-p", "fmu_build", "--", "--joints", "3", "--out"])
-            .arg(&out)
-            .env("CARGO_TARGET_DIR", &target)
-            .env_remove("FLEXARM_JOINTS")
-            .status()
-            .expect("cannot run cargo");
-        assert!(status.success(), "fmu_build failed: {status}");
-        out
-    })
-}
 
 fn scenario_file(family: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("examples").join("scenarios").join(format!("{family}.toml"))

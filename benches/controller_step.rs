@@ -1,13 +1,23 @@
 //! Cost of one HybridCartesianJoint communication step as the master loop drives it:
-//! update_outputs (τ from the inputs, exact jets) + step (RK4 of q_ld, 4 substeps at h = 1 ms).
-//! Prints the median over many repetitions.
-use flexarm::units::hybrid::{HybridCartesianJoint, build};
-use flexarm::units::Unit;
+//! update_outputs (τ from the inputs, exact jets) + step (RK4 of q_ld, 4 substeps at h = 1 ms),
+//! for a Gauss–Seidel master (inputs current) and for a Jacobi master with
+//! input_delay_steps = 1 (the measured state is first predicted across the step: RK4 of the
+//! model, 4 substeps). Prints the medians over many repetitions.
+use flexarm::units::hybrid::{HybridCartesianJoint, Layout, build};
+use flexarm::units::{Unit, Values};
 use std::time::Instant;
 
-fn main() {
-    let (spec, layout) = build(3);
-    let mut values = spec.start_values();
+fn median(samples: &mut [f64]) -> (f64, f64) {
+    samples.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    (samples[samples.len() / 2], samples[samples.len() * 9 / 10])
+}
+
+/// Median and p90 (ns) of update_outputs + step, and of update_outputs alone.
+fn measure(delay: f64) -> ((f64, f64), (f64, f64), f64) {
+    let (spec, layout): (_, Layout) = build(3);
+    let mut values: Values = spec.start_values();
+    values.set(layout.input_delay_steps, delay);
+    let inputs: Vec<u32> = [&layout.q, &layout.dq, &layout.qm, &layout.dqm].iter().flat_map(|v| v.iter().copied()).chain(layout.xd.iter().flatten().copied()).collect();
     let mut unit = HybridCartesianJoint::<3>::new();
     let mut log = Vec::new();
     unit.initialize(&mut values, 0.0, &mut log).unwrap();
@@ -19,32 +29,45 @@ fn main() {
     let h = 1e-3;
     let mut samples = Vec::with_capacity(20000);
     let mut sink = 0.0;
-    for k in 0..20000 {
+    // One step first, so that a Jacobi read has a step to predict across.
+    unit.step(&mut values, 0.0, h, &mut log).unwrap();
+    for k in 1..20000 {
         let t = k as f64 * h;
         let start = Instant::now();
+        // Gauss–Seidel: the master sets the inputs after the step; Jacobi: only before the next.
+        if delay == 0.0 {
+            unit.inputs_set(&inputs);
+        }
         unit.update_outputs(&mut values, t, &mut Vec::new()).unwrap();
+        if delay != 0.0 {
+            unit.inputs_set(&inputs);
+        }
         unit.step(&mut values, t, h, &mut log).unwrap();
         samples.push(start.elapsed().as_nanos() as f64);
         sink += values.get(layout.tau[0]);
         if k % 1000 == 999 {
             unit.initialize(&mut values, 0.0, &mut log).unwrap();
+            unit.step(&mut values, 0.0, h, &mut log).unwrap();
         }
     }
-    samples.sort_by(|a, b| a.partial_cmp(b).unwrap());
-    let median = samples[samples.len() / 2];
-    let p90 = samples[samples.len() * 9 / 10];
-    // update_outputs alone.
+    let both = median(&mut samples);
     let mut only = Vec::with_capacity(20000);
     for k in 0..20000 {
         let start = Instant::now();
         unit.update_outputs(&mut values, k as f64 * h, &mut Vec::new()).unwrap();
         only.push(start.elapsed().as_nanos() as f64);
     }
-    only.sort_by(|a, b| a.partial_cmp(b).unwrap());
-    println!(
-        "HybridCartesianJoint<3> (h = 1 ms): update_outputs + doStep median {:.2} us (p90 {:.2} us); update_outputs alone median {:.2} us [{sink:.1e}]",
-        median / 1e3,
-        p90 / 1e3,
-        only[only.len() / 2] / 1e3
-    );
+    (both, median(&mut only), sink)
+}
+
+fn main() {
+    for (delay, name) in [(0.0, "input_delay_steps = 0, Gauss-Seidel"), (1.0, "input_delay_steps = 1, Jacobi    ")] {
+        let ((median, p90), (only, _), sink) = measure(delay);
+        println!(
+            "HybridCartesianJoint<3> (h = 1 ms, {name}): update_outputs + doStep median {:.2} us (p90 {:.2} us); update_outputs alone median {:.2} us [{sink:.1e}]",
+            median / 1e3,
+            p90 / 1e3,
+            only / 1e3
+        );
+    }
 }

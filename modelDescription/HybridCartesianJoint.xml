@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="HybridCartesianJoint"
-  guid="{7b430660-21c6-5e16-8e1d-cd045a174484}"
+  guid="{84c64dee-e029-52f8-bfd9-770fc6e7a733}"
   description="Hybrid Cartesian-joint control of a redundant planar arm with all joints elastic (Lin 1993, ch. 5)"
   generationTool="flexarm 0.1.0"
   variableNamingConvention="structured"
@@ -51,6 +51,9 @@
     <Unit name="m/s4">
       <BaseUnit m="1" s="-4"/>
     </Unit>
+    <Unit name="m2">
+      <BaseUnit m="2"/>
+    </Unit>
     <Unit name="kg">
       <BaseUnit kg="1"/>
     </Unit>
@@ -78,250 +81,256 @@
   </LogCategories>
   <DefaultExperiment startTime="0.0" stopTime="6.0" tolerance="1e-8" stepSize="0.001"/>
   <ModelVariables>
-    <ScalarVariable name="beta_p" valueReference="0" description="Cartesian position gain β_p (5.5.4, 5.5.5)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="beta_p" valueReference="0" description="Cartesian position gain β_p (5.5.4, 5.5.5)" causality="parameter" variability="tunable" initial="exact">
       <Real unit="1/s2" min="0.0" start="200.0"/>
     </ScalarVariable>
-    <ScalarVariable name="beta_v" valueReference="1" description="Cartesian velocity gain β_v (5.5.4, 5.5.5)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="beta_v" valueReference="1" description="Cartesian velocity gain β_v (5.5.4, 5.5.5)" causality="parameter" variability="tunable" initial="exact">
       <Real unit="1/s" min="0.0" start="28.5"/>
     </ScalarVariable>
-    <ScalarVariable name="kappa_p" valueReference="2" description="Link position gain κ_p (5.5.5; unused in naive mode)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="kappa_p" valueReference="2" description="Link position gain κ_p (5.5.5; unused in naive mode)" causality="parameter" variability="tunable" initial="exact">
       <Real unit="1/s2" min="0.0" start="150.0"/>
     </ScalarVariable>
-    <ScalarVariable name="kappa_v" valueReference="3" description="Link velocity gain κ_v (5.5.5; unused in naive mode)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="kappa_v" valueReference="3" description="Link velocity gain κ_v (5.5.5; unused in naive mode)" causality="parameter" variability="tunable" initial="exact">
       <Real unit="1/s" min="0.0" start="24.5"/>
     </ScalarVariable>
-    <ScalarVariable name="K_pm" valueReference="4" description="Motor position gain K_pm (5.3.4)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="K_pm" valueReference="4" description="Motor position gain K_pm (5.3.4)" causality="parameter" variability="tunable" initial="exact">
       <Real unit="1/s2" min="0.0" start="100.0"/>
     </ScalarVariable>
-    <ScalarVariable name="K_vm" valueReference="5" description="Motor velocity gain K_vm (5.3.4)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="K_vm" valueReference="5" description="Motor velocity gain K_vm (5.3.4)" causality="parameter" variability="tunable" initial="exact">
       <Real unit="1/s" min="0.0" start="10.0"/>
     </ScalarVariable>
     <ScalarVariable name="criterion" valueReference="6" description="Redundancy criterion: 1 = minimum joint acceleration (xi = 0), 2 = joint range, xi = -lambda * grad(1/2 sum q^2) = -lambda q (5.8.1)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="lambda" valueReference="7" description="Gain λ of the joint-range criterion (criterion = 2)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="lambda" valueReference="7" description="Gain λ of the joint-range criterion (criterion = 2)" causality="parameter" variability="tunable" initial="exact">
       <Real unit="1/s2" min="0.0" start="0.2"/>
     </ScalarVariable>
     <ScalarVariable name="mode" valueReference="8" description="mode: 1 = hybrid (5.5.5), 2 = naive (5.5.2, kappa_p = kappa_v = 0)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="generator.max_step" valueReference="9" description="Largest RK4 substep of the desired-link-motion integration inside doStep" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="generator.max_step" valueReference="9" description="Largest RK4 substep of the controller&apos;s integrations: the desired link motion inside doStep, and the prediction of old inputs" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="0.0" start="0.00025"/>
     </ScalarVariable>
-    <ScalarVariable name="model.link[1].length" valueReference="10" description="Controller model: length of link 1" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="input_delay_steps" valueReference="10" description="Age of the inputs when outputs are read after doStep: -1 = auto (per input group: set since the last doStep = current, else one step old), 0 = current (Gauss–Seidel master), 1 = one communication step old (Jacobi master: libcosim, fmpy SSP); old inputs are predicted to the current time" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="-1" max="1" start="-1"/>
+    </ScalarVariable>
+    <ScalarVariable name="singularity.h0" valueReference="11" description="Manipulability sqrt(det(J Jᵀ)) below which J⁺ is replaced by damped least squares with automatic damping (2.3.14), in the generator and the link level (0: never)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m2" min="0.0" start="0.05"/>
+    </ScalarVariable>
+    <ScalarVariable name="singularity.alpha0" valueReference="12" description="Damping α₀ at a singular configuration: α = α₀(1 − h/h₀) for manipulability h &lt; h₀ (2.3.14)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m2" min="0.0" start="0.01"/>
+    </ScalarVariable>
+    <ScalarVariable name="model.link[1].length" valueReference="13" description="Controller model: length of link 1" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.0" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="model.link[2].length" valueReference="14" description="Controller model: length of link 2" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.0" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="model.link[3].length" valueReference="15" description="Controller model: length of link 3" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="m" min="0.0" start="1.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="model.link[1].mass" valueReference="16" description="Controller model: mass of link 1" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" min="0.0" start="10.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="model.link[2].mass" valueReference="17" description="Controller model: mass of link 2" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" min="0.0" start="10.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="model.link[3].mass" valueReference="18" description="Controller model: mass of link 3" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg" min="0.0" start="10.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="model.link[1].com" valueReference="19" description="Controller model: distance of the centre of mass from its joint, link 1" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="model.link[2].length" valueReference="11" description="Controller model: length of link 2" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="model.link[2].com" valueReference="20" description="Controller model: distance of the centre of mass from its joint, link 2" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="model.link[3].length" valueReference="12" description="Controller model: length of link 3" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="model.link[3].com" valueReference="21" description="Controller model: distance of the centre of mass from its joint, link 3" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="model.link[1].mass" valueReference="13" description="Controller model: mass of link 1" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="10.0"/>
+    <ScalarVariable name="model.link[1].inertia" valueReference="22" description="Controller model: rotational inertia about the centre of mass, link 1" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="model.link[2].mass" valueReference="14" description="Controller model: mass of link 2" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="10.0"/>
+    <ScalarVariable name="model.link[2].inertia" valueReference="23" description="Controller model: rotational inertia about the centre of mass, link 2" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="model.link[3].mass" valueReference="15" description="Controller model: mass of link 3" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="10.0"/>
+    <ScalarVariable name="model.link[3].inertia" valueReference="24" description="Controller model: rotational inertia about the centre of mass, link 3" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="model.link[1].com" valueReference="16" description="Controller model: distance of the centre of mass from its joint, link 1" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="1.0"/>
+    <ScalarVariable name="model.joint[1].stiffness" valueReference="25" description="Controller model: spring stiffness K of joint 1" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/rad" min="0.0" start="100.0"/>
     </ScalarVariable>
-    <ScalarVariable name="model.link[2].com" valueReference="17" description="Controller model: distance of the centre of mass from its joint, link 2" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="1.0"/>
+    <ScalarVariable name="model.joint[2].stiffness" valueReference="26" description="Controller model: spring stiffness K of joint 2" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/rad" min="0.0" start="100.0"/>
     </ScalarVariable>
-    <ScalarVariable name="model.link[3].com" valueReference="18" description="Controller model: distance of the centre of mass from its joint, link 3" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="1.0"/>
+    <ScalarVariable name="model.joint[3].stiffness" valueReference="27" description="Controller model: spring stiffness K of joint 3" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="N.m/rad" min="0.0" start="100.0"/>
     </ScalarVariable>
-    <ScalarVariable name="model.link[1].inertia" valueReference="19" description="Controller model: rotational inertia about the centre of mass, link 1" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="0.0"/>
+    <ScalarVariable name="model.motor[1].inertia" valueReference="28" description="Controller model: rotor inertia D_m of motor 1" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="model.link[2].inertia" valueReference="20" description="Controller model: rotational inertia about the centre of mass, link 2" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="0.0"/>
+    <ScalarVariable name="model.motor[2].inertia" valueReference="29" description="Controller model: rotor inertia D_m of motor 2" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="model.link[3].inertia" valueReference="21" description="Controller model: rotational inertia about the centre of mass, link 3" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="0.0"/>
+    <ScalarVariable name="model.motor[3].inertia" valueReference="30" description="Controller model: rotor inertia D_m of motor 3" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="kg.m2" min="0.0" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="model.joint[1].stiffness" valueReference="22" description="Controller model: spring stiffness K of joint 1" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m/rad" start="100.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="model.joint[2].stiffness" valueReference="23" description="Controller model: spring stiffness K of joint 2" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m/rad" start="100.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="model.joint[3].stiffness" valueReference="24" description="Controller model: spring stiffness K of joint 3" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m/rad" start="100.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="model.motor[1].inertia" valueReference="25" description="Controller model: rotor inertia D_m of motor 1" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="1.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="model.motor[2].inertia" valueReference="26" description="Controller model: rotor inertia D_m of motor 2" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="1.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="model.motor[3].inertia" valueReference="27" description="Controller model: rotor inertia D_m of motor 3" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="1.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="model.gravity[1]" valueReference="28" description="Controller model: gravity, x component" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="model.gravity[1]" valueReference="31" description="Controller model: gravity, x component" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s2" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="model.gravity[2]" valueReference="29" description="Controller model: gravity, y component" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="model.gravity[2]" valueReference="32" description="Controller model: gravity, y component" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s2" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="q[1]" valueReference="30" description="Measured link angle q_l of joint 1" causality="input" variability="continuous">
-      <Real unit="rad" start="1.0471975511965976"/>
+    <ScalarVariable name="q[1]" valueReference="33" description="Measured link angle q_l of joint 1" causality="input" variability="continuous">
+      <Real unit="rad" displayUnit="deg" start="1.0471975511965976"/>
     </ScalarVariable>
-    <ScalarVariable name="q[2]" valueReference="31" description="Measured link angle q_l of joint 2" causality="input" variability="continuous">
-      <Real unit="rad" start="-2.0943951023931953"/>
+    <ScalarVariable name="q[2]" valueReference="34" description="Measured link angle q_l of joint 2" causality="input" variability="continuous">
+      <Real unit="rad" displayUnit="deg" start="-2.0943951023931953"/>
     </ScalarVariable>
-    <ScalarVariable name="q[3]" valueReference="32" description="Measured link angle q_l of joint 3" causality="input" variability="continuous">
-      <Real unit="rad" start="1.0471975511965976"/>
+    <ScalarVariable name="q[3]" valueReference="35" description="Measured link angle q_l of joint 3" causality="input" variability="continuous">
+      <Real unit="rad" displayUnit="deg" start="1.0471975511965976"/>
     </ScalarVariable>
-    <ScalarVariable name="dq[1]" valueReference="33" description="Measured link rate of joint 1" causality="input" variability="continuous">
-      <Real unit="rad/s" start="0.0"/>
+    <ScalarVariable name="dq[1]" valueReference="36" description="Measured link rate of joint 1" causality="input" variability="continuous">
+      <Real unit="rad/s" displayUnit="deg/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="dq[2]" valueReference="34" description="Measured link rate of joint 2" causality="input" variability="continuous">
-      <Real unit="rad/s" start="0.0"/>
+    <ScalarVariable name="dq[2]" valueReference="37" description="Measured link rate of joint 2" causality="input" variability="continuous">
+      <Real unit="rad/s" displayUnit="deg/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="dq[3]" valueReference="35" description="Measured link rate of joint 3" causality="input" variability="continuous">
-      <Real unit="rad/s" start="0.0"/>
+    <ScalarVariable name="dq[3]" valueReference="38" description="Measured link rate of joint 3" causality="input" variability="continuous">
+      <Real unit="rad/s" displayUnit="deg/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="qm[1]" valueReference="36" description="Measured motor angle q_m of joint 1" causality="input" variability="continuous">
-      <Real unit="rad" start="1.0471975511965976"/>
+    <ScalarVariable name="qm[1]" valueReference="39" description="Measured motor angle q_m of joint 1" causality="input" variability="continuous">
+      <Real unit="rad" displayUnit="deg" start="1.0471975511965976"/>
     </ScalarVariable>
-    <ScalarVariable name="qm[2]" valueReference="37" description="Measured motor angle q_m of joint 2" causality="input" variability="continuous">
-      <Real unit="rad" start="-2.0943951023931953"/>
+    <ScalarVariable name="qm[2]" valueReference="40" description="Measured motor angle q_m of joint 2" causality="input" variability="continuous">
+      <Real unit="rad" displayUnit="deg" start="-2.0943951023931953"/>
     </ScalarVariable>
-    <ScalarVariable name="qm[3]" valueReference="38" description="Measured motor angle q_m of joint 3" causality="input" variability="continuous">
-      <Real unit="rad" start="1.0471975511965976"/>
+    <ScalarVariable name="qm[3]" valueReference="41" description="Measured motor angle q_m of joint 3" causality="input" variability="continuous">
+      <Real unit="rad" displayUnit="deg" start="1.0471975511965976"/>
     </ScalarVariable>
-    <ScalarVariable name="dqm[1]" valueReference="39" description="Measured motor rate of joint 1" causality="input" variability="continuous">
-      <Real unit="rad/s" start="0.0"/>
+    <ScalarVariable name="dqm[1]" valueReference="42" description="Measured motor rate of joint 1" causality="input" variability="continuous">
+      <Real unit="rad/s" displayUnit="deg/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="dqm[2]" valueReference="40" description="Measured motor rate of joint 2" causality="input" variability="continuous">
-      <Real unit="rad/s" start="0.0"/>
+    <ScalarVariable name="dqm[2]" valueReference="43" description="Measured motor rate of joint 2" causality="input" variability="continuous">
+      <Real unit="rad/s" displayUnit="deg/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="dqm[3]" valueReference="41" description="Measured motor rate of joint 3" causality="input" variability="continuous">
-      <Real unit="rad/s" start="0.0"/>
+    <ScalarVariable name="dqm[3]" valueReference="44" description="Measured motor rate of joint 3" causality="input" variability="continuous">
+      <Real unit="rad/s" displayUnit="deg/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="xd[1]" valueReference="42" description="Desired tip path, time derivative 0, x component" causality="input" variability="continuous">
+    <ScalarVariable name="xd[1]" valueReference="45" description="Desired tip path, time derivative 0, x component" causality="input" variability="continuous">
       <Real unit="m" start="2.0"/>
     </ScalarVariable>
-    <ScalarVariable name="xd[2]" valueReference="43" description="Desired tip path, time derivative 0, y component" causality="input" variability="continuous">
+    <ScalarVariable name="xd[2]" valueReference="46" description="Desired tip path, time derivative 0, y component" causality="input" variability="continuous">
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="dxd[1]" valueReference="44" description="Desired tip path, time derivative 1, x component" causality="input" variability="continuous">
+    <ScalarVariable name="dxd[1]" valueReference="47" description="Desired tip path, time derivative 1, x component" causality="input" variability="continuous">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="dxd[2]" valueReference="45" description="Desired tip path, time derivative 1, y component" causality="input" variability="continuous">
+    <ScalarVariable name="dxd[2]" valueReference="48" description="Desired tip path, time derivative 1, y component" causality="input" variability="continuous">
       <Real unit="m/s" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="d2xd[1]" valueReference="46" description="Desired tip path, time derivative 2, x component" causality="input" variability="continuous">
+    <ScalarVariable name="d2xd[1]" valueReference="49" description="Desired tip path, time derivative 2, x component" causality="input" variability="continuous">
       <Real unit="m/s2" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="d2xd[2]" valueReference="47" description="Desired tip path, time derivative 2, y component" causality="input" variability="continuous">
+    <ScalarVariable name="d2xd[2]" valueReference="50" description="Desired tip path, time derivative 2, y component" causality="input" variability="continuous">
       <Real unit="m/s2" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="d3xd[1]" valueReference="48" description="Desired tip path, time derivative 3, x component" causality="input" variability="continuous">
+    <ScalarVariable name="d3xd[1]" valueReference="51" description="Desired tip path, time derivative 3, x component" causality="input" variability="continuous">
       <Real unit="m/s3" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="d3xd[2]" valueReference="49" description="Desired tip path, time derivative 3, y component" causality="input" variability="continuous">
+    <ScalarVariable name="d3xd[2]" valueReference="52" description="Desired tip path, time derivative 3, y component" causality="input" variability="continuous">
       <Real unit="m/s3" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="d4xd[1]" valueReference="50" description="Desired tip path, time derivative 4, x component" causality="input" variability="continuous">
+    <ScalarVariable name="d4xd[1]" valueReference="53" description="Desired tip path, time derivative 4, x component" causality="input" variability="continuous">
       <Real unit="m/s4" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="d4xd[2]" valueReference="51" description="Desired tip path, time derivative 4, y component" causality="input" variability="continuous">
+    <ScalarVariable name="d4xd[2]" valueReference="54" description="Desired tip path, time derivative 4, y component" causality="input" variability="continuous">
       <Real unit="m/s4" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="tau[1]" valueReference="52" description="Motor torque (5.3.4) of joint 1" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="tau[1]" valueReference="55" description="Motor torque (5.3.4) of joint 1" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
-    <ScalarVariable name="tau[2]" valueReference="53" description="Motor torque (5.3.4) of joint 2" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="tau[2]" valueReference="56" description="Motor torque (5.3.4) of joint 2" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
-    <ScalarVariable name="tau[3]" valueReference="54" description="Motor torque (5.3.4) of joint 3" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="tau[3]" valueReference="57" description="Motor torque (5.3.4) of joint 3" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
-    <ScalarVariable name="e_x[1]" valueReference="55" description="Tip error x_d − Λ(q_l), x component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="e_x[1]" valueReference="58" description="Tip error x_d − Λ(q_l), x component (of the predicted values when the inputs are old)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="e_x[2]" valueReference="56" description="Tip error x_d − Λ(q_l), y component" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="e_x[2]" valueReference="59" description="Tip error x_d − Λ(q_l), y component (of the predicted values when the inputs are old)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="q_ld[1]" valueReference="57" description="Desired link angle (state of 5.5.4) of joint 1" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad"/>
+    <ScalarVariable name="q_ld[1]" valueReference="60" description="Desired link angle (state of 5.5.4) of joint 1" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <ScalarVariable name="q_ld[2]" valueReference="58" description="Desired link angle (state of 5.5.4) of joint 2" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad"/>
+    <ScalarVariable name="q_ld[2]" valueReference="61" description="Desired link angle (state of 5.5.4) of joint 2" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <ScalarVariable name="q_ld[3]" valueReference="59" description="Desired link angle (state of 5.5.4) of joint 3" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad"/>
+    <ScalarVariable name="q_ld[3]" valueReference="62" description="Desired link angle (state of 5.5.4) of joint 3" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <ScalarVariable name="dq_ld[1]" valueReference="60" description="Desired link rate (state of 5.5.4) of joint 1" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad/s"/>
+    <ScalarVariable name="dq_ld[1]" valueReference="63" description="Desired link rate (state of 5.5.4) of joint 1" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s" displayUnit="deg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="dq_ld[2]" valueReference="61" description="Desired link rate (state of 5.5.4) of joint 2" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad/s"/>
+    <ScalarVariable name="dq_ld[2]" valueReference="64" description="Desired link rate (state of 5.5.4) of joint 2" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s" displayUnit="deg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="dq_ld[3]" valueReference="62" description="Desired link rate (state of 5.5.4) of joint 3" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad/s"/>
+    <ScalarVariable name="dq_ld[3]" valueReference="65" description="Desired link rate (state of 5.5.4) of joint 3" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s" displayUnit="deg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="q_md[1]" valueReference="63" description="Desired motor angle (5.5.5) of joint 1" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad"/>
+    <ScalarVariable name="q_md[1]" valueReference="66" description="Desired motor angle (5.5.5) of joint 1" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <ScalarVariable name="q_md[2]" valueReference="64" description="Desired motor angle (5.5.5) of joint 2" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad"/>
+    <ScalarVariable name="q_md[2]" valueReference="67" description="Desired motor angle (5.5.5) of joint 2" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <ScalarVariable name="q_md[3]" valueReference="65" description="Desired motor angle (5.5.5) of joint 3" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad"/>
+    <ScalarVariable name="q_md[3]" valueReference="68" description="Desired motor angle (5.5.5) of joint 3" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <ScalarVariable name="dq_md[1]" valueReference="66" description="Desired motor rate (exact time derivative of 5.5.5) of joint 1" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad/s"/>
+    <ScalarVariable name="dq_md[1]" valueReference="69" description="Desired motor rate (exact time derivative of 5.5.5) of joint 1" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s" displayUnit="deg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="dq_md[2]" valueReference="67" description="Desired motor rate (exact time derivative of 5.5.5) of joint 2" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad/s"/>
+    <ScalarVariable name="dq_md[2]" valueReference="70" description="Desired motor rate (exact time derivative of 5.5.5) of joint 2" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s" displayUnit="deg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="dq_md[3]" valueReference="68" description="Desired motor rate (exact time derivative of 5.5.5) of joint 3" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad/s"/>
+    <ScalarVariable name="dq_md[3]" valueReference="71" description="Desired motor rate (exact time derivative of 5.5.5) of joint 3" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s" displayUnit="deg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="d2q_md[1]" valueReference="69" description="Desired motor acceleration (exact 2nd time derivative of 5.5.5) of joint 1" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad/s2"/>
+    <ScalarVariable name="d2q_md[1]" valueReference="72" description="Desired motor acceleration (exact 2nd time derivative of 5.5.5) of joint 1" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s2" displayUnit="deg/s2"/>
     </ScalarVariable>
-    <ScalarVariable name="d2q_md[2]" valueReference="70" description="Desired motor acceleration (exact 2nd time derivative of 5.5.5) of joint 2" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad/s2"/>
+    <ScalarVariable name="d2q_md[2]" valueReference="73" description="Desired motor acceleration (exact 2nd time derivative of 5.5.5) of joint 2" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s2" displayUnit="deg/s2"/>
     </ScalarVariable>
-    <ScalarVariable name="d2q_md[3]" valueReference="71" description="Desired motor acceleration (exact 2nd time derivative of 5.5.5) of joint 3" causality="output" variability="continuous" initial="calculated">
-      <Real unit="rad/s2"/>
+    <ScalarVariable name="d2q_md[3]" valueReference="74" description="Desired motor acceleration (exact 2nd time derivative of 5.5.5) of joint 3" causality="output" variability="continuous" initial="calculated">
+      <Real unit="rad/s2" displayUnit="deg/s2"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="53" dependencies="31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
-      <Unknown index="54" dependencies="31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
-      <Unknown index="55" dependencies="31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
-      <Unknown index="56" dependencies="31 32 33 43 44"/>
-      <Unknown index="57" dependencies="31 32 33 43 44"/>
-      <Unknown index="58" dependencies=""/>
-      <Unknown index="59" dependencies=""/>
-      <Unknown index="60" dependencies=""/>
+      <Unknown index="56" dependencies="34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55"/>
+      <Unknown index="57" dependencies="34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55"/>
+      <Unknown index="58" dependencies="34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55"/>
+      <Unknown index="59" dependencies="34 35 36 46 47"/>
+      <Unknown index="60" dependencies="34 35 36 46 47"/>
       <Unknown index="61" dependencies=""/>
       <Unknown index="62" dependencies=""/>
       <Unknown index="63" dependencies=""/>
-      <Unknown index="64" dependencies="31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
-      <Unknown index="65" dependencies="31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
-      <Unknown index="66" dependencies="31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
-      <Unknown index="67" dependencies="31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
-      <Unknown index="68" dependencies="31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
-      <Unknown index="69" dependencies="31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
-      <Unknown index="70" dependencies="31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
-      <Unknown index="71" dependencies="31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
-      <Unknown index="72" dependencies="31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52"/>
+      <Unknown index="64" dependencies=""/>
+      <Unknown index="65" dependencies=""/>
+      <Unknown index="66" dependencies=""/>
+      <Unknown index="67" dependencies="34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55"/>
+      <Unknown index="68" dependencies="34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55"/>
+      <Unknown index="69" dependencies="34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55"/>
+      <Unknown index="70" dependencies="34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55"/>
+      <Unknown index="71" dependencies="34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55"/>
+      <Unknown index="72" dependencies="34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55"/>
+      <Unknown index="73" dependencies="34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55"/>
+      <Unknown index="74" dependencies="34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55"/>
+      <Unknown index="75" dependencies="34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55"/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="53"/>
-      <Unknown index="54"/>
-      <Unknown index="55"/>
       <Unknown index="56"/>
       <Unknown index="57"/>
       <Unknown index="58"/>
@@ -339,6 +348,9 @@
       <Unknown index="70"/>
       <Unknown index="71"/>
       <Unknown index="72"/>
+      <Unknown index="73"/>
+      <Unknown index="74"/>
+      <Unknown index="75"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -992,6 +992,16 @@ fn random_call_sequences_follow_the_state_machine() {
                 let var_kind = specs()[unit].variable(vr).map(|v| v.kind).unwrap_or(Kind::Real);
                 let kind = if rng.chance(90) { var_kind } else { rng.pick(&[Kind::Real, Kind::Integer, Kind::Boolean]) };
                 let value = random_value(&mut rng, unit, vr.min(nvars - 1));
+                // A tunable parameter set in Step Mode is validated by the unit, which may refuse
+                // the value: fmi2Error naming the variable, and the old value stays.
+                let tuning = kind == var_kind
+                    && kind == Kind::Real
+                    && slot.state == M::StepComplete
+                    && specs()[unit].variable(vr).is_some_and(|v| v.causality == Causality::Parameter && v.variability == Variability::Tunable);
+                let mut old = 0.0;
+                if tuning {
+                    assert_eq!(unsafe { fmi2GetReal(f.c, &vr, 1, &mut old) }, OK, "{}", ctx("read the tunable parameter"));
+                }
                 let s = unsafe {
                     match kind {
                         Kind::Real => fmi2SetReal(f.c, &vr, 1, &value),
@@ -999,8 +1009,16 @@ fn random_call_sequences_follow_the_state_machine() {
                         Kind::Boolean => fmi2SetBoolean(f.c, &vr, 1, &((value != 0.0) as i32)),
                     }
                 };
-                let expected = if kind == var_kind && settable(unit, vr, slot.state) { OK } else { ERROR };
-                assert_eq!(s, expected, "{}", ctx(&format!("set vr {vr} = {value} as {kind:?}")));
+                if tuning && s == ERROR {
+                    let name = &specs()[unit].variables[vr as usize].name;
+                    assert!(f.messages().iter().any(|m| m.status == ERROR && m.message.contains(name.as_str())), "{}", ctx("refusal names the variable"));
+                    let mut back = f64::NAN;
+                    assert_eq!(unsafe { fmi2GetReal(f.c, &vr, 1, &mut back) }, OK);
+                    assert_eq!(back.to_bits(), old.to_bits(), "{}", ctx("a refused tunable value must not stick"));
+                } else {
+                    let expected = if kind == var_kind && settable(unit, vr, slot.state) { OK } else { ERROR };
+                    assert_eq!(s, expected, "{}", ctx(&format!("set vr {vr} = {value} as {kind:?}")));
+                }
                 if s == ERROR {
                     assert!(f.messages().iter().any(|m| m.status == ERROR && !m.message.is_empty()), "{}", ctx("no message"));
                 }

@@ -20,10 +20,19 @@
 //!
 //! The controller model ignores spring damping and friction (the thesis' model has neither):
 //! with a spring damper, q_l⁽³⁾ would need q̈_m, which depends on τ itself.
+//!
+//! Singular configurations: where the manipulability sqrt(det(JJᵀ)) of the configuration at
+//! hand (q_ld in the generator, q_l in the link level) is below `damping.h0`, J⁺ is replaced by
+//! the damped least-squares inverse with automatic damping (2.3.14), so that the torque stays
+//! bounded (the tip then tracks only approximately); above it the law is exactly the thesis'.
+//! Inside the region α is a constant for the jets, so q̇_md, q̈_md there omit α̇ (see
+//! [`AutomaticDamping::inverse`]): the torque stays continuous.
 use crate::arm::{self, ArmParams, ArmState};
-use crate::math::linalg::{null_space_projector, pseudo_inverse};
+use crate::math::jets::taylor_shift;
+use crate::math::linalg::{AutomaticDamping, null_space_projector};
 use crate::math::{Scalar, c};
-use nalgebra::{SVector, Vector2};
+use crate::solver::{RhsError, rk4};
+use nalgebra::{SMatrix, SVector, Vector2};
 use num_dual::{Dual2_64, Dual64};
 use serde::{Deserialize, Serialize};
 
@@ -66,7 +75,14 @@ pub struct HybridLaw<const N: usize> {
     pub gains: Gains,
     pub criterion: Criterion,
     pub mode: Mode,
+    /// Singular region and damping of J⁺, at both levels.
+    pub damping: AutomaticDamping,
 }
+
+/// Default singular region: manipulability below 0.05 m² (the thesis arm's is 1.94 m² at its
+/// start pose and 0 stretched), damping 0.01 m² at the singular point (J* then amplifies a
+/// task error by at most 1/(2√α) = 5 rad/m).
+pub const DEFAULT_DAMPING: AutomaticDamping = AutomaticDamping { h0: 0.05, alpha0: 0.01 };
 
 /// What the law produces at one instant.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -81,11 +97,15 @@ pub struct Command<const N: usize> {
     /// Model link acceleration (5.7.4) and its rate (5.7.5) at the measured state.
     pub ddq_l: SVector<f64, N>,
     pub d3q_l: SVector<f64, N>,
+    /// Manipulability sqrt(det(JJᵀ)) at the measured links (link level) and at q_ld (generator):
+    /// below `damping.h0` that level used the damped inverse.
+    pub manipulability: f64,
+    pub manipulability_ld: f64,
 }
 
 impl<const N: usize> HybridLaw<N> {
     pub fn thesis() -> Self {
-        Self { model: ArmParams::thesis(), gains: Gains::THESIS, criterion: Criterion::MinimumAcceleration, mode: Mode::Hybrid }
+        Self { model: ArmParams::thesis(), gains: Gains::THESIS, criterion: Criterion::MinimumAcceleration, mode: Mode::Hybrid, damping: DEFAULT_DAMPING }
     }
 
     /// ξ(q).
@@ -98,18 +118,19 @@ impl<const N: usize> HybridLaw<N> {
 
     /// `J⁺(ẍ_d + β_v(ẋ_d − J q̇) + β_p(x_d − Λ(q)) − J̇ q̇) + N ξ(q)`: the resolved acceleration
     /// shared by the generator (at q_ld) and the link level (at q_l). `xd = [x_d, ẋ_d, ẍ_d]`.
-    pub fn resolved_acceleration<T: Scalar>(&self, q: &SVector<T, N>, dq: &SVector<T, N>, xd: &[Vector2<T>; 3]) -> Option<SVector<T, N>> {
+    /// Also returns the manipulability at q; below `damping.h0`, J⁺ was the damped inverse.
+    pub fn resolved_acceleration<T: Scalar>(&self, q: &SVector<T, N>, dq: &SVector<T, N>, xd: &[Vector2<T>; 3]) -> Option<(SVector<T, N>, f64)> {
         let jac = arm::jacobian(&self.model, q);
-        let pinv = pseudo_inverse(&jac)?;
+        let (pinv, manipulability) = self.damping.inverse(&jac)?;
         let e = xd[0] - arm::tip(&self.model, q);
         let de = xd[1] - jac * dq;
         let task = xd[2] + de * c::<T>(self.gains.beta_v) + e * c::<T>(self.gains.beta_p) - arm::tip_bias_acceleration(&self.model, q, dq);
-        Some(pinv * task + null_space_projector(&jac, &pinv) * self.xi(q))
+        Some((pinv * task + null_space_projector(&jac, &pinv) * self.xi(q), manipulability))
     }
 
     /// Generator (5.5.4): q̈_ld.
     pub fn generator<T: Scalar>(&self, q_ld: &SVector<T, N>, dq_ld: &SVector<T, N>, xd: &[Vector2<T>; 3]) -> Option<SVector<T, N>> {
-        self.resolved_acceleration(q_ld, dq_ld, xd)
+        self.resolved_acceleration(q_ld, dq_ld, xd).map(|(accel, _)| accel)
     }
 
     /// Link level (5.5.5) / naive (5.5.2): q_md.
@@ -121,13 +142,25 @@ impl<const N: usize> HybridLaw<N> {
         dq_ld: &SVector<T, N>,
         xd: &[Vector2<T>; 3],
     ) -> Option<SVector<T, N>> {
-        let mut accel = self.resolved_acceleration(q, dq, xd)?;
+        self.desired_motor_conditioned(q, dq, q_ld, dq_ld, xd).map(|(q_md, _)| q_md)
+    }
+
+    /// [`Self::desired_motor`] with the manipulability at q.
+    fn desired_motor_conditioned<T: Scalar>(
+        &self,
+        q: &SVector<T, N>,
+        dq: &SVector<T, N>,
+        q_ld: &SVector<T, N>,
+        dq_ld: &SVector<T, N>,
+        xd: &[Vector2<T>; 3],
+    ) -> Option<(SVector<T, N>, f64)> {
+        let (mut accel, manipulability) = self.resolved_acceleration(q, dq, xd)?;
         if self.mode == Mode::Hybrid {
             accel += (dq_ld - dq) * c::<T>(self.gains.kappa_v) + (q_ld - q) * c::<T>(self.gains.kappa_p);
         }
         let d = arm::mass_matrix(&self.model, q);
         let rhs = d * accel + arm::bias_forces(&self.model, q, dq) + arm::gravity_forces(&self.model, q);
-        Some(SVector::from_fn(|i, _| rhs[i] / c::<T>(self.model.stiffness[i]) + q[i]))
+        Some((SVector::from_fn(|i, _| rhs[i] / c::<T>(self.model.stiffness[i]) + q[i]), manipulability))
     }
 
     /// Model link acceleration (5.7.4) `q̈_l = D⁻¹(K(q_m − q_l) − C − G)` through the arm's
@@ -148,14 +181,14 @@ impl<const N: usize> HybridLaw<N> {
 
         // Generator and its rate.
         let xd3 = [xd[0], xd[1], xd[2]];
-        let ddq_ld = self.generator(q_ld, dq_ld, &xd3)?;
+        let (ddq_ld, manipulability_ld) = self.resolved_acceleration(q_ld, dq_ld, &xd3)?;
         let x1 = |k: usize| Vector2::new(Dual64::new(xd[k].x, xd[k + 1].x), Dual64::new(xd[k].y, xd[k + 1].y));
         let d3q_ld = self.generator(&j1(q_ld, dq_ld), &j1(dq_ld, &ddq_ld), &[x1(0), x1(1), x1(2)])?.map(|x| x.eps);
 
         // q_md on second-order jets: (q_md, q̇_md, q̈_md).
         let j2 = |a: &SVector<f64, N>, b: &SVector<f64, N>, cc: &SVector<f64, N>| SVector::<Dual2_64, N>::from_fn(|i, _| Dual2_64::new(a[i], b[i], cc[i]));
         let x2 = |k: usize| Vector2::new(Dual2_64::new(xd[k].x, xd[k + 1].x, xd[k + 2].x), Dual2_64::new(xd[k].y, xd[k + 1].y, xd[k + 2].y));
-        let q_md = self.desired_motor(
+        let (q_md, manipulability) = self.desired_motor_conditioned(
             &j2(&meas.q, &meas.dq, &ddq),
             &j2(&meas.dq, &ddq, &d3q),
             &j2(q_ld, dq_ld, &ddq_ld),
@@ -170,7 +203,7 @@ impl<const N: usize> HybridLaw<N> {
                 + self.model.stiffness[i] * (meas.qm[i] - meas.q[i])
         });
         let e_x = xd[0] - arm::tip(&self.model, &meas.q);
-        Some(Command { tau, e_x, q_md, dq_md, d2q_md, ddq_ld, ddq_l: ddq, d3q_l: d3q })
+        Some(Command { tau, e_x, q_md, dq_md, d2q_md, ddq_ld, ddq_l: ddq, d3q_l: d3q, manipulability, manipulability_ld })
     }
 }
 
@@ -178,18 +211,22 @@ impl<const N: usize> HybridLaw<N> {
 /// (x_d error O(dt⁵), ẋ_d O(dt⁴), ẍ_d O(dt³)). Used inside a communication step, where the
 /// inputs are only known at its start.
 pub fn extrapolate(xd: &[Vector2<f64>; 5], dt: f64) -> [Vector2<f64>; 3] {
-    let t2 = dt * dt / 2.0;
-    let t3 = t2 * dt / 3.0;
-    let t4 = t3 * dt / 4.0;
-    [
-        xd[0] + xd[1] * dt + xd[2] * t2 + xd[3] * t3 + xd[4] * t4,
-        xd[1] + xd[2] * dt + xd[3] * t2 + xd[4] * t3,
-        xd[2] + xd[3] * dt + xd[4] * t2,
-    ]
+    let shifted = taylor_shift(xd, dt);
+    [shifted[0], shifted[1], shifted[2]]
 }
 
-/// Advances the generator state (q_ld, q̇_ld) over `dt` with `substeps` classical RK4 steps,
-/// the reference extrapolated from its jet at the start ([`extrapolate`]).
+/// One integration of the generator over a communication step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GeneratorStep<const N: usize> {
+    pub q_ld: SVector<f64, N>,
+    pub dq_ld: SVector<f64, N>,
+    /// The smallest manipulability at the stages: below `damping.h0` the damped inverse was used.
+    pub min_manipulability: f64,
+}
+
+/// Advances the generator state (q_ld, q̇_ld) over `dt` with `substeps` classical RK4 steps
+/// ([`crate::solver::rk4`]), the reference extrapolated from its jet at the start
+/// ([`extrapolate`]). `None` if the generator cannot be evaluated (non-finite values).
 pub fn integrate_generator<const N: usize>(
     law: &HybridLaw<N>,
     q_ld: &SVector<f64, N>,
@@ -197,23 +234,18 @@ pub fn integrate_generator<const N: usize>(
     xd: &[Vector2<f64>; 5],
     dt: f64,
     substeps: usize,
-) -> Option<(SVector<f64, N>, SVector<f64, N>)> {
-    let (mut q, mut v) = (*q_ld, *dq_ld);
-    let h = dt / substeps as f64;
-    let f = |t: f64, q: &SVector<f64, N>, v: &SVector<f64, N>| law.generator(q, v, &extrapolate(xd, t));
-    for k in 0..substeps {
-        let t = k as f64 * h;
-        let a1 = f(t, &q, &v)?;
-        let (q2, v2) = (q + v * (h / 2.0), v + a1 * (h / 2.0));
-        let a2 = f(t + h / 2.0, &q2, &v2)?;
-        let (q3, v3) = (q + v2 * (h / 2.0), v + a2 * (h / 2.0));
-        let a3 = f(t + h / 2.0, &q3, &v3)?;
-        let (q4, v4) = (q + v3 * h, v + a3 * h);
-        let a4 = f(t + h, &q4, &v4)?;
-        q += (v + v2 * 2.0 + v3 * 2.0 + v4) * (h / 6.0);
-        v += (a1 + a2 * 2.0 + a3 * 2.0 + a4) * (h / 6.0);
-    }
-    Some((q, v))
+) -> Option<GeneratorStep<N>> {
+    // Columns q_ld, q̇_ld.
+    let mut y = SMatrix::<f64, N, 2>::from_columns(&[*q_ld, *dq_ld]);
+    let mut min_manipulability = f64::INFINITY;
+    let rhs = |t: f64, y: &SMatrix<f64, N, 2>| {
+        let (q, v) = (y.column(0).into_owned(), y.column(1).into_owned());
+        let (accel, manipulability) = law.resolved_acceleration(&q, &v, &extrapolate(xd, t)).ok_or(RhsError("the generator's J Jᵀ is not invertible"))?;
+        min_manipulability = min_manipulability.min(manipulability);
+        Ok(SMatrix::<f64, N, 2>::from_columns(&[v, accel]))
+    };
+    rk4(rhs, 0.0, &mut y, dt, substeps).ok()?;
+    Some(GeneratorStep { q_ld: y.column(0).into_owned(), dq_ld: y.column(1).into_owned(), min_manipulability })
 }
 
 #[cfg(test)]
@@ -256,6 +288,70 @@ pub(crate) mod tests {
         pub max_link: f64,
         pub final_link: f64,
         pub max_motor: f64,
+        /// Smallest manipulability the law met (link level or generator).
+        pub min_manipulability: f64,
+    }
+
+    impl Run {
+        fn new() -> Self {
+            Run { max_ex: 0.0, final_ex: 0.0, max_link: 0.0, final_link: 0.0, max_motor: 0.0, min_manipulability: f64::INFINITY }
+        }
+
+        /// Records the communication point with the true plant state `s` and the command that
+        /// the plant will hold over the next step.
+        fn record(&mut self, arm: &ArmParams<3>, s: &ArmState<f64, 3>, xd: &Vector2<f64>, q_ld: &Vector3<f64>, cmd: &Command<3>) {
+            let ex = (xd - arm::tip(arm, &s.q)).norm();
+            let el = (q_ld - s.q).amax();
+            self.max_ex = self.max_ex.max(ex);
+            self.max_link = self.max_link.max(el);
+            self.max_motor = self.max_motor.max((cmd.q_md - s.qm).amax());
+            self.final_ex = ex;
+            self.final_link = el;
+            self.min_manipulability = self.min_manipulability.min(cmd.manipulability).min(cmd.manipulability_ld);
+        }
+    }
+
+    /// A Jacobi master (libcosim, fmpy's SSP runner): set every input, doStep every unit, read
+    /// every output. The torque the plant holds over [t_k, t_{k+1}] was read right after the
+    /// controller's step to t_k, while the controller's inputs were still the plant's state
+    /// and the reference at t_{k−1}; the controller's own state q_ld is that of t_k. With
+    /// `compensate` the controller predicts those inputs to t_k (its model under the torque it
+    /// output for [t_{k−1}, t_k]; the reference's Taylor polynomial), as input_delay_steps = 1
+    /// does. At t_0 the inputs are current (the master's initialization transfers them).
+    pub fn run_jacobi(law: &HybridLaw<3>, path: &Path, t_end: f64, h: f64, plant_substeps: usize, compensate: bool) -> Run {
+        use crate::control::delay::predict_arm;
+        let arm = ArmParams::<3>::thesis();
+        let q0 = deg([60.0, -120.0, 60.0]);
+        let mut s = ArmState { q: q0, dq: Vector3::zeros(), qm: q0, dqm: Vector3::zeros() };
+        let (mut q_ld, mut dq_ld) = (q0, Vector3::zeros());
+        let steps = (t_end / h).round() as usize;
+        let sub = ((h / 2.5e-4).ceil() as usize).max(1);
+        let mut run = Run::new();
+        let mut cmd = law.command(&s, &q_ld, &dq_ld, &path.sample(0.0)).expect("law");
+        for k in 0..=steps {
+            let xd = path.sample(k as f64 * h);
+            run.record(&arm, &s, &xd[0], &q_ld, &cmd);
+            if k == steps {
+                break;
+            }
+            // doStep: the plant under the torque it was given, the generator from the reference
+            // the master set before the step (that of t_k).
+            let (measured, held) = (s, cmd.tau);
+            let hs = h / plant_substeps as f64;
+            for _ in 0..plant_substeps {
+                s = plant_step(&arm, &s, &held, hs);
+            }
+            let next = integrate_generator(law, &q_ld, &dq_ld, &xd, h, sub).unwrap();
+            (q_ld, dq_ld) = (next.q_ld, next.dq_ld);
+            // Read right after the step: the inputs are still those of t_k.
+            let (inputs, reference) = if compensate {
+                (predict_arm(&law.model, &measured, &held, h, sub).unwrap(), crate::math::jets::taylor_shift(&xd, h))
+            } else {
+                (measured, xd)
+            };
+            cmd = law.command(&inputs, &q_ld, &dq_ld, &reference).expect("law");
+        }
+        run
     }
 
     /// Master loop of scenarios.md with a zero-order hold of τ over the communication step h.
@@ -265,18 +361,12 @@ pub(crate) mod tests {
         let mut s = ArmState { q: q0, dq: Vector3::zeros(), qm: q0, dqm: Vector3::zeros() };
         let (mut q_ld, mut dq_ld) = (q0, Vector3::zeros());
         let steps = (t_end / h).round() as usize;
-        let mut run = Run { max_ex: 0.0, final_ex: 0.0, max_link: 0.0, final_link: 0.0, max_motor: 0.0 };
+        let mut run = Run::new();
         for k in 0..=steps {
             let t = k as f64 * h;
             let xd = path.sample(t);
             let cmd = law.command(&s, &q_ld, &dq_ld, &xd).expect("law");
-            let ex = cmd.e_x.norm();
-            let el = (q_ld - s.q).amax();
-            run.max_ex = run.max_ex.max(ex);
-            run.max_link = run.max_link.max(el);
-            run.max_motor = run.max_motor.max((cmd.q_md - s.qm).amax());
-            run.final_ex = ex;
-            run.final_link = el;
+            run.record(&arm, &s, &xd[0], &q_ld, &cmd);
             if k == steps {
                 break;
             }
@@ -285,7 +375,8 @@ pub(crate) mod tests {
                 s = plant_step(&arm, &s, &cmd.tau, hs);
             }
             let sub = ((h / 2.5e-4).ceil() as usize).max(1);
-            (q_ld, dq_ld) = integrate_generator(law, &q_ld, &dq_ld, &xd, h, sub).unwrap();
+            let next = integrate_generator(law, &q_ld, &dq_ld, &xd, h, sub).unwrap();
+            (q_ld, dq_ld) = (next.q_ld, next.dq_ld);
         }
         run
     }
@@ -454,5 +545,106 @@ pub(crate) mod tests {
         assert!(rh.final_link <= 1e-6);
         assert!(rn.final_link >= 0.1);
         assert!(rh.max_ex <= 1e-4 && rn.max_ex <= 1e-4);
+    }
+
+    fn s5_ellipse() -> Path {
+        Path::ellipse(Vector2::new(1.6, 0.0), Vector2::new(0.4, 0.25), 0.0, true, 2.0, 10.0, 1.0, TimingLaw::Nonic)
+    }
+
+    /// Under a Jacobi master the one-step-old torque costs O(h) (the lead measured 1.44e-3 m
+    /// for S5-line hybrid through libcosim); the prediction brings it back to the Gauss–Seidel
+    /// figures (2.03e-6 m hybrid).
+    #[test]
+    fn jacobi_master_needs_the_prediction() {
+        let hybrid = HybridLaw::<3>::thesis();
+        let naive = HybridLaw { mode: Mode::Naive, ..hybrid.clone() };
+        let lagged = run_jacobi(&hybrid, &s5_line(), 6.0, 1e-3, 4, false);
+        let predicted = run_jacobi(&hybrid, &s5_line(), 6.0, 1e-3, 4, true);
+        let predicted_naive = run_jacobi(&naive, &s5_line(), 6.0, 1e-3, 4, true);
+        eprintln!(
+            "S5-line Jacobi h=1ms: hybrid lagged {:.3e}, predicted {:.3e} (final {:.3e}), naive predicted {:.3e}",
+            lagged.max_ex, predicted.max_ex, predicted.final_ex, predicted_naive.max_ex
+        );
+        assert!(lagged.max_ex >= 1e-4, "the lag should matter: max |e_x| = {}", lagged.max_ex);
+        assert!(predicted.max_ex <= 1e-5, "hybrid with prediction: max |e_x| = {}", predicted.max_ex);
+        assert!(predicted_naive.max_ex <= 5e-6, "naive with prediction: max |e_x| = {}", predicted_naive.max_ex);
+        assert!(predicted.final_ex <= 1e-8, "final |e_x| = {}", predicted.final_ex);
+
+        let ellipse = HybridLaw { criterion: Criterion::JointRange { lambda: 0.2 }, ..HybridLaw::<3>::thesis() };
+        let predicted = run_jacobi(&ellipse, &s5_ellipse(), 12.0, 1e-3, 4, true);
+        eprintln!("S5-ellipse Jacobi h=1ms: hybrid predicted {:.3e}, final link {:.3e}", predicted.max_ex, predicted.final_link);
+        assert!(predicted.max_ex <= 2e-5, "S5-ellipse hybrid with prediction: max |e_x| = {}", predicted.max_ex);
+        assert!(predicted.final_link <= 1e-6);
+    }
+
+    /// The figures of the report: Jacobi loop, h = 0.5, 1, 2 ms, with and without prediction,
+    /// against the Gauss–Seidel loop. Without the prediction the error grows ∝ h (×700 for the
+    /// hybrid law, whose stiff link loop κ feeds the old measurements back; ×3 for the naive
+    /// law). With it a Jacobi master does about as well as a Gauss–Seidel one: the state
+    /// prediction is exact to RK4's error (with the exact reference at t_k the two loops agree
+    /// to 4 digits); what remains is the Taylor prediction of x_d⁽⁴⁾, off by h·x_d⁽⁵⁾, which is
+    /// large in the ellipse's nonic phase-rate ramps (Jacobi 1.4 × Gauss–Seidel there).
+    #[test]
+    fn jacobi_table() {
+        let line = HybridLaw::<3>::thesis();
+        let ellipse = HybridLaw { criterion: Criterion::JointRange { lambda: 0.2 }, ..HybridLaw::<3>::thesis() };
+        let cases = [("S5-line", s5_line(), line, 6.0), ("S5-ellipse", s5_ellipse(), ellipse, 12.0)];
+        for (name, path, law, t_end) in cases {
+            for mode in [Mode::Hybrid, Mode::Naive] {
+                let law = HybridLaw { mode, ..law.clone() };
+                let (mut lagged, mut predicted, mut gauss_seidel) = (Vec::new(), Vec::new(), Vec::new());
+                for h in [5e-4, 1e-3, 2e-3] {
+                    let a = run_jacobi(&law, &path, t_end, h, 4, false);
+                    let b = run_jacobi(&law, &path, t_end, h, 4, true);
+                    let g = run_zoh(&law, &path, t_end, h, 4);
+                    eprintln!(
+                        "{name} {mode:?} h={:.1}ms: Jacobi lagged {:.3e}, Jacobi predicted {:.3e}, Gauss-Seidel {:.3e}; min manipulability {:.3}",
+                        h * 1e3, a.max_ex, b.max_ex, g.max_ex, b.min_manipulability.min(g.min_manipulability)
+                    );
+                    lagged.push(a.max_ex);
+                    predicted.push(b.max_ex);
+                    gauss_seidel.push(g.max_ex);
+                }
+                for k in 0..3 {
+                    assert!(predicted[k] <= 1.5 * gauss_seidel[k], "{name} {mode:?}: Jacobi {predicted:?} vs Gauss-Seidel {gauss_seidel:?}");
+                    assert!(lagged[k] >= 2.0 * predicted[k], "{name} {mode:?}: lagged {lagged:?} vs predicted {predicted:?}");
+                }
+                // Lagged: ∝ h.
+                let ratio = lagged[2] / lagged[1];
+                assert!(ratio > 1.6 && ratio < 2.4, "{name} {mode:?}: lagged error ratio {ratio} for doubled h");
+            }
+        }
+    }
+
+    /// Outside the singular region the law is exactly the undamped one (h₀ = 0 never damps);
+    /// inside, where J⁺ does not exist or explodes, the torque is finite and continuous.
+    #[test]
+    fn damping_acts_only_in_the_singular_region() {
+        let law = HybridLaw::<3>::thesis();
+        let undamped = HybridLaw { damping: AutomaticDamping { h0: 0.0, ..DEFAULT_DAMPING }, ..law.clone() };
+        let (s, q_ld, dq_ld, xd) = sample_state();
+        let damped = law.command(&s, &q_ld, &dq_ld, &xd).unwrap();
+        assert!(damped.manipulability > law.damping.h0 && damped.manipulability_ld > law.damping.h0);
+        assert_eq!(damped, undamped.command(&s, &q_ld, &dq_ld, &xd).unwrap());
+        // Just outside the region: a configuration of manipulability slightly above h₀ = 0.05,
+        // folded back from the stretched arm; still the exact law.
+        let bent = |q2: f64| ArmState { q: Vector3::new(0.0, q2, 0.0), dq: Vector3::new(0.01, -0.02, 0.0), qm: Vector3::new(0.0, q2, 0.0), dqm: Vector3::zeros() };
+        let outside = bent(0.04);
+        let c = law.command(&outside, &outside.q, &Vector3::zeros(), &xd).unwrap();
+        assert!(c.manipulability > 0.05 && c.manipulability < 0.1, "{}", c.manipulability);
+        assert_eq!(c, undamped.command(&outside, &outside.q, &Vector3::zeros(), &xd).unwrap());
+        // Stretched: J⁺ does not exist, the damped law is finite; nearly stretched: J⁺ explodes,
+        // the damped torque stays close to the stretched one.
+        let stretched = bent(0.0);
+        assert!(undamped.command(&stretched, &stretched.q, &Vector3::zeros(), &xd).is_none());
+        let at_singularity = law.command(&stretched, &stretched.q, &Vector3::zeros(), &xd).unwrap();
+        assert_eq!(at_singularity.manipulability, 0.0);
+        let nearly = bent(1e-8);
+        let near = law.command(&nearly, &nearly.q, &Vector3::zeros(), &xd).unwrap();
+        let exploding = undamped.command(&nearly, &nearly.q, &Vector3::zeros(), &xd).unwrap();
+        assert!(at_singularity.tau.iter().all(|t| t.is_finite()));
+        assert!((near.tau - at_singularity.tau).amax() <= 1e-4 * (1.0 + at_singularity.tau.amax()), "{} vs {}", near.tau, at_singularity.tau);
+        assert!(exploding.tau.amax() > 1e3 * near.tau.amax(), "{} vs {}", exploding.tau, near.tau);
+        eprintln!("stretched arm: damped tau {:?}, undamped at q2 = 1e-8: {:?}", near.tau.as_slice(), exploding.tau.as_slice());
     }
 }

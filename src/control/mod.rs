@@ -1,4 +1,5 @@
 //! Control laws of the thesis and desired trajectories: pure functions of
 //! (model, state, reference, gains).
+pub mod delay;
 pub mod hybrid;
 pub mod trajectory;

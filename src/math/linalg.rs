@@ -7,9 +7,12 @@
 //! - damped least squares (2.3.11) `J* = Jᵀ(JJᵀ + αI)⁻¹` with a fixed damping α, or the automatic
 //!   damping (2.3.14) `α = α₀(1 − h/h₀)` for h < h₀, else 0, with the manipulability
 //!   `h = sqrt(det(JJᵀ))`;
+//! - the pseudo-inverse that gives way to the automatically damped one inside the singular
+//!   region h < h₀ ([`AutomaticDamping`]);
 //! - the unit null vector of a 2×3 Jacobian (r = 1 in the plane), `±(J₁ × J₂)/‖J₁ × J₂‖`.
 use super::Scalar;
 use nalgebra::{SMatrix, SVector, Vector3};
+use serde::{Deserialize, Serialize};
 
 /// `J⁺ = Jᵀ(JJᵀ)⁻¹`; `None` when JJᵀ is singular (J loses rank).
 pub fn pseudo_inverse<T: Scalar, const M: usize, const N: usize>(jac: &SMatrix<T, M, N>) -> Option<SMatrix<T, N, M>> {
@@ -53,6 +56,31 @@ pub fn manipulability<T: Scalar, const N: usize>(jac: &SMatrix<T, 2, N>) -> T {
 /// Automatic damping (2.3.14): `α₀(1 − h/h₀)` inside the singular region h < h₀, else 0.
 pub fn automatic_damping<T: Scalar>(h: T, alpha0: f64, h0: f64) -> T {
     if h < T::from(h0) { (T::one() - h / T::from(h0)) * T::from(alpha0) } else { T::zero() }
+}
+
+/// The singular region of a planar-task Jacobian and the damping inside it (2.3.14): where the
+/// manipulability h = sqrt(det(JJᵀ)) is below `h0` the inverse is the damped least-squares one
+/// with α = α₀(1 − h/h₀); elsewhere the exact pseudo-inverse. α is continuous at h = h₀.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AutomaticDamping {
+    pub h0: f64,
+    pub alpha0: f64,
+}
+
+impl AutomaticDamping {
+    /// `J⁺` (h ≥ h₀) or `Jᵀ(JJᵀ + αI)⁻¹` (h < h₀), and h, all from the real part of J. On jets
+    /// α enters as a constant: h = σ₁|σ₂| is not differentiable where J loses rank, and α̇ would
+    /// make the jets jump there and at h = h₀; without it the result is continuous in J
+    /// everywhere, and its jets are exact outside the region. `None` only if the matrix to
+    /// invert is singular (h₀ = 0 or α₀ = 0 at an exact singularity) or not finite.
+    pub fn inverse<T: Scalar, const N: usize>(&self, jac: &SMatrix<T, 2, N>) -> Option<(SMatrix<T, N, 2>, f64)> {
+        let h = manipulability(&jac.map(|x| x.re()));
+        if h >= self.h0 {
+            pseudo_inverse(jac).map(|p| (p, h))
+        } else {
+            damped_least_squares(jac, T::from(automatic_damping(h, self.alpha0, self.h0))).map(|p| (p, h))
+        }
+    }
 }
 
 /// Gradient-projection term (2.3.10): `N ξ`.
@@ -110,6 +138,41 @@ mod tests {
         assert!(manipulability(&j) > 0.0);
         assert_eq!(automatic_damping(0.6f64, 0.25, 0.5), 0.0);
         assert!((automatic_damping(0.25f64, 0.25, 0.5) - 0.125).abs() < 1e-15);
+    }
+
+    #[test]
+    fn automatic_damping_outside_and_inside_the_region() {
+        let damping = AutomaticDamping { h0: 0.1, alpha0: 0.04 };
+        // Outside: exactly the pseudo-inverse.
+        let j = sample();
+        let (p, h) = damping.inverse(&j).unwrap();
+        assert_eq!(p, pseudo_inverse(&j).unwrap());
+        assert!((h - (j * j.transpose()).determinant().sqrt()).abs() < 1e-15);
+        // A stretched planar arm (rows −Σ sin, Σ cos of the absolute angles, all 0): rank 1.
+        let stretched = Matrix2x3::new(0.0, 0.0, 0.0, 3.0, 2.0, 1.0);
+        assert!(pseudo_inverse(&stretched).is_none());
+        let (d, h) = damping.inverse(&stretched).unwrap();
+        assert_eq!(h, 0.0);
+        assert_eq!(d, damped_least_squares(&stretched, 0.04).unwrap());
+        assert!(d.iter().all(|x: &f64| x.is_finite()));
+        // Near it, the pseudo-inverse grows as 1/σ_min, the damped one stays bounded
+        // (by 1/(2√α) along the weak direction).
+        let near = Matrix2x3::new(-1e-6, -1e-6, -1e-6, 3.0, 2.0, 1.0);
+        let (d, h) = damping.inverse(&near).unwrap();
+        assert!(h < 1e-5);
+        assert!(pseudo_inverse(&near).unwrap().norm() > 1e5);
+        assert!(d.norm() < 1.0, "{d}");
+        // Continuous at the boundary h = h₀: α → 0.
+        let scale = |s: f64| Matrix2x3::new(-0.1 * s, 0.05 * s, 0.02 * s, 3.0, 2.0, 1.0);
+        let boundary = {
+            // h is linear in s for this family: h(s) = s · h(1).
+            let h1 = manipulability(&scale(1.0));
+            0.1 / h1
+        };
+        let (inside, hi) = damping.inverse(&scale(boundary * (1.0 - 1e-9))).unwrap();
+        let (outside, ho) = damping.inverse(&scale(boundary * (1.0 + 1e-9))).unwrap();
+        assert!(hi < 0.1 && ho >= 0.1);
+        assert!((inside - outside).norm() < 1e-6 * outside.norm(), "{inside} vs {outside}");
     }
 
     #[test]

@@ -23,12 +23,12 @@ pub enum ArmRow {
     Gravity,
 }
 
-/// Whose parameters the block holds; decides the descriptions and bounds.
+/// Whose parameters the block holds; decides the descriptions.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ArmRole {
     /// The simulated arm: bounded rows (min).
     Plant,
-    /// A controller's model of the arm ("Controller model: …"), unbounded as published in chapter 5.
+    /// A controller's model of the arm ("Controller model: …"), with the plant's bounds.
     Model,
 }
 
@@ -161,6 +161,12 @@ fn text(row: ArmRow, k: usize) -> RowText {
 }
 
 impl ArmRow {
+    /// The row's start value for instance `k` (1-based joint number, or gravity axis), as the
+    /// table writes it.
+    pub fn default_value(self, k: usize) -> f64 {
+        text(self, k).start
+    }
+
     fn count(self, joints: usize) -> usize {
         match self {
             ArmRow::CoulombVelocity => 1,
@@ -191,7 +197,7 @@ impl ArmTable {
                     } else {
                         b.parameter(name, Some(t.unit), t.start, description)
                     };
-                    if role == ArmRole::Plant && t.bounded {
+                    if t.bounded {
                         r = r.min(0.0);
                     }
                     if let Some(unit) = t.display_unit {

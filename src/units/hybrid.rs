@@ -8,12 +8,19 @@
 //! of x_d built from the sampled x_d … x_d⁽⁴⁾ at the step's start (x_d error O(h⁵)): the inputs
 //! are only known at communication points and the trajectory supplies the derivatives exactly.
 //! After a step the FMI layer asks for `update_outputs` before the next getter, so the outputs
-//! are computed once per communication point, from the inputs the master has just set.
-use super::{DefaultExperiment, LogEntry, ModelSpec, TableBuilder, Unit, UnitDoc, UnitError, Values, table::standard_log_categories};
+//! are computed once per communication point, from the inputs the master has just set — or,
+//! for a Jacobi master, which reads them before setting any input, from the inputs of the
+//! step's start predicted to its end (`input_delay_steps`, [`super::input_delay`]).
+use super::{DefaultExperiment, LogEntry, ModelSpec, TableBuilder, Unit, UnitDoc, UnitError, Values, Variability, table::standard_log_categories};
 use super::arm_table::{ArmRole, ArmRow, ArmTable};
 use super::checks::{choice, finite_nonneg, finite_positive};
+use super::input_delay::{self, InputGroups};
+use super::plant::default_start_angle;
+use super::singular::SingularRegion;
 use crate::arm::ArmState;
-use crate::control::hybrid::{Command, Criterion, Gains, HybridLaw, Mode, integrate_generator};
+use crate::control::delay::{InputAge, InputDelay, predict_arm, taylor_shift};
+use crate::control::hybrid::{Command, Criterion, DEFAULT_DAMPING, Gains, HybridLaw, Mode, integrate_generator};
+use crate::math::linalg::AutomaticDamping;
 use nalgebra::{SVector, Vector2};
 use serde::{Deserialize, Serialize};
 
@@ -30,6 +37,9 @@ pub struct Layout {
     pub lambda: u32,
     pub mode: u32,
     pub max_step: u32,
+    pub input_delay_steps: u32,
+    pub singularity_h0: u32,
+    pub singularity_alpha0: u32,
     /// The controller's own copy of the arm (`model.*`).
     pub model: ArmTable,
     pub q: Vec<u32>,
@@ -38,6 +48,8 @@ pub struct Layout {
     pub dqm: Vec<u32>,
     /// `[x_d, ẋ_d, ẍ_d, x_d⁽³⁾, x_d⁽⁴⁾]`, each (x, y).
     pub xd: [[u32; 2]; 5],
+    /// [`MEASUREMENTS`] (q, dq, qm, dqm) and [`REFERENCE`] (xd … d4xd).
+    pub input_groups: InputGroups,
     pub tau: Vec<u32>,
     pub e_x: [u32; 2],
     pub q_ld: Vec<u32>,
@@ -47,6 +59,11 @@ pub struct Layout {
     pub d2q_md: Vec<u32>,
 }
 
+/// Input group of the arm's measurements, whose age decides whether they are predicted.
+pub const MEASUREMENTS: usize = 0;
+/// Input group of the reference jet.
+pub const REFERENCE: usize = 1;
+
 /// The arm parameters the law uses; the model has no spring damping or friction and every
 /// joint elastic (the missing rows take [`crate::arm::ArmParams::thesis`]).
 const MODEL_ROWS: &[&[ArmRow]] = {
@@ -54,44 +71,54 @@ const MODEL_ROWS: &[&[ArmRow]] = {
     &[&[Length], &[Mass], &[Com], &[Inertia], &[Stiffness], &[MotorInertia], &[Gravity]]
 };
 
-/// Default link angles of the input start values: the thesis' [60°, −120°, 60°], 0 beyond.
-fn start_angle(i: usize) -> f64 {
-    [60.0f64, -120.0, 60.0].get(i).copied().unwrap_or(0.0).to_radians()
-}
-
 pub fn build(joints: usize) -> (ModelSpec, Layout) {
     let n = joints;
     let mut b = TableBuilder::new();
     let g = Gains::THESIS;
-    let beta_p = b.parameter("beta_p", Some("1/s2"), g.beta_p, "Cartesian position gain β_p (5.5.4, 5.5.5)").min(0.0).vr();
-    let beta_v = b.parameter("beta_v", Some("1/s"), g.beta_v, "Cartesian velocity gain β_v (5.5.4, 5.5.5)").min(0.0).vr();
-    let kappa_p = b.parameter("kappa_p", Some("1/s2"), g.kappa_p, "Link position gain κ_p (5.5.5; unused in naive mode)").min(0.0).vr();
-    let kappa_v = b.parameter("kappa_v", Some("1/s"), g.kappa_v, "Link velocity gain κ_v (5.5.5; unused in naive mode)").min(0.0).vr();
-    let k_pm = b.parameter("K_pm", Some("1/s2"), g.k_pm, "Motor position gain K_pm (5.3.4)").min(0.0).vr();
-    let k_vm = b.parameter("K_vm", Some("1/s"), g.k_vm, "Motor velocity gain K_vm (5.3.4)").min(0.0).vr();
+    let tunable = Variability::Tunable;
+    let beta_p = b.parameter("beta_p", Some("1/s2"), g.beta_p, "Cartesian position gain β_p (5.5.4, 5.5.5)").min(0.0).variability(tunable).vr();
+    let beta_v = b.parameter("beta_v", Some("1/s"), g.beta_v, "Cartesian velocity gain β_v (5.5.4, 5.5.5)").min(0.0).variability(tunable).vr();
+    let kappa_p = b.parameter("kappa_p", Some("1/s2"), g.kappa_p, "Link position gain κ_p (5.5.5; unused in naive mode)").min(0.0).variability(tunable).vr();
+    let kappa_v = b.parameter("kappa_v", Some("1/s"), g.kappa_v, "Link velocity gain κ_v (5.5.5; unused in naive mode)").min(0.0).variability(tunable).vr();
+    let k_pm = b.parameter("K_pm", Some("1/s2"), g.k_pm, "Motor position gain K_pm (5.3.4)").min(0.0).variability(tunable).vr();
+    let k_vm = b.parameter("K_vm", Some("1/s"), g.k_vm, "Motor velocity gain K_vm (5.3.4)").min(0.0).variability(tunable).vr();
     let criterion = b
         .integer_parameter("criterion", 1, "Redundancy criterion: 1 = minimum joint acceleration (xi = 0), 2 = joint range, xi = -lambda * grad(1/2 sum q^2) = -lambda q (5.8.1)")
         .min(1.0)
         .max(2.0)
         .vr();
-    let lambda = b.parameter("lambda", Some("1/s2"), 0.2, "Gain λ of the joint-range criterion (criterion = 2)").min(0.0).vr();
+    let lambda = b.parameter("lambda", Some("1/s2"), 0.2, "Gain λ of the joint-range criterion (criterion = 2)").min(0.0).variability(tunable).vr();
     let mode = b.integer_parameter("mode", 1, "mode: 1 = hybrid (5.5.5), 2 = naive (5.5.2, kappa_p = kappa_v = 0)").min(1.0).max(2.0).vr();
-    let max_step = b.parameter("generator.max_step", Some("s"), 2.5e-4, "Largest RK4 substep of the desired-link-motion integration inside doStep").min(0.0).vr();
+    let max_step = b
+        .parameter("generator.max_step", Some("s"), 2.5e-4, "Largest RK4 substep of the controller's integrations: the desired link motion inside doStep, and the prediction of old inputs")
+        .min(0.0)
+        .vr();
+    let input_delay_steps = input_delay::add_parameter(&mut b);
+    let singularity_h0 = b
+        .parameter("singularity.h0", Some("m2"), DEFAULT_DAMPING.h0, "Manipulability sqrt(det(J Jᵀ)) below which J⁺ is replaced by damped least squares with automatic damping (2.3.14), in the generator and the link level (0: never)")
+        .min(0.0)
+        .vr();
+    let singularity_alpha0 = b
+        .parameter("singularity.alpha0", Some("m2"), DEFAULT_DAMPING.alpha0, "Damping α₀ at a singular configuration: α = α₀(1 − h/h₀) for manipulability h < h₀ (2.3.14)")
+        .min(0.0)
+        .vr();
     let model = ArmTable::add(&mut b, n, "model.", ArmRole::Model, MODEL_ROWS);
 
-    let per_joint = |b: &mut TableBuilder, name: &str, unit: &'static str, start: &dyn Fn(usize) -> f64, what: &str| -> Vec<u32> {
-        (0..n).map(|i| b.input(format!("{name}[{}]", i + 1), Some(unit), start(i), format!("{what} {}", i + 1)).vr()).collect()
+    let per_joint = |b: &mut TableBuilder, name: &str, unit: &'static str, display: &'static str, start: &dyn Fn(usize) -> f64, what: &str| -> Vec<u32> {
+        (0..n).map(|i| b.input(format!("{name}[{}]", i + 1), Some(unit), start(i), format!("{what} {}", i + 1)).display_unit(display).vr()).collect()
     };
-    let q = per_joint(&mut b, "q", "rad", &start_angle, "Measured link angle q_l of joint");
-    let dq = per_joint(&mut b, "dq", "rad/s", &|_| 0.0, "Measured link rate of joint");
-    let qm = per_joint(&mut b, "qm", "rad", &start_angle, "Measured motor angle q_m of joint");
-    let dqm = per_joint(&mut b, "dqm", "rad/s", &|_| 0.0, "Measured motor rate of joint");
-    // Default reference: the tip of the default start configuration with the default model.
+    // Start values: the plant's default start pose, at rest with relaxed springs.
+    let q = per_joint(&mut b, "q", "rad", "deg", &default_start_angle, "Measured link angle q_l of joint");
+    let dq = per_joint(&mut b, "dq", "rad/s", "deg/s", &|_| 0.0, "Measured link rate of joint");
+    let qm = per_joint(&mut b, "qm", "rad", "deg", &default_start_angle, "Measured motor angle q_m of joint");
+    let dqm = per_joint(&mut b, "dqm", "rad/s", "deg/s", &|_| 0.0, "Measured motor rate of joint");
+    // Default reference: the tip of that pose with the model's default link lengths.
     let (mut theta, mut tip) = (0.0, [0.0f64; 2]);
     for i in 0..n {
-        theta += start_angle(i);
-        tip[0] += theta.cos();
-        tip[1] += theta.sin();
+        theta += default_start_angle(i);
+        let length = ArmRow::Length.default_value(i + 1);
+        tip[0] += length * theta.cos();
+        tip[1] += length * theta.sin();
     }
     let names = ["xd", "dxd", "d2xd", "d3xd", "d4xd"];
     let units = ["m", "m/s", "m/s2", "m/s3", "m/s4"];
@@ -101,12 +128,21 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
             b.input(format!("{}[{}]", names[d], k + 1), Some(units[d]), start, format!("Desired tip path, time derivative {d}, {} component", ["x", "y"][k])).vr()
         })
     });
-    let all_inputs: Vec<u32> = q.iter().chain(&dq).chain(&qm).chain(&dqm).copied().chain(xd.iter().flatten().copied()).collect();
+    let measurements: Vec<u32> = q.iter().chain(&dq).chain(&qm).chain(&dqm).copied().collect();
+    let reference: Vec<u32> = xd.iter().flatten().copied().collect();
+    let mut groups: [&[u32]; 2] = [&[], &[]];
+    groups[MEASUREMENTS] = &measurements;
+    groups[REFERENCE] = &reference;
+    let input_groups = InputGroups::new(&groups);
+    let all_inputs: Vec<u32> = measurements.iter().chain(&reference).copied().collect();
     let ex_inputs: Vec<u32> = q.iter().copied().chain(xd[0]).collect();
-    let out = |b: &mut TableBuilder, name: &str, unit: &'static str, what: &str, deps: Option<&[u32]>| -> Vec<u32> {
+    let out = |b: &mut TableBuilder, name: &str, unit: &'static str, display: Option<&'static str>, what: &str, deps: Option<&[u32]>| -> Vec<u32> {
         (0..n)
             .map(|i| {
-                let row = b.output(format!("{name}[{}]", i + 1), Some(unit), format!("{what} {}", i + 1));
+                let mut row = b.output(format!("{name}[{}]", i + 1), Some(unit), format!("{what} {}", i + 1));
+                if let Some(display) = display {
+                    row = row.display_unit(display);
+                }
                 match deps {
                     Some(d) => row.depends_on(d).vr(),
                     None => row.vr(),
@@ -114,20 +150,50 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
             })
             .collect()
     };
-    let tau = out(&mut b, "tau", "N.m", "Motor torque (5.3.4) of joint", Some(&all_inputs));
-    let e_x = std::array::from_fn(|k| b.output(format!("e_x[{}]", k + 1), Some("m"), format!("Tip error x_d − Λ(q_l), {} component", ["x", "y"][k])).depends_on(&ex_inputs).vr());
-    let q_ld = out(&mut b, "q_ld", "rad", "Desired link angle (state of 5.5.4) of joint", None);
-    let dq_ld = out(&mut b, "dq_ld", "rad/s", "Desired link rate (state of 5.5.4) of joint", None);
-    let q_md = out(&mut b, "q_md", "rad", "Desired motor angle (5.5.5) of joint", Some(&all_inputs));
-    let dq_md = out(&mut b, "dq_md", "rad/s", "Desired motor rate (exact time derivative of 5.5.5) of joint", Some(&all_inputs));
-    let d2q_md = out(&mut b, "d2q_md", "rad/s2", "Desired motor acceleration (exact 2nd time derivative of 5.5.5) of joint", Some(&all_inputs));
+    let tau = out(&mut b, "tau", "N.m", None, "Motor torque (5.3.4) of joint", Some(&all_inputs));
+    let e_x = std::array::from_fn(|k| {
+        b.output(format!("e_x[{}]", k + 1), Some("m"), format!("Tip error x_d − Λ(q_l), {} component (of the predicted values when the inputs are old)", ["x", "y"][k]))
+            .depends_on(&ex_inputs)
+            .vr()
+    });
+    let q_ld = out(&mut b, "q_ld", "rad", Some("deg"), "Desired link angle (state of 5.5.4) of joint", None);
+    let dq_ld = out(&mut b, "dq_ld", "rad/s", Some("deg/s"), "Desired link rate (state of 5.5.4) of joint", None);
+    let q_md = out(&mut b, "q_md", "rad", Some("deg"), "Desired motor angle (5.5.5) of joint", Some(&all_inputs));
+    let dq_md = out(&mut b, "dq_md", "rad/s", Some("deg/s"), "Desired motor rate (exact time derivative of 5.5.5) of joint", Some(&all_inputs));
+    let d2q_md = out(&mut b, "d2q_md", "rad/s2", Some("deg/s2"), "Desired motor acceleration (exact 2nd time derivative of 5.5.5) of joint", Some(&all_inputs));
 
     let layout = Layout {
         beta_p, beta_v, kappa_p, kappa_v, k_pm, k_vm, criterion, lambda, mode, max_step,
+        input_delay_steps, singularity_h0, singularity_alpha0,
         model,
-        q, dq, qm, dqm, xd, tau, e_x, q_ld, dq_ld, q_md, dq_md, d2q_md,
+        q, dq, qm, dqm, xd, input_groups, tau, e_x, q_ld, dq_ld, q_md, dq_md, d2q_md,
     };
     let eq = |n: &str, f: &str, e: &str| (n.to_string(), f.to_string(), e.to_string());
+    let summary = format!(
+        "The controller of chapter 5 of Z. Lin's thesis for an N-joint planar arm whose joints are all elastic: \
+         a generator integrates the desired link motion q_ld (5.5.4) from q_ld(0) = q_l(0) (the inputs at \
+         fmi2ExitInitializationMode), q̇_ld(0) = 0; a link level gives the desired motor angle q_md (5.5.5) \
+         (or the naive 5.5.2 with mode = 2); a motor level gives the torque (5.3.4). q̇_md and q̈_md are exact: \
+         the model's q̈_l (5.7.4), q_l⁽³⁾ (5.7.5) and q_ld⁽³⁾ are propagated as dual-number jets through the \
+         same arm code the plant uses. The controller has its own copy of the model (model.*), so that model \
+         mismatch can be studied; it has no spring damping or friction. Inside doStep the reference is the \
+         Taylor polynomial of x_d from the sampled x_d…x_d⁽⁴⁾, and q_ld is integrated by RK4. The gains and λ \
+         are tunable: set between steps, they act from the next output. \
+         Master types: {rule} Input groups: the measurements q, dq, qm, dqm, and the reference xd … d4xd. \
+         Singular configurations: where the manipulability h = sqrt(det(J Jᵀ)) at q_ld (generator) or at the \
+         measured q_l (link level) is below singularity.h0, J⁺ there becomes Jᵀ(J Jᵀ + αI)⁻¹ with \
+         α = singularity.alpha0·(1 − h/h0) (2.3.14): the torque stays bounded (no fmi2Error; a master that \
+         feeds all-zero inputs, i.e. a stretched arm and x_d = 0, gets a finite torque), the tip then tracks \
+         only approximately; α is taken as constant in the jets (q̇_md, q̈_md omit α̇), so that the torque is \
+         continuous at the region's edge and through the singularity, where h is not differentiable. The call that first finds a level inside the region logs a warning and returns \
+         fmi2Warning; the unit remembers per level whether its last evaluation was inside (the link level at \
+         every output computation, the generator over the stages of every doStep) and warns again only after \
+         an evaluation outside. Above h0 the law is exact. Differences from \
+         the project's reading (control-laws.md): none in the law; the generator's ė_x, e_x are taken at the \
+         generator's own state (ẋ_d − J(q_ld) q̇_ld, x_d − Λ(q_ld)), as control-laws.md states, which the thesis \
+         prints ambiguously; the naive mode still integrates q_ld (scenarios.md).",
+        rule = input_delay::RULE
+    );
     let spec = ModelSpec {
         model_identifier: "HybridCartesianJoint".into(),
         model_name: "HybridCartesianJoint".into(),
@@ -137,18 +203,7 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
         log_categories: standard_log_categories(false),
         tolerance_parameter: None,
         doc: UnitDoc {
-            summary: "The controller of chapter 5 of Z. Lin's thesis for an N-joint planar arm whose joints are all elastic: \
-                      a generator integrates the desired link motion q_ld (5.5.4) from q_ld(0) = q_l(0) (the inputs at \
-                      fmi2ExitInitializationMode), q̇_ld(0) = 0; a link level gives the desired motor angle q_md (5.5.5) \
-                      (or the naive 5.5.2 with mode = 2); a motor level gives the torque (5.3.4). q̇_md and q̈_md are exact: \
-                      the model's q̈_l (5.7.4), q_l⁽³⁾ (5.7.5) and q_ld⁽³⁾ are propagated as dual-number jets through the \
-                      same arm code the plant uses. The controller has its own copy of the model (model.*), so that model \
-                      mismatch can be studied; it has no spring damping or friction. Inside doStep the reference is the \
-                      Taylor polynomial of x_d from the sampled x_d…x_d⁽⁴⁾, and q_ld is integrated by RK4. Differences from \
-                      the project's reading (control-laws.md): none in the law; the generator's ė_x, e_x are taken at the \
-                      generator's own state (ẋ_d − J(q_ld) q̇_ld, x_d − Λ(q_ld)), as control-laws.md states, which the thesis \
-                      prints ambiguously; the naive mode still integrates q_ld (scenarios.md)."
-                .into(),
+            summary,
             equations: vec![
                 eq("5.5.4", "q̈_ld = J⁺(ẍ_d + β_v(ẋ_d − J q̇_ld) + β_p(x_d − Λ(q_ld)) − J̇ q̇_ld) + N ξ(q_ld)", "desired link motion; J, J̇, N at (q_ld, q̇_ld); printed J⁻¹ read as J⁺ = Jᵀ(JJᵀ)⁻¹, N = I − J⁺J"),
                 eq("5.5.5", "q_md = K⁻¹{D[J⁺(ẍ_d + β_v ė_x + β_p e_x − J̇ q̇_l) + N ξ(q_l) + κ_v(q̇_ld − q̇_l) + κ_p(q_ld − q_l)] + C + G + K q_l}", "e_x = x_d − Λ(q_l); D, C, G, J, J̇, N at the measured (q_l, q̇_l); printed D_p, e_v, K_v read as D_l, e_x, K"),
@@ -157,10 +212,13 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
                 eq("5.7.4", "q̈_l = D⁻¹(K(q_m − q_l) − C − G)", "model link acceleration at the measured state"),
                 eq("5.7.5", "q_l⁽³⁾ = d/dt of 5.7.4", "evaluated exactly on a first-order dual jet of (q_l, q̇_l, q_m)"),
                 eq("5.8.1", "f = ½ Σ q_i², ξ = −λ ∇f = −λ q", "criterion = 2; criterion = 1: ξ = 0 (minimum joint acceleration)"),
+                eq("2.3.14", "J* = Jᵀ(J Jᵀ + αI)⁻¹, α = α₀(1 − h/h₀) for h = sqrt(det(J Jᵀ)) < h₀, else J⁺", "in place of J⁺ (and N = I − J*J) near singular configurations; h₀ = singularity.h0, α₀ = singularity.alpha0"),
+                eq("prediction", "q, q̇, q_m, q̇_m(t) from t − h by the model's dynamics under the held τ; x_d⁽ʲ⁾(t) = Σ_{i≥j} x_d⁽ⁱ⁾(t − h) hⁱ⁻ʲ/(i − j)!", "for inputs one communication step old (input_delay_steps)"),
             ],
             example: "# wire FlexArm (q, dq, qm, dqm) and CartesianTrajectory (xd … d4xd) to the inputs,\n\
                       # read tau right after setting the inputs (direct feedthrough), then doStep all units.\n\
-                      # See examples/s5_line.py and examples/_scenario.py."
+                      # See examples/s5_line.py and examples/_scenario.py. A Jacobi master (set inputs,\n\
+                      # doStep all, read outputs) works too: input_delay_steps = -1 (auto) or 1."
                 .into(),
         },
     };
@@ -175,8 +233,15 @@ fn layout_for<const N: usize>() -> Layout {
     build(N).1
 }
 
-/// Most generator substeps in one doStep (a larger step is discarded).
+/// Most RK4 substeps in one integration (a larger doStep is discarded).
 const MAX_SUBSTEPS: usize = 100_000;
+
+/// The parameters, read and validated together.
+struct Settings<const N: usize> {
+    law: HybridLaw<N>,
+    max_step: f64,
+    delay: InputDelay,
+}
 
 /// The controller unit for N joints.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -187,12 +252,20 @@ pub struct HybridCartesianJoint<const N: usize> {
     layout: Layout,
     law: Option<HybridLaw<N>>,
     max_step: f64,
+    delay: InputDelay,
     q_ld: SVector<f64, N>,
     dq_ld: SVector<f64, N>,
+    /// Which input groups the master set since the last step, and that step's size.
+    age: InputAge,
+    /// The torque output when the last step started: what the master held over it.
+    held_tau: SVector<f64, N>,
+    /// Singular-region state of the link level (measured links) and of the generator (q_ld).
+    singular_links: SingularRegion,
+    singular_generator: SingularRegion,
 }
 
 impl<const N: usize> HybridCartesianJoint<N> {
-    fn read_law(&self, values: &Values) -> Result<(HybridLaw<N>, f64), UnitError> {
+    fn read_settings(&self, values: &Values) -> Result<Settings<N>, UnitError> {
         let l = &self.layout;
         let gains = Gains {
             beta_p: finite_nonneg(values, l.beta_p, "beta_p")?,
@@ -212,8 +285,13 @@ impl<const N: usize> HybridCartesianJoint<N> {
             _ => Mode::Naive,
         };
         let max_step = finite_positive(values, l.max_step, "generator.max_step")?;
+        let delay = input_delay::read(values, l.input_delay_steps)?;
+        let damping = AutomaticDamping {
+            h0: finite_nonneg(values, l.singularity_h0, "singularity.h0")?,
+            alpha0: finite_positive(values, l.singularity_alpha0, "singularity.alpha0")?,
+        };
         let model = l.model.read::<N>(values)?;
-        Ok((HybridLaw { model, gains, criterion, mode }, max_step))
+        Ok(Settings { law: HybridLaw { model, gains, criterion, mode, damping }, max_step, delay })
     }
 
     /// The measured state and the reference from the inputs; a non-finite input is an error naming it.
@@ -246,15 +324,53 @@ impl<const N: usize> HybridCartesianJoint<N> {
         self.law.as_ref().ok_or_else(|| UnitError::Error("the controller is not initialized".into()))
     }
 
+    /// RK4 substeps of at most generator.max_step over `span`; bounded, so that a tiny
+    /// max_step or a huge step cannot hang the call.
+    fn substeps(&self, span: f64) -> Result<usize, UnitError> {
+        let substeps = (span / self.max_step).ceil();
+        if !(substeps <= MAX_SUBSTEPS as f64) {
+            return Err(UnitError::Discard(format!(
+                "a step of {span} s needs {substeps} substeps of generator.max_step = {} s, more than {MAX_SUBSTEPS}",
+                self.max_step
+            )));
+        }
+        Ok((substeps as usize).max(1))
+    }
+
+    /// The law at the current time: inputs that are one step old are predicted first.
     fn command(&self, values: &Values) -> Result<Command<N>, UnitError> {
-        let (state, xd) = self.read_inputs(values)?;
-        self.law()?.command(&state, &self.q_ld, &self.dq_ld, &xd).ok_or_else(|| {
+        let (mut state, mut xd) = self.read_inputs(values)?;
+        let law = self.law()?;
+        if let Some(lag) = self.age.lag(self.delay, MEASUREMENTS) {
+            state = predict_arm(&law.model, &state, &self.held_tau, lag, self.substeps(lag)?)
+                .map_err(|e| UnitError::Error(format!("cannot predict the measured arm state across the input lag of {lag} s: {e}")))?;
+        }
+        if let Some(lag) = self.age.lag(self.delay, REFERENCE) {
+            xd = taylor_shift(&xd, lag);
+        }
+        law.command(&state, &self.q_ld, &self.dq_ld, &xd).ok_or_else(|| {
             UnitError::Error(format!(
-                "singular configuration: J Jᵀ or D not invertible at q = {:?} or q_ld = {:?}",
+                "the law cannot be evaluated at q = {:?}, q_ld = {:?}: the model's inertia matrix is not positive definite or a value is not finite",
                 state.q.as_slice(),
                 self.q_ld.as_slice()
             ))
         })
+    }
+
+    /// Warns when the link level enters the singular region.
+    fn watch_links(&mut self, cmd: &Command<N>, values: &Values, log: &mut Vec<LogEntry>) {
+        let h0 = self.law.as_ref().map_or(0.0, |law| law.damping.h0);
+        if self.singular_links.entered(cmd.manipulability, h0) {
+            let q: Vec<f64> = self.layout.q.iter().map(|&vr| values.get(vr)).collect();
+            log.push(LogEntry {
+                category: "logStatusWarning",
+                message: format!(
+                    "the measured links q = {q:?} are near a singular configuration (manipulability {:.3e} < singularity.h0 = {h0}): \
+                     damped least squares in 5.5.5, the tip tracks x_d only approximately",
+                    cmd.manipulability
+                ),
+            });
+        }
     }
 
     fn write(&self, values: &mut Values, cmd: &Command<N>) {
@@ -282,45 +398,74 @@ impl<const N: usize> Unit for HybridCartesianJoint<N> {
         spec(N)
     }
     fn new() -> Self {
-        Self { layout: layout_for::<N>(), law: None, max_step: 2.5e-4, q_ld: SVector::zeros(), dq_ld: SVector::zeros() }
+        Self {
+            layout: layout_for::<N>(),
+            law: None,
+            max_step: 2.5e-4,
+            delay: InputDelay::Auto,
+            q_ld: SVector::zeros(),
+            dq_ld: SVector::zeros(),
+            age: InputAge::default(),
+            held_tau: SVector::zeros(),
+            singular_links: SingularRegion::default(),
+            singular_generator: SingularRegion::default(),
+        }
     }
-    fn initialize(&mut self, values: &mut Values, _time: f64, _log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
-        let (law, max_step) = self.read_law(values)?;
+    fn initialize(&mut self, values: &mut Values, _time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+        let settings = self.read_settings(values)?;
         let (state, _) = self.read_inputs(values)?;
-        let mut next = self.clone();
-        next.law = Some(law);
-        next.max_step = max_step;
+        let mut next = Self::new();
+        next.law = Some(settings.law);
+        next.max_step = settings.max_step;
+        next.delay = settings.delay;
         next.q_ld = state.q;
-        next.dq_ld = SVector::zeros();
         let cmd = next.command(values)?;
+        next.watch_links(&cmd, values, log);
         next.write(values, &cmd);
         *self = next;
         Ok(())
     }
-    fn update_outputs(&mut self, values: &mut Values, _time: f64, _log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+    fn update_outputs(&mut self, values: &mut Values, _time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         let cmd = self.command(values)?;
+        self.watch_links(&cmd, values, log);
         self.write(values, &cmd);
         Ok(())
     }
-    fn step(&mut self, values: &mut Values, _time: f64, step_size: f64, _log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+    fn inputs_set(&mut self, value_references: &[u32]) {
+        self.layout.input_groups.note(&mut self.age, value_references);
+    }
+    fn parameters_changed(&mut self, values: &Values) -> Result<(), UnitError> {
+        // Only the tunable gains can have changed; the rest re-reads to the same values.
+        self.law = Some(self.read_settings(values)?.law);
+        Ok(())
+    }
+    fn step(&mut self, values: &mut Values, _time: f64, step_size: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+        // At doStep the inputs are those of the step's start, for either kind of master.
         let (_, xd) = self.read_inputs(values)?;
         let law = self.law()?;
-        // Bounded, so that a tiny generator.max_step or a huge step cannot hang doStep.
-        let substeps = (step_size / self.max_step).ceil();
-        if !(substeps <= MAX_SUBSTEPS as f64) {
-            return Err(UnitError::Discard(format!(
-                "a step of {step_size} s needs {substeps} substeps of generator.max_step = {} s, more than {MAX_SUBSTEPS}",
-                self.max_step
-            )));
-        }
-        let substeps = (substeps as usize).max(1);
-        let (q_ld, dq_ld) = integrate_generator(law, &self.q_ld, &self.dq_ld, &xd, step_size, substeps)
-            .ok_or_else(|| UnitError::Error(format!("singular configuration of the desired links q_ld = {:?}", self.q_ld.as_slice())))?;
-        if !(q_ld.iter().chain(dq_ld.iter()).all(|x| x.is_finite())) {
+        let substeps = self.substeps(step_size)?;
+        let next = integrate_generator(law, &self.q_ld, &self.dq_ld, &xd, step_size, substeps)
+            .ok_or_else(|| UnitError::Error(format!("the desired link motion cannot be integrated from q_ld = {:?}", self.q_ld.as_slice())))?;
+        if !(next.q_ld.iter().chain(next.dq_ld.iter()).all(|x| x.is_finite())) {
             return Err(UnitError::Error("the desired link motion q_ld became non-finite".into()));
         }
-        self.q_ld = q_ld;
-        self.dq_ld = dq_ld;
+        let h0 = law.damping.h0;
+        let held_tau = SVector::from_fn(|i, _| values.get(self.layout.tau[i]));
+        if self.singular_generator.entered(next.min_manipulability, h0) {
+            log.push(LogEntry {
+                category: "logStatusWarning",
+                message: format!(
+                    "the desired links q_ld = {:?} are near a singular configuration (manipulability {:.3e} < singularity.h0 = {h0}): \
+                     damped least squares in the generator 5.5.4",
+                    self.q_ld.as_slice(),
+                    next.min_manipulability
+                ),
+            });
+        }
+        self.q_ld = next.q_ld;
+        self.dq_ld = next.dq_ld;
+        self.held_tau = held_tau;
+        self.age.stepped(step_size);
         Ok(())
     }
 }
@@ -367,5 +512,147 @@ mod tests {
         values.set(l.dqm[2], f64::NAN);
         let e = unit.update_outputs(&mut values, 1e-3, &mut log).unwrap_err();
         assert!(format!("{e}").contains("dqm[3]"), "{e}");
+    }
+
+    #[test]
+    fn table_attributes() {
+        use crate::units::Variability;
+        let (spec, layout) = build(7);
+        let var = |name: &str| spec.by_name(name).unwrap_or_else(|| panic!("{name}"));
+        for name in ["beta_p", "beta_v", "kappa_p", "kappa_v", "K_pm", "K_vm", "lambda"] {
+            assert_eq!(var(name).variability, Variability::Tunable, "{name}");
+        }
+        for name in ["criterion", "mode", "generator.max_step", "input_delay_steps", "model.link[1].mass"] {
+            assert_eq!(var(name).variability, Variability::Fixed, "{name}");
+        }
+        let delay = var("input_delay_steps");
+        assert_eq!((delay.start, delay.min, delay.max), (Some(-1.0), Some(-1.0), Some(1.0)));
+        for (name, display) in [("q[7]", "deg"), ("qm[1]", "deg"), ("dq[2]", "deg/s"), ("dqm[3]", "deg/s"), ("q_ld[4]", "deg"), ("dq_ld[5]", "deg/s"), ("q_md[6]", "deg"), ("dq_md[1]", "deg/s"), ("d2q_md[2]", "deg/s2")] {
+            assert_eq!(var(name).display_unit, Some(display), "{name}");
+        }
+        assert_eq!(var("tau[1]").display_unit, None);
+        for name in ["model.link[3].length", "model.link[3].mass", "model.link[3].inertia", "model.joint[2].stiffness", "model.motor[2].inertia"] {
+            assert_eq!(var(name).min, Some(0.0), "{name}");
+        }
+        // The plant's default start pose, for any N; x_d starts at its tip.
+        let mut theta = 0.0;
+        let mut tip = [0.0; 2];
+        for i in 0..7 {
+            assert_eq!(spec.variable(layout.q[i]).unwrap().start, Some(crate::units::plant::default_start_angle(i)));
+            assert_eq!(spec.variable(layout.qm[i]).unwrap().start, Some(crate::units::plant::default_start_angle(i)));
+            theta += crate::units::plant::default_start_angle(i);
+            tip[0] += theta.cos();
+            tip[1] += theta.sin();
+        }
+        for (vr, tip) in layout.xd[0].iter().zip(tip) {
+            assert!((spec.variable(*vr).unwrap().start.unwrap() - tip).abs() < 1e-12);
+        }
+        // The 7-joint controller starts at rest on its path: no torque.
+        let mut values = spec.start_values();
+        let mut unit = HybridCartesianJoint::<7>::new();
+        let mut log = Vec::new();
+        unit.initialize(&mut values, 0.0, &mut log).unwrap();
+        assert!(log.is_empty(), "{log:?}");
+        assert!(layout.tau.iter().all(|&vr| values.get(vr).abs() < 1e-9));
+    }
+
+    #[test]
+    fn tunable_gains_are_reread() {
+        let (spec, l) = build(3);
+        let mut log = Vec::new();
+        // A deflected motor, so that K_pm acts.
+        let mut values = spec.start_values();
+        values.set(l.qm[1], values.get(l.qm[1]) + 0.01);
+        let mut unit = HybridCartesianJoint::<3>::new();
+        unit.initialize(&mut values, 0.0, &mut log).unwrap();
+        let before: Vec<f64> = l.tau.iter().map(|&vr| values.get(vr)).collect();
+
+        let mut tuned = values.clone();
+        tuned.set(l.k_pm, 50.0);
+        unit.parameters_changed(&tuned).unwrap();
+        unit.update_outputs(&mut tuned, 0.0, &mut log).unwrap();
+        // As a controller that started with K_pm = 50.
+        let mut fresh_values = spec.start_values();
+        fresh_values.set(l.qm[1], fresh_values.get(l.qm[1]) + 0.01);
+        fresh_values.set(l.k_pm, 50.0);
+        HybridCartesianJoint::<3>::new().initialize(&mut fresh_values, 0.0, &mut log).unwrap();
+        for (i, &vr) in l.tau.iter().enumerate() {
+            assert_eq!(tuned.get(vr), fresh_values.get(vr), "tau[{}]", i + 1);
+        }
+        assert_ne!(tuned.get(l.tau[1]), before[1]);
+
+        // A refused value names the variable and changes nothing.
+        for (vr, name) in [(l.beta_p, "beta_p"), (l.lambda, "lambda"), (l.k_vm, "K_vm")] {
+            let mut bad = tuned.clone();
+            bad.set(vr, -1.0);
+            let e = unit.parameters_changed(&bad).unwrap_err();
+            assert!(e.to_string().starts_with(&format!("{name} = -1")), "{e}");
+        }
+        let mut again = tuned.clone();
+        unit.update_outputs(&mut again, 0.0, &mut log).unwrap();
+        assert_eq!(again, tuned);
+    }
+
+    /// All-zero inputs (fmpy's SSP runner before the first transfer): a stretched arm, x_d = 0.
+    #[test]
+    fn singular_inputs_give_a_bounded_torque_and_one_warning() {
+        let (spec, l) = build(3);
+        let mut values = spec.start_values();
+        let normal = values.clone();
+        let mut unit = HybridCartesianJoint::<3>::new();
+        let mut log = Vec::new();
+        unit.initialize(&mut values, 0.0, &mut log).unwrap();
+        assert!(log.is_empty());
+        let inputs: Vec<u32> = [&l.q, &l.dq, &l.qm, &l.dqm].iter().flat_map(|v| v.iter().copied()).chain(l.xd.iter().flatten().copied()).collect();
+        let set = |unit: &mut HybridCartesianJoint<3>, values: &mut Values, from: &Values| {
+            for &vr in &inputs {
+                values.set(vr, from.get(vr));
+            }
+            unit.inputs_set(&inputs);
+        };
+        let zeros = Values(vec![0.0; values.0.len()]);
+        let tau = |values: &Values| -> Vec<f64> { l.tau.iter().map(|&vr| values.get(vr)).collect() };
+        let warnings = |log: &[LogEntry]| log.iter().filter(|e| e.category == "logStatusWarning").count();
+
+        let healthy = tau(&values);
+        set(&mut unit, &mut values, &zeros);
+        unit.update_outputs(&mut values, 0.0, &mut log).unwrap();
+        assert_eq!(warnings(&log), 1, "{log:?}");
+        assert!(log[0].message.contains("singular"), "{}", log[0].message);
+        assert!(tau(&values).iter().all(|t| t.is_finite() && t.abs() < 1e5), "{:?}", tau(&values));
+        // Normal inputs again before any step: exactly the healthy torque, no new warning.
+        set(&mut unit, &mut values, &normal);
+        unit.update_outputs(&mut values, 0.0, &mut log).unwrap();
+        assert_eq!(tau(&values), healthy);
+        assert_eq!(warnings(&log), 1);
+        // A new entry warns again; staying inside, also across a step, does not.
+        set(&mut unit, &mut values, &zeros);
+        unit.update_outputs(&mut values, 0.0, &mut log).unwrap();
+        assert_eq!(warnings(&log), 2);
+        unit.step(&mut values, 0.0, 1e-3, &mut log).unwrap();
+        set(&mut unit, &mut values, &zeros);
+        unit.update_outputs(&mut values, 1e-3, &mut log).unwrap();
+        assert_eq!(warnings(&log), 2, "{log:?}");
+        // Back to normal inputs after steps with x_d = 0 (the generator followed that reference
+        // for 2 ms, so the torque is large but regular).
+        unit.step(&mut values, 1e-3, 1e-3, &mut log).unwrap();
+        set(&mut unit, &mut values, &normal);
+        unit.update_outputs(&mut values, 2e-3, &mut log).unwrap();
+        assert_eq!(warnings(&log), 2);
+        assert!(tau(&values).iter().all(|t| t.is_finite() && t.abs() < 1e4), "{:?}", tau(&values));
+
+        // Near the singularity the damped torque is continuous in q (no 1/σ blow-up).
+        let mut at = |q2: f64| {
+            let mut v = zeros.clone();
+            v.set(l.q[1], q2);
+            v.set(l.qm[1], q2);
+            set(&mut unit, &mut values, &v);
+            unit.update_outputs(&mut values, 2e-3, &mut log).unwrap();
+            tau(&values)
+        };
+        let (exact, near) = (at(0.0), at(1e-7));
+        for i in 0..3 {
+            assert!((exact[i] - near[i]).abs() <= 1e-3 * (1.0 + exact[i].abs()), "{exact:?} vs {near:?}");
+        }
     }
 }

@@ -3,6 +3,8 @@
 pub mod table;
 pub mod checks;
 pub mod arm_table;
+pub mod input_delay;
+pub mod singular;
 pub mod plant;
 pub mod trajectory;
 pub mod hybrid;

@@ -1,0 +1,143 @@
+//! Inputs that are one communication step old, and what a controller does about it.
+//!
+//! A Jacobi master (libcosim, fmpy's SSP runner) sets every input, steps every unit, then reads
+//! the outputs, with no input set between the step and the read: a direct-feedthrough output
+//! read at t_{k+1} is computed from the inputs of t_k. The torque then lags one step and the
+//! tracking error grows ∝ h. A controller that knows how old its inputs are predicts them:
+//! - measurements of the arm: integrate its own model under the torque it applied over the
+//!   lag (the master held it, so the model sees what the arm saw) — [`predict_arm`];
+//! - a reference given as a jet (x_d, ẋ_d, …): its Taylor polynomial — [`taylor_shift`].
+//!
+//! How old an input group is comes from [`InputAge`]: the chosen [`InputDelay`], or, in auto
+//! mode, whether the master set the group since the last step.
+use crate::arm::{self, ArmParams, ArmState};
+use crate::solver::{RhsError, SolverError, rk4};
+use nalgebra::{SMatrix, SVector, Vector2};
+use serde::{Deserialize, Serialize};
+
+pub use crate::math::jets::taylor_shift;
+
+/// How old the inputs are when outputs are computed after a step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum InputDelay {
+    /// The master sets the inputs between a step and the read (Gauss–Seidel): no prediction.
+    Current,
+    /// The inputs are those of the last step's start (Jacobi): predicted across that step.
+    OneStep,
+    /// Per input group: set since the last step → current; not set after at least one step
+    /// → one step old (the last step's size).
+    Auto,
+}
+
+/// Which input groups the master set since the last step, and that step's size. Groups are
+/// numbered by the unit (at most 32).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct InputAge {
+    set_since_step: u32,
+    last_step: Option<f64>,
+}
+
+impl InputAge {
+    /// The master wrote (some input of) `group`.
+    pub fn note_set(&mut self, group: usize) {
+        assert!(group < 32, "input group {group} out of range");
+        self.set_since_step |= 1 << group;
+    }
+
+    /// A step of `step_size` was completed: every group becomes unset.
+    pub fn stepped(&mut self, step_size: f64) {
+        self.set_since_step = 0;
+        self.last_step = Some(step_size);
+    }
+
+    /// How far behind the current time the inputs of `group` are (None: current). Before the
+    /// first step they are current whatever the mode: there is nothing they could lag behind.
+    pub fn lag(&self, delay: InputDelay, group: usize) -> Option<f64> {
+        let h = self.last_step?;
+        match delay {
+            InputDelay::Current => None,
+            InputDelay::OneStep => Some(h),
+            InputDelay::Auto => (self.set_since_step & (1 << group) == 0).then_some(h),
+        }
+    }
+}
+
+/// The arm's state `dt` after `state`, by the model's forward dynamics ([`arm::accelerations`])
+/// under the motor torques `tau` held over the interval (a master's zero-order hold), in `steps`
+/// RK4 steps. No tip force: the model knows of none.
+pub fn predict_arm<const N: usize>(
+    model: &ArmParams<N>,
+    state: &ArmState<f64, N>,
+    tau: &SVector<f64, N>,
+    dt: f64,
+    steps: usize,
+) -> Result<ArmState<f64, N>, SolverError> {
+    // Columns q, q̇, q_m, q̇_m.
+    let unpack = |y: &SMatrix<f64, N, 4>| ArmState { q: y.column(0).into_owned(), dq: y.column(1).into_owned(), qm: y.column(2).into_owned(), dqm: y.column(3).into_owned() };
+    let mut y = SMatrix::<f64, N, 4>::from_columns(&[state.q, state.dq, state.qm, state.dqm]);
+    let rhs = |_t: f64, y: &SMatrix<f64, N, 4>| {
+        let s = unpack(y);
+        let (ddq, ddqm) = arm::accelerations(model, &s, tau, &Vector2::zeros()).ok_or(RhsError("the model's inertia matrix is not positive definite"))?;
+        Ok(SMatrix::<f64, N, 4>::from_columns(&[s.dq, ddq, s.dqm, ddqm]))
+    };
+    rk4(rhs, 0.0, &mut y, dt, steps)?;
+    Ok(unpack(&y))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector3;
+
+    #[test]
+    fn age_by_mode() {
+        let mut age = InputAge::default();
+        for delay in [InputDelay::Current, InputDelay::OneStep, InputDelay::Auto] {
+            assert_eq!(age.lag(delay, 0), None, "{delay:?} before any step");
+        }
+        age.note_set(1);
+        age.stepped(2e-3);
+        assert_eq!(age.lag(InputDelay::Current, 0), None);
+        assert_eq!(age.lag(InputDelay::OneStep, 0), Some(2e-3));
+        assert_eq!(age.lag(InputDelay::Auto, 0), Some(2e-3));
+        assert_eq!(age.lag(InputDelay::Auto, 1), Some(2e-3), "a set before the step does not count");
+        age.note_set(1);
+        assert_eq!(age.lag(InputDelay::Auto, 1), None);
+        assert_eq!(age.lag(InputDelay::Auto, 0), Some(2e-3));
+        assert_eq!(age.lag(InputDelay::OneStep, 1), Some(2e-3), "one step means one step, set or not");
+        age.stepped(1e-3);
+        assert_eq!(age.lag(InputDelay::Auto, 1), Some(1e-3), "the last step's size");
+    }
+
+    /// Against an independent integration of the same arm: a fine explicit midpoint rule on the
+    /// thesis arm's equations under a constant torque.
+    #[test]
+    fn prediction_follows_the_arm() {
+        let model = ArmParams::<3>::thesis();
+        let state = ArmState {
+            q: Vector3::new(1.0, -2.0, 1.1),
+            dq: Vector3::new(0.3, -0.2, 0.5),
+            qm: Vector3::new(1.02, -2.01, 1.09),
+            dqm: Vector3::new(0.25, -0.1, 0.6),
+        };
+        let tau = Vector3::new(3.0, -1.0, 0.5);
+        let dt = 1e-3;
+        let predicted = predict_arm(&model, &state, &tau, dt, 4).unwrap();
+        let mut s = state;
+        let n = 4000;
+        let h = dt / n as f64;
+        let derivative = |s: &ArmState<f64, 3>| {
+            let (ddq, ddqm) = arm::accelerations(&model, s, &tau, &Vector2::zeros()).unwrap();
+            ArmState { q: s.dq, dq: ddq, qm: s.dqm, dqm: ddqm }
+        };
+        let add = |s: &ArmState<f64, 3>, d: &ArmState<f64, 3>, h: f64| ArmState { q: s.q + d.q * h, dq: s.dq + d.dq * h, qm: s.qm + d.qm * h, dqm: s.dqm + d.dqm * h };
+        for _ in 0..n {
+            let mid = add(&s, &derivative(&s), h / 2.0);
+            s = add(&s, &derivative(&mid), h);
+        }
+        let error = [(predicted.q - s.q).amax(), (predicted.dq - s.dq).amax(), (predicted.qm - s.qm).amax(), (predicted.dqm - s.dqm).amax()];
+        assert!(error.iter().all(|&e| e < 1e-11), "{error:?}");
+        // It moved: the prediction is not the identity.
+        assert!((predicted.dqm - state.dqm).amax() > 1e-3);
+    }
+}

@@ -1,0 +1,108 @@
+//! The `input_delay_steps` parameter and the bookkeeping behind it, for every controller unit
+//! with direct feedthrough (see [`crate::control::delay`] for the prediction itself).
+//!
+//! A unit splits its inputs into groups (e.g. the arm's measurements, the reference), forwards
+//! [`crate::units::Unit::inputs_set`] to [`InputGroups::note`] and tells its [`InputAge`] about
+//! every completed step; [`InputAge::lag`] then says, per group, how old the inputs are.
+use super::checks::choice;
+use super::{TableBuilder, UnitError, Values};
+use crate::control::delay::{InputAge, InputDelay};
+use serde::{Deserialize, Serialize};
+use std::ops::Range;
+
+/// The parameter's name (SSP files set it for Jacobi masters).
+pub const NAME: &str = "input_delay_steps";
+
+/// How auto mode decides, for the units' documentation.
+pub const RULE: &str = "input_delay_steps says how old the inputs are when the outputs are read after a doStep: \
+    0 = current (a Gauss–Seidel master sets the inputs between the doStep and the read, as examples/_scenario.py does); \
+    1 = one communication step old (a Jacobi master such as libcosim or fmpy's SSP runner sets the inputs, steps every \
+    unit, then reads the outputs, so an output read at t_{k+1} would otherwise be computed from the inputs of t_k); \
+    -1 = auto (default), decided per input group: a group the master set (any of its inputs) since the last doStep \
+    is current, one it did not set since then (after at least one doStep) is one step old, by the size of that step. Before the first \
+    doStep the inputs are always current, and at doStep itself they are taken as those of the step's start (both kinds \
+    of master set them before it). Old inputs are predicted to the current time: the measured arm state by integrating \
+    the controller's model (model.*) over the lag under the torque the controller output over it (held by the \
+    master), by RK4 with substeps of at most generator.max_step; the reference by the Taylor polynomial of its jet.";
+
+/// The Integer parameter `input_delay_steps` (-1 auto, 0 current, 1 one step), default auto.
+pub fn add_parameter(b: &mut TableBuilder) -> u32 {
+    b.integer_parameter(NAME, -1, "Age of the inputs when outputs are read after doStep: -1 = auto (per input group: set since the last doStep = current, else one step old), 0 = current (Gauss–Seidel master), 1 = one communication step old (Jacobi master: libcosim, fmpy SSP); old inputs are predicted to the current time")
+        .min(-1.0)
+        .max(1.0)
+        .vr()
+}
+
+pub fn read(values: &Values, vr: u32) -> Result<InputDelay, UnitError> {
+    Ok(match choice(values, vr, NAME, &[(-1, "auto"), (0, "current"), (1, "one step old")])? {
+        -1 => InputDelay::Auto,
+        0 => InputDelay::Current,
+        _ => InputDelay::OneStep,
+    })
+}
+
+/// The unit's input groups as value-reference ranges (group g = the g-th range).
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct InputGroups(pub Vec<Range<u32>>);
+
+impl InputGroups {
+    /// Groups of consecutive value references, one list per group.
+    pub fn new(groups: &[&[u32]]) -> Self {
+        assert!(groups.len() <= 32, "at most 32 input groups");
+        InputGroups(
+            groups
+                .iter()
+                .map(|vrs| {
+                    let start = vrs.iter().copied().min().unwrap_or(0);
+                    let range = start..start + vrs.len() as u32;
+                    assert!(vrs.iter().all(|vr| range.contains(vr)), "input group {vrs:?} is not consecutive");
+                    range
+                })
+                .collect(),
+        )
+    }
+
+    /// Marks in `age` every group one of `value_references` belongs to.
+    pub fn note(&self, age: &mut InputAge, value_references: &[u32]) {
+        for vr in value_references {
+            if let Some(group) = self.0.iter().position(|range| range.contains(vr)) {
+                age.note_set(group);
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn groups_and_parameter() {
+        let groups = InputGroups::new(&[&[4, 5, 6], &[10, 11]]);
+        let mut age = InputAge::default();
+        age.stepped(1e-3);
+        groups.note(&mut age, &[0, 3, 7, 12]);
+        assert_eq!((age.lag(InputDelay::Auto, 0), age.lag(InputDelay::Auto, 1)), (Some(1e-3), Some(1e-3)), "no member set");
+        groups.note(&mut age, &[11]);
+        assert_eq!((age.lag(InputDelay::Auto, 0), age.lag(InputDelay::Auto, 1)), (Some(1e-3), None));
+        groups.note(&mut age, &[6, 0]);
+        assert_eq!(age.lag(InputDelay::Auto, 0), None);
+
+        let mut b = TableBuilder::new();
+        let vr = add_parameter(&mut b);
+        let variables = b.finish();
+        assert_eq!((variables[0].start, variables[0].min, variables[0].max), (Some(-1.0), Some(-1.0), Some(1.0)));
+        let mut values = Values(vec![-1.0]);
+        assert_eq!(read(&values, vr), Ok(InputDelay::Auto));
+        values.set(vr, 1.0);
+        assert_eq!(read(&values, vr), Ok(InputDelay::OneStep));
+        values.set(vr, 2.0);
+        assert!(read(&values, vr).unwrap_err().to_string().contains("input_delay_steps = 2"));
+    }
+
+    #[test]
+    #[should_panic(expected = "not consecutive")]
+    fn groups_must_be_consecutive() {
+        InputGroups::new(&[&[1, 3]]);
+    }
+}

@@ -387,19 +387,10 @@ impl<const N: usize> HybridCartesianJoint<N> {
         values.set(l.e_x[1], cmd.e_x[1]);
     }
 
-    /// The desired link state (q_ld, q̇_ld).
-    pub fn desired_links(&self) -> (SVector<f64, N>, SVector<f64, N>) {
-        (self.q_ld, self.dq_ld)
-    }
-}
-
-impl<const N: usize> Unit for HybridCartesianJoint<N> {
-    fn spec() -> ModelSpec {
-        spec(N)
-    }
-    fn new() -> Self {
+    /// The state before initialization.
+    fn fresh(layout: Layout) -> Self {
         Self {
-            layout: layout_for::<N>(),
+            layout,
             law: None,
             max_step: 2.5e-4,
             delay: InputDelay::Auto,
@@ -411,10 +402,25 @@ impl<const N: usize> Unit for HybridCartesianJoint<N> {
             singular_generator: SingularRegion::default(),
         }
     }
+
+    /// The desired link state (q_ld, q̇_ld).
+    pub fn desired_links(&self) -> (SVector<f64, N>, SVector<f64, N>) {
+        (self.q_ld, self.dq_ld)
+    }
+}
+
+impl<const N: usize> Unit for HybridCartesianJoint<N> {
+    fn spec() -> ModelSpec {
+        spec(N)
+    }
+    fn new() -> Self {
+        Self::fresh(layout_for::<N>())
+    }
     fn initialize(&mut self, values: &mut Values, _time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         let settings = self.read_settings(values)?;
         let (state, _) = self.read_inputs(values)?;
-        let mut next = Self::new();
+        // A fresh state, keeping the layout (rebuilding the table is not free).
+        let mut next = Self::fresh(self.layout.clone());
         next.law = Some(settings.law);
         next.max_step = settings.max_step;
         next.delay = settings.delay;

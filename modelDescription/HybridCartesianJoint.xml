@@ -2,9 +2,14 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="HybridCartesianJoint"
-  guid="{84c64dee-e029-52f8-bfd9-770fc6e7a733}"
+  guid="{6b8c0d31-847d-545d-87f2-3a6e077c2ca6}"
   description="Hybrid Cartesian-joint control of a redundant planar arm with all joints elastic (Lin 1993, ch. 5)"
+  author="The flexarm developers"
+  version="0.1.0"
+  copyright="Copyright (c) 2026 the flexarm developers"
+  license="MIT OR Apache-2.0"
   generationTool="flexarm 0.1.0"
+  generationDateAndTime="2026-12-15T00:00:00Z"
   variableNamingConvention="structured"
   numberOfEventIndicators="0">
   <CoSimulation
@@ -73,6 +78,15 @@
       <BaseUnit kg="1" m="2" s="-2" rad="-1"/>
     </Unit>
   </UnitDefinitions>
+  <TypeDefinitions>
+    <SimpleType name="InputDelay" description="How old a controller&apos;s inputs are when its outputs are read after doStep">
+      <Enumeration>
+        <Item name="auto" value="-1" description="per input group: set since the last doStep = current, else one step old"/>
+        <Item name="current" value="0" description="the master sets the inputs between doStep and the read (Gauss–Seidel)"/>
+        <Item name="one_step" value="1" description="the inputs are those of the last step&apos;s start (Jacobi: libcosim, fmpy SSP)"/>
+      </Enumeration>
+    </SimpleType>
+  </TypeDefinitions>
   <LogCategories>
     <Category name="logStatusError" description="Errors: invalid parameters, non-finite inputs, failed calls"/>
     <Category name="logStatusWarning" description="Warnings: the call succeeded with a caveat (it returns fmi2Warning)"/>
@@ -111,13 +125,13 @@
     <ScalarVariable name="generator.max_step" valueReference="9" description="Largest RK4 substep of the controller&apos;s integrations: the desired link motion inside doStep, and the prediction of old inputs" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="0.0" start="0.00025"/>
     </ScalarVariable>
-    <ScalarVariable name="input_delay_steps" valueReference="10" description="Age of the inputs when outputs are read after doStep: -1 = auto (per input group: set since the last doStep = current, else one step old), 0 = current (Gauss–Seidel master), 1 = one communication step old (Jacobi master: libcosim, fmpy SSP); old inputs are predicted to the current time" causality="parameter" variability="fixed" initial="exact">
-      <Integer min="-1" max="1" start="-1"/>
+    <ScalarVariable name="input_delay_steps" valueReference="10" description="Age of the inputs when outputs are read after doStep; old inputs are predicted to the current time (-1 = auto, 0 = current, 1 = one_step)" causality="parameter" variability="fixed" initial="exact">
+      <Enumeration declaredType="InputDelay" start="-1"/>
     </ScalarVariable>
-    <ScalarVariable name="singularity.h0" valueReference="11" description="Manipulability sqrt(det(J Jᵀ)) below which J⁺ is replaced by damped least squares with automatic damping (2.3.14), in the generator and the link level (0: never)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="damping.h0" valueReference="11" description="Manipulability h = sqrt(det(J Jᵀ)) below which J⁺ is replaced by damped least squares with automatic damping (2.3.14), in the generator and the link level (0: never)" causality="parameter" variability="tunable" initial="exact">
       <Real unit="m2" min="0.0" start="0.05"/>
     </ScalarVariable>
-    <ScalarVariable name="singularity.alpha0" valueReference="12" description="Damping α₀ at a singular configuration: α = α₀(1 − h/h₀) for manipulability h &lt; h₀ (2.3.14)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="damping.alpha0" valueReference="12" description="Damping α₀ at a singular configuration: α = α₀(1 − h/h₀) for h &lt; h₀ (2.3.14); must be &gt; 0" causality="parameter" variability="tunable" initial="exact">
       <Real unit="m2" min="0.0" start="0.01"/>
     </ScalarVariable>
     <ScalarVariable name="model.link[1].length" valueReference="13" description="Controller model: length of link 1" causality="parameter" variability="fixed" initial="exact">

@@ -26,7 +26,7 @@ struct Slave<U: Unit> {
 
 impl<U: Unit> Slave<U> {
     fn new(setup: impl FnOnce(&mut Values)) -> Self {
-        let mut values = U::spec().start_values();
+        let mut values = U::spec_for(3).start_values();
         setup(&mut values);
         Slave { unit: U::new(), values, dirty: false, time: 0.0, log: Vec::new() }
     }

@@ -6,7 +6,9 @@
 //! and a rotational inertia `inertia[i]` about that point.
 pub mod kinematics;
 pub mod dynamics;
+pub mod contact;
 
+pub use contact::{Contact, Surface};
 pub use dynamics::*;
 pub use kinematics::*;
 
@@ -64,6 +66,14 @@ impl<const N: usize> ArmParams<N> {
         self
     }
 
+    /// The chapter-4 arm (thesis §4.7): the thesis links with rigid joints and no rotor inertia,
+    /// so the point masses are all the inertia there is.
+    pub fn thesis_rigid() -> Self {
+        let mut arm = Self::thesis().rigid();
+        arm.motor_inertia = SVector::zeros();
+        arm
+    }
+
     /// Checks physical validity; the error names the offending variable in the FMU's naming,
     /// after `prefix` (e.g. "model." for a controller's copy).
     pub fn validate(&self, prefix: &str) -> Result<(), String> {
@@ -87,7 +97,7 @@ impl<const N: usize> ArmParams<N> {
                 check(self.motor_inertia[i] >= 0.0, format!("motor[{k}].inertia"), self.motor_inertia[i], "finite and >= 0")?;
             }
         }
-        check(self.coulomb_velocity > 0.0, "joint.coulomb_velocity".into(), self.coulomb_velocity, "finite and > 0")?;
+        check(self.coulomb_velocity > 0.0, "friction.coulomb_velocity".into(), self.coulomb_velocity, "finite and > 0")?;
         check(true, "gravity[1]".into(), self.gravity[0], "finite")?;
         check(true, "gravity[2]".into(), self.gravity[1], "finite")?;
         Ok(())

@@ -2,4 +2,5 @@
 //! (model, state, reference, gains).
 pub mod delay;
 pub mod hybrid;
+pub mod impact;
 pub mod trajectory;

@@ -11,7 +11,7 @@ pub mod model_description;
 pub mod state;
 
 use std::ffi::CString;
-use std::sync::OnceLock;
+use std::sync::Arc;
 
 use crate::units::{ModelSpec, Unit};
 use instance::DynUnit;
@@ -23,20 +23,16 @@ pub use model_description::model_description_xml;
 /// An FMI 2.0 status code.
 pub(crate) type Status = fmi_sys::fmi2::fmi2Status;
 
-/// The units this library can instantiate. Adding a unit is one line here.
-macro_rules! registered_units {
-    ($($unit:ty),* $(,)?) => {
-        fn registered() -> Vec<Entry> {
+/// The units this library can instantiate: the units layer's one list, for the compiled
+/// joint count.
+fn registered() -> Vec<Entry> {
+    macro_rules! entries {
+        ($($unit:ty),* $(,)?) => {
             vec![$(Entry::of::<$unit>()),*]
-        }
-    };
+        };
+    }
+    crate::with_units!(entries, crate::JOINTS)
 }
-
-registered_units![
-    crate::units::plant::Plant<{ crate::JOINTS }>,
-    crate::units::trajectory::CartesianTrajectory,
-    crate::units::hybrid::HybridCartesianJoint<{ crate::JOINTS }>,
-];
 
 /// A unit compiled into the library, with everything derived from its spec computed once.
 pub(crate) struct Entry {
@@ -49,7 +45,7 @@ pub(crate) struct Entry {
 
 impl Entry {
     fn of<U: Unit>() -> Entry {
-        let spec = U::spec();
+        let spec = U::spec_for(crate::JOINTS);
         Entry {
             guid: guid(&spec),
             categories: spec
@@ -63,15 +59,20 @@ impl Entry {
     }
 }
 
-/// Every unit compiled in (an immutable cache: specs are deterministic).
-pub(crate) fn registry() -> &'static [Entry] {
-    static REGISTRY: OnceLock<Vec<Entry>> = OnceLock::new();
-    REGISTRY.get_or_init(registered)
+/// The unit with this GUID, built for the instance that asks (no cache: the library holds no
+/// global state, so an instance owns everything it uses and unloading the library frees all
+/// of it); `Err` lists the units compiled in.
+pub(crate) fn find_entry(guid: &str) -> Result<Arc<Entry>, Vec<(String, String)>> {
+    let entries = registered();
+    match entries.iter().position(|e| e.guid == guid) {
+        Some(i) => Ok(Arc::new(entries.into_iter().nth(i).expect("found above"))),
+        None => Err(entries.iter().map(|e| (e.spec.model_identifier.clone(), e.guid.clone())).collect()),
+    }
 }
 
 /// GUIDs of the units compiled into this library (for tests and tools).
 pub fn compiled_guids() -> Vec<(String, String)> {
-    registry().iter().map(|e| (e.spec.model_identifier.clone(), e.guid.clone())).collect()
+    registered().iter().map(|e| (e.spec.model_identifier.clone(), e.guid.clone())).collect()
 }
 
 #[cfg(test)]
@@ -84,6 +85,6 @@ mod tests {
             .iter()
             .map(|s| (s.model_identifier.clone(), super::guid(s)))
             .collect();
-        assert_eq!(compiled, catalog, "add the unit to registered_units! in src/fmi/mod.rs");
+        assert_eq!(compiled, catalog);
     }
 }

@@ -16,6 +16,7 @@ use super::arm_table::{ArmRole, ArmRow, ArmTable};
 use super::checks::{choice, finite_nonneg, finite_positive};
 use super::input_delay::{self, InputGroups};
 use super::plant::default_start_angle;
+use super::reference::ReferenceInputs;
 use super::singular::SingularRegion;
 use crate::arm::ArmState;
 use crate::control::delay::{InputAge, InputDelay, predict_arm, taylor_shift};
@@ -38,8 +39,8 @@ pub struct Layout {
     pub mode: u32,
     pub max_step: u32,
     pub input_delay_steps: u32,
-    pub singularity_h0: u32,
-    pub singularity_alpha0: u32,
+    pub damping_h0: u32,
+    pub damping_alpha0: u32,
     /// The controller's own copy of the arm (`model.*`).
     pub model: ArmTable,
     pub q: Vec<u32>,
@@ -94,13 +95,15 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
         .min(0.0)
         .vr();
     let input_delay_steps = input_delay::add_parameter(&mut b);
-    let singularity_h0 = b
-        .parameter("singularity.h0", Some("m2"), DEFAULT_DAMPING.h0, "Manipulability sqrt(det(J Jᵀ)) below which J⁺ is replaced by damped least squares with automatic damping (2.3.14), in the generator and the link level (0: never)")
+    let damping_h0 = b
+        .parameter("damping.h0", Some("m2"), DEFAULT_DAMPING.h0, "Manipulability h = sqrt(det(J Jᵀ)) below which J⁺ is replaced by damped least squares with automatic damping (2.3.14), in the generator and the link level (0: never)")
         .min(0.0)
+        .variability(tunable)
         .vr();
-    let singularity_alpha0 = b
-        .parameter("singularity.alpha0", Some("m2"), DEFAULT_DAMPING.alpha0, "Damping α₀ at a singular configuration: α = α₀(1 − h/h₀) for manipulability h < h₀ (2.3.14)")
+    let damping_alpha0 = b
+        .parameter("damping.alpha0", Some("m2"), DEFAULT_DAMPING.alpha0, "Damping α₀ at a singular configuration: α = α₀(1 − h/h₀) for h < h₀ (2.3.14); must be > 0")
         .min(0.0)
+        .variability(tunable)
         .vr();
     let model = ArmTable::add(&mut b, n, "model.", ArmRole::Model, MODEL_ROWS);
 
@@ -120,14 +123,7 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
         tip[0] += length * theta.cos();
         tip[1] += length * theta.sin();
     }
-    let names = ["xd", "dxd", "d2xd", "d3xd", "d4xd"];
-    let units = ["m", "m/s", "m/s2", "m/s3", "m/s4"];
-    let xd: [[u32; 2]; 5] = std::array::from_fn(|d| {
-        std::array::from_fn(|k| {
-            let start = if d == 0 { tip[k] } else { 0.0 };
-            b.input(format!("{}[{}]", names[d], k + 1), Some(units[d]), start, format!("Desired tip path, time derivative {d}, {} component", ["x", "y"][k])).vr()
-        })
-    });
+    let xd = ReferenceInputs::add(&mut b, tip).0;
     let measurements: Vec<u32> = q.iter().chain(&dq).chain(&qm).chain(&dqm).copied().collect();
     let reference: Vec<u32> = xd.iter().flatten().copied().collect();
     let mut groups: [&[u32]; 2] = [&[], &[]];
@@ -164,7 +160,7 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
 
     let layout = Layout {
         beta_p, beta_v, kappa_p, kappa_v, k_pm, k_vm, criterion, lambda, mode, max_step,
-        input_delay_steps, singularity_h0, singularity_alpha0,
+        input_delay_steps, damping_h0, damping_alpha0,
         model,
         q, dq, qm, dqm, xd, input_groups, tau, e_x, q_ld, dq_ld, q_md, dq_md, d2q_md,
     };
@@ -177,12 +173,12 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
          the model's q̈_l (5.7.4), q_l⁽³⁾ (5.7.5) and q_ld⁽³⁾ are propagated as dual-number jets through the \
          same arm code the plant uses. The controller has its own copy of the model (model.*), so that model \
          mismatch can be studied; it has no spring damping or friction. Inside doStep the reference is the \
-         Taylor polynomial of x_d from the sampled x_d…x_d⁽⁴⁾, and q_ld is integrated by RK4. The gains and λ \
-         are tunable: set between steps, they act from the next output. \
+         Taylor polynomial of x_d from the sampled x_d…x_d⁽⁴⁾, and q_ld is integrated by RK4. The gains, λ and \
+         the damping parameters are tunable: set between steps, they act from the next output. \
          Master types: {rule} Input groups: the measurements q, dq, qm, dqm, and the reference xd … d4xd. \
          Singular configurations: where the manipulability h = sqrt(det(J Jᵀ)) at q_ld (generator) or at the \
-         measured q_l (link level) is below singularity.h0, J⁺ there becomes Jᵀ(J Jᵀ + αI)⁻¹ with \
-         α = singularity.alpha0·(1 − h/h0) (2.3.14): the torque stays bounded (no fmi2Error; a master that \
+         measured q_l (link level) is below damping.h0, J⁺ there becomes Jᵀ(J Jᵀ + αI)⁻¹ with \
+         α = damping.alpha0·(1 − h/h0) (2.3.14): the torque stays bounded (no fmi2Error; a master that \
          feeds all-zero inputs, i.e. a stretched arm and x_d = 0, gets a finite torque), the tip then tracks \
          only approximately; α is taken as constant in the jets (q̇_md, q̈_md omit α̇), so that the torque is \
          continuous at the region's edge and through the singularity, where h is not differentiable. The call that first finds a level inside the region logs a warning and returns \
@@ -212,7 +208,7 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
                 eq("5.7.4", "q̈_l = D⁻¹(K(q_m − q_l) − C − G)", "model link acceleration at the measured state"),
                 eq("5.7.5", "q_l⁽³⁾ = d/dt of 5.7.4", "evaluated exactly on a first-order dual jet of (q_l, q̇_l, q_m)"),
                 eq("5.8.1", "f = ½ Σ q_i², ξ = −λ ∇f = −λ q", "criterion = 2; criterion = 1: ξ = 0 (minimum joint acceleration)"),
-                eq("2.3.14", "J* = Jᵀ(J Jᵀ + αI)⁻¹, α = α₀(1 − h/h₀) for h = sqrt(det(J Jᵀ)) < h₀, else J⁺", "in place of J⁺ (and N = I − J*J) near singular configurations; h₀ = singularity.h0, α₀ = singularity.alpha0"),
+                eq("2.3.14", "J* = Jᵀ(J Jᵀ + αI)⁻¹, α = α₀(1 − h/h₀) for h = sqrt(det(J Jᵀ)) < h₀, else J⁺", "in place of J⁺ (and N = I − J*J) near singular configurations; h₀ = damping.h0, α₀ = damping.alpha0"),
                 eq("prediction", "q, q̇, q_m, q̇_m(t) from t − h by the model's dynamics under the held τ; x_d⁽ʲ⁾(t) = Σ_{i≥j} x_d⁽ⁱ⁾(t − h) hⁱ⁻ʲ/(i − j)!", "for inputs one communication step old (input_delay_steps)"),
             ],
             example: "# wire FlexArm (q, dq, qm, dqm) and CartesianTrajectory (xd … d4xd) to the inputs,\n\
@@ -287,8 +283,8 @@ impl<const N: usize> HybridCartesianJoint<N> {
         let max_step = finite_positive(values, l.max_step, "generator.max_step")?;
         let delay = input_delay::read(values, l.input_delay_steps)?;
         let damping = AutomaticDamping {
-            h0: finite_nonneg(values, l.singularity_h0, "singularity.h0")?,
-            alpha0: finite_positive(values, l.singularity_alpha0, "singularity.alpha0")?,
+            h0: finite_nonneg(values, l.damping_h0, "damping.h0")?,
+            alpha0: finite_positive(values, l.damping_alpha0, "damping.alpha0")?,
         };
         let model = l.model.read::<N>(values)?;
         Ok(Settings { law: HybridLaw { model, gains, criterion, mode, damping }, max_step, delay })
@@ -305,18 +301,9 @@ impl<const N: usize> HybridCartesianJoint<N> {
                 }
             }
         }
-        let names = ["xd", "dxd", "d2xd", "d3xd", "d4xd"];
-        for d in 0..5 {
-            for k in 0..2 {
-                let x = values.get(l.xd[d][k]);
-                if !x.is_finite() {
-                    return Err(UnitError::Error(format!("input {}[{}] = {x} is not finite", names[d], k + 1)));
-                }
-            }
-        }
+        let xd = ReferenceInputs(l.xd).read(values)?;
         let v = |vrs: &[u32]| SVector::<f64, N>::from_fn(|i, _| values.get(vrs[i]));
         let state = ArmState { q: v(&l.q), dq: v(&l.dq), qm: v(&l.qm), dqm: v(&l.dqm) };
-        let xd = std::array::from_fn(|d| Vector2::new(values.get(l.xd[d][0]), values.get(l.xd[d][1])));
         Ok((state, xd))
     }
 
@@ -365,7 +352,7 @@ impl<const N: usize> HybridCartesianJoint<N> {
             log.push(LogEntry {
                 category: "logStatusWarning",
                 message: format!(
-                    "the measured links q = {q:?} are near a singular configuration (manipulability {:.3e} < singularity.h0 = {h0}): \
+                    "the measured links q = {q:?} are near a singular configuration (manipulability {:.3e} < damping.h0 = {h0}): \
                      damped least squares in 5.5.5, the tip tracks x_d only approximately",
                     cmd.manipulability
                 ),
@@ -410,8 +397,8 @@ impl<const N: usize> HybridCartesianJoint<N> {
 }
 
 impl<const N: usize> Unit for HybridCartesianJoint<N> {
-    fn spec() -> ModelSpec {
-        spec(N)
+    fn spec_for(joints: usize) -> ModelSpec {
+        spec(joints)
     }
     fn new() -> Self {
         Self::fresh(layout_for::<N>())
@@ -441,7 +428,7 @@ impl<const N: usize> Unit for HybridCartesianJoint<N> {
         self.layout.input_groups.note(&mut self.age, value_references);
     }
     fn parameters_changed(&mut self, values: &Values) -> Result<(), UnitError> {
-        // Only the tunable gains can have changed; the rest re-reads to the same values.
+        // Only the tunable gains and damping can have changed; the rest re-reads to the same values.
         self.law = Some(self.read_settings(values)?.law);
         Ok(())
     }
@@ -461,7 +448,7 @@ impl<const N: usize> Unit for HybridCartesianJoint<N> {
             log.push(LogEntry {
                 category: "logStatusWarning",
                 message: format!(
-                    "the desired links q_ld = {:?} are near a singular configuration (manipulability {:.3e} < singularity.h0 = {h0}): \
+                    "the desired links q_ld = {:?} are near a singular configuration (manipulability {:.3e} < damping.h0 = {h0}): \
                      damped least squares in the generator 5.5.4",
                     self.q_ld.as_slice(),
                     next.min_manipulability
@@ -525,14 +512,16 @@ mod tests {
         use crate::units::Variability;
         let (spec, layout) = build(7);
         let var = |name: &str| spec.by_name(name).unwrap_or_else(|| panic!("{name}"));
-        for name in ["beta_p", "beta_v", "kappa_p", "kappa_v", "K_pm", "K_vm", "lambda"] {
+        for name in ["beta_p", "beta_v", "kappa_p", "kappa_v", "K_pm", "K_vm", "lambda", "damping.h0", "damping.alpha0"] {
             assert_eq!(var(name).variability, Variability::Tunable, "{name}");
         }
         for name in ["criterion", "mode", "generator.max_step", "input_delay_steps", "model.link[1].mass"] {
             assert_eq!(var(name).variability, Variability::Fixed, "{name}");
         }
         let delay = var("input_delay_steps");
-        assert_eq!((delay.start, delay.min, delay.max), (Some(-1.0), Some(-1.0), Some(1.0)));
+        assert_eq!(delay.start, Some(-1.0), "auto");
+        let items: Vec<(String, i64)> = delay.enumeration.as_ref().unwrap().items.iter().map(|i| (i.name.clone(), i.value)).collect();
+        assert_eq!(items, [("auto".to_string(), -1), ("current".to_string(), 0), ("one_step".to_string(), 1)]);
         for (name, display) in [("q[7]", "deg"), ("qm[1]", "deg"), ("dq[2]", "deg/s"), ("dqm[3]", "deg/s"), ("q_ld[4]", "deg"), ("dq_ld[5]", "deg/s"), ("q_md[6]", "deg"), ("dq_md[1]", "deg/s"), ("d2q_md[2]", "deg/s2")] {
             assert_eq!(var(name).display_unit, Some(display), "{name}");
         }
@@ -609,7 +598,7 @@ mod tests {
         let mut log = Vec::new();
         unit.initialize(&mut values, 0.0, &mut log).unwrap();
         assert!(log.is_empty());
-        let inputs: Vec<u32> = [&l.q, &l.dq, &l.qm, &l.dqm].iter().flat_map(|v| v.iter().copied()).chain(l.xd.iter().flatten().copied()).collect();
+        let inputs: Vec<u32> = [&l.q, &l.dq, &l.qm, &l.dqm].iter().flat_map(|v| v.iter().copied()).chain(ReferenceInputs(l.xd).all()).collect();
         let set = |unit: &mut HybridCartesianJoint<3>, values: &mut Values, from: &Values| {
             for &vr in &inputs {
                 values.set(vr, from.get(vr));

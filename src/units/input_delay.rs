@@ -4,8 +4,8 @@
 //! A unit splits its inputs into groups (e.g. the arm's measurements, the reference), forwards
 //! [`crate::units::Unit::inputs_set`] to [`InputGroups::note`] and tells its [`InputAge`] about
 //! every completed step; [`InputAge::lag`] then says, per group, how old the inputs are.
-use super::checks::choice;
-use super::{TableBuilder, UnitError, Values};
+use super::checks::item;
+use super::{Enumeration, TableBuilder, UnitError, Values};
 use crate::control::delay::{InputAge, InputDelay};
 use serde::{Deserialize, Serialize};
 use std::ops::Range;
@@ -25,16 +25,26 @@ pub const RULE: &str = "input_delay_steps says how old the inputs are when the o
     the controller's model (model.*) over the lag under the torque the controller output over it (held by the \
     master), by RK4 with substeps of at most generator.max_step; the reference by the Taylor polynomial of its jet.";
 
-/// The Integer parameter `input_delay_steps` (-1 auto, 0 current, 1 one step), default auto.
+/// The enumeration type of `input_delay_steps`.
+pub fn enumeration() -> Enumeration {
+    Enumeration::new(
+        "InputDelay",
+        "How old a controller's inputs are when its outputs are read after doStep",
+        &[
+            ("auto", -1, "per input group: set since the last doStep = current, else one step old"),
+            ("current", 0, "the master sets the inputs between doStep and the read (Gauss–Seidel)"),
+            ("one_step", 1, "the inputs are those of the last step's start (Jacobi: libcosim, fmpy SSP)"),
+        ],
+    )
+}
+
+/// The parameter `input_delay_steps`, default auto.
 pub fn add_parameter(b: &mut TableBuilder) -> u32 {
-    b.integer_parameter(NAME, -1, "Age of the inputs when outputs are read after doStep: -1 = auto (per input group: set since the last doStep = current, else one step old), 0 = current (Gauss–Seidel master), 1 = one communication step old (Jacobi master: libcosim, fmpy SSP); old inputs are predicted to the current time")
-        .min(-1.0)
-        .max(1.0)
-        .vr()
+    b.enumeration_parameter(NAME, &enumeration(), -1, "Age of the inputs when outputs are read after doStep; old inputs are predicted to the current time").vr()
 }
 
 pub fn read(values: &Values, vr: u32) -> Result<InputDelay, UnitError> {
-    Ok(match choice(values, vr, NAME, &[(-1, "auto"), (0, "current"), (1, "one step old")])? {
+    Ok(match item(values, vr, NAME, &enumeration())? {
         -1 => InputDelay::Auto,
         0 => InputDelay::Current,
         _ => InputDelay::OneStep,
@@ -91,7 +101,8 @@ mod tests {
         let mut b = TableBuilder::new();
         let vr = add_parameter(&mut b);
         let variables = b.finish();
-        assert_eq!((variables[0].start, variables[0].min, variables[0].max), (Some(-1.0), Some(-1.0), Some(1.0)));
+        assert_eq!(variables[0].start, Some(-1.0));
+        assert_eq!(variables[0].enumeration, Some(enumeration()));
         let mut values = Values(vec![-1.0]);
         assert_eq!(read(&values, vr), Ok(InputDelay::Auto));
         values.set(vr, 1.0);

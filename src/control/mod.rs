@@ -4,3 +4,4 @@ pub mod delay;
 pub mod hybrid;
 pub mod impact;
 pub mod trajectory;
+pub mod compensation;

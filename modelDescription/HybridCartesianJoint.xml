@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="HybridCartesianJoint"
-  guid="{6b8c0d31-847d-545d-87f2-3a6e077c2ca6}"
+  guid="{0bad4517-2820-57fa-a7f4-d7e6ea0b86d3}"
   description="Hybrid Cartesian-joint control of a redundant planar arm with all joints elastic (Lin 1993, ch. 5)"
   author="The flexarm developers"
   version="0.1.0"

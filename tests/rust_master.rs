@@ -56,6 +56,14 @@ fn s5_metrics(case: &str, method: Method) -> s5::Metrics {
     s5::Metrics::of(&data, 3).expect("metrics")
 }
 
+/// S5-line with the controller's `input_delay_steps` for Jacobi runs set to `delay` (the
+/// scenario file's `[jacobi]` override sets 1).
+fn s5_line_with_delay(delay: i64) -> Scenario {
+    let mut scenario = s5_line();
+    scenario.jacobi.entry("ctrl".into()).or_default().insert("input_delay_steps".into(), toml::Value::Integer(delay));
+    scenario
+}
+
 // ---------------------------------------------------------------- the S5-line figures
 
 #[test]
@@ -97,9 +105,9 @@ struct Torques {
     inputs_lag: f64,
 }
 
-fn torques(method: Method) -> Torques {
+fn torques(method: Method, input_delay_steps: i64) -> Torques {
     let record: Vec<String> = ["plant.tau", "ctrl.tau", "traj.xd", "ctrl.xd", "plant.q", "ctrl.q"].map(String::from).to_vec();
-    let (_, data) = run(&s5_line(), "hybrid", method, Some(1.0), &record);
+    let (_, data) = run(&s5_line_with_delay(input_delay_steps), "hybrid", method, Some(1.0), &record);
     let columns = |name: &str, n: usize| -> Vec<Vec<f64>> { (1..=n).map(|i| data.column(&format!("{name}[{i}]")).unwrap()).collect() };
     let lag = |a: Vec<Vec<f64>>, b: Vec<Vec<f64>>| a.iter().flatten().zip(b.iter().flatten()).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
     let inputs_lag = lag(columns("traj.xd", 2), columns("ctrl.xd", 2)).max(lag(columns("plant.q", 3), columns("ctrl.q", 3)));
@@ -108,17 +116,17 @@ fn torques(method: Method) -> Torques {
 
 #[test]
 fn gauss_seidel_gives_the_plant_the_torque_of_the_same_point() {
-    let t = torques(Method::GaussSeidel);
+    let t = torques(Method::GaussSeidel, -1);
     assert_eq!(t.inputs_lag, 0.0);
     assert_eq!(t.given, t.output);
 }
 
 #[test]
-fn jacobi_gives_the_plant_the_torque_of_the_previous_point() {
+fn jacobi_without_prediction_gives_the_plant_the_torque_of_the_previous_point() {
     // The plant gets the controller output read after the previous step, before the controller
     // received the current plant outputs: early in the run, while the loops have not drifted
     // apart, that is the output recorded one point earlier to far better than a step's change.
-    let t = torques(Method::Jacobi);
+    let t = torques(Method::Jacobi, 0);
     assert_eq!(t.inputs_lag, 0.0, "sources without feedthrough reach the controller at the current point");
     for i in 0..3 {
         for k in 2..=10 {
@@ -130,10 +138,38 @@ fn jacobi_gives_the_plant_the_torque_of_the_previous_point() {
 }
 
 #[test]
-fn jacobi_master_tracks_worse_than_gauss_seidel() {
-    let jacobi = s5_metrics("hybrid", Method::Jacobi);
+fn jacobi_with_prediction_gives_the_plant_the_torque_of_the_same_point() {
+    // Read right after the step, the controller still holds the inputs of the previous point and
+    // predicts them to the current one (auto: they were not set since the step); the output
+    // recorded after the master set the current inputs is computed from those. Summed over the
+    // first second the torque the plant gets is far closer to the output of the same point than
+    // to that of the previous one. What remains is the reference's Taylor prediction, which
+    // stops at x_d⁽⁴⁾: at the start of the nonic law x_d⁽⁴⁾ grows linearly from 0 and its
+    // prediction lags like the input itself (given − output ≈ 3e-3 N·m there, 1e-3 later).
+    let t = torques(Method::Jacobi, -1);
+    let distance = |lag: usize| -> f64 {
+        (0..3).map(|i| (1..t.given[i].len()).map(|k| (t.given[i][k] - t.output[i][k - lag]).abs()).sum::<f64>()).sum()
+    };
+    let (same, previous) = (distance(0), distance(1));
+    eprintln!("Σ|given − output| over 1 s: same point {same:.3e}, previous point {previous:.3e}");
+    assert!(same < 0.2 * previous, "same point {same:.3e}, previous point {previous:.3e}");
+    // input_delay_steps = 1 hands the plant exactly the same torques (its outputs read again after
+    // the master set new inputs are predicted once more, but those do not reach the plant).
+    assert_eq!(torques(Method::Jacobi, 1).given, t.given);
+}
+
+#[test]
+fn jacobi_master_tracks_as_gauss_seidel_with_the_prediction() {
+    let metrics = |delay: i64| {
+        let (_, data) = run(&s5_line_with_delay(delay), "hybrid", Method::Jacobi, None, &s5::record_list(3));
+        s5::Metrics::of(&data, 3).expect("metrics")
+    };
     let gauss_seidel = s5_metrics("hybrid", Method::GaussSeidel);
-    assert!(jacobi.max_abs_ex_m.is_finite() && jacobi.max_abs_ex_m > gauss_seidel.max_abs_ex_m, "{jacobi:?} vs {gauss_seidel:?}");
+    let (predicted, one, lagged) = (metrics(-1), metrics(1), metrics(0));
+    for m in [&predicted, &one] {
+        assert!(m.max_abs_ex_m <= 1e-5 && m.max_abs_ex_m <= 1.5 * gauss_seidel.max_abs_ex_m, "{m:?} vs {gauss_seidel:?}");
+    }
+    assert!(lagged.max_abs_ex_m >= 1e-4 && lagged.max_abs_ex_m > 100.0 * gauss_seidel.max_abs_ex_m, "{lagged:?} vs {gauss_seidel:?}");
 }
 
 #[test]

@@ -253,8 +253,14 @@ pub struct HybridCartesianJoint<const N: usize> {
     dq_ld: SVector<f64, N>,
     /// Which input groups the master set since the last step, and that step's size.
     age: InputAge,
-    /// The torque output when the last step started: what the master held over it.
+    /// The torque the master held over the last step: the first one computed after the step
+    /// before it (`first_output`).
     held_tau: SVector<f64, N>,
+    /// The first torque computed since the last step (or since initialization): what either
+    /// kind of master hands to the plant — a Gauss–Seidel master reads it after setting the
+    /// inputs, a Jacobi master right after the step. A later read, after the master has set the
+    /// inputs (a Jacobi master recording outputs), does not reach the plant before the next step.
+    first_output: Option<SVector<f64, N>>,
     /// Singular-region state of the link level (measured links) and of the generator (q_ld).
     singular_links: SingularRegion,
     singular_generator: SingularRegion,
@@ -385,6 +391,7 @@ impl<const N: usize> HybridCartesianJoint<N> {
             dq_ld: SVector::zeros(),
             age: InputAge::default(),
             held_tau: SVector::zeros(),
+            first_output: None,
             singular_links: SingularRegion::default(),
             singular_generator: SingularRegion::default(),
         }
@@ -415,6 +422,7 @@ impl<const N: usize> Unit for HybridCartesianJoint<N> {
         let cmd = next.command(values)?;
         next.watch_links(&cmd, values, log);
         next.write(values, &cmd);
+        next.first_output = Some(cmd.tau);
         *self = next;
         Ok(())
     }
@@ -422,6 +430,7 @@ impl<const N: usize> Unit for HybridCartesianJoint<N> {
         let cmd = self.command(values)?;
         self.watch_links(&cmd, values, log);
         self.write(values, &cmd);
+        self.first_output.get_or_insert(cmd.tau);
         Ok(())
     }
     fn inputs_set(&mut self, value_references: &[u32]) {
@@ -443,7 +452,7 @@ impl<const N: usize> Unit for HybridCartesianJoint<N> {
             return Err(UnitError::Error("the desired link motion q_ld became non-finite".into()));
         }
         let h0 = law.damping.h0;
-        let held_tau = SVector::from_fn(|i, _| values.get(self.layout.tau[i]));
+        let held_tau = self.first_output.unwrap_or_else(|| SVector::from_fn(|i, _| values.get(self.layout.tau[i])));
         if self.singular_generator.entered(next.min_manipulability, h0) {
             log.push(LogEntry {
                 category: "logStatusWarning",
@@ -458,6 +467,7 @@ impl<const N: usize> Unit for HybridCartesianJoint<N> {
         self.q_ld = next.q_ld;
         self.dq_ld = next.dq_ld;
         self.held_tau = held_tau;
+        self.first_output = None;
         self.age.stepped(step_size);
         Ok(())
     }

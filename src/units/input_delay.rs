@@ -22,8 +22,9 @@ pub const RULE: &str = "input_delay_steps says how old the inputs are when the o
     is current, one it did not set since then (after at least one doStep) is one step old, by the size of that step. Before the first \
     doStep the inputs are always current, and at doStep itself they are taken as those of the step's start (both kinds \
     of master set them before it). Old inputs are predicted to the current time: the measured arm state by integrating \
-    the controller's model (model.*) over the lag under the torque the controller output over it (held by the \
-    master), by RK4 with substeps of at most generator.max_step; the reference by the Taylor polynomial of its jet.";
+    the controller's model (model.*) over the lag under the torque the plant held over it (the first output the \
+    controller computed after the step before: what a Gauss–Seidel master reads after setting the inputs and a \
+    Jacobi master right after the step; later reads do not reach the plant before the next step), by RK4 with substeps of at most generator.max_step; the reference by the Taylor polynomial of its jet.";
 
 /// The enumeration type of `input_delay_steps`.
 pub fn enumeration() -> Enumeration {

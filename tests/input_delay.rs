@@ -9,6 +9,8 @@
 //!
 //! input_delay_steps = -1 (auto) must behave exactly as 0 under the first and exactly as 1
 //! under the second; with the prediction the Jacobi loop tracks as well as the Gauss–Seidel one.
+//! A Jacobi master that reads the outputs again after setting the inputs gives the plant the
+//! same torques.
 use flexarm::units::hybrid::{self, HybridCartesianJoint};
 use flexarm::units::plant::{self, Plant};
 use flexarm::units::trajectory::{self, CartesianTrajectory};
@@ -60,6 +62,9 @@ impl<U: Unit> Slave<U> {
 enum Master {
     GaussSeidel,
     Jacobi,
+    /// Jacobi, and the outputs read once more after the inputs were set (a master recording
+    /// them, as examples/master's Jacobi loop does).
+    JacobiRereading,
 }
 
 struct Trace {
@@ -112,7 +117,7 @@ fn run_with(master: Master, delay: i32, t_end: f64, h: f64, setup: impl FnOnce(&
                 let tau = ctrl.get(&cl.tau);
                 plant.set(&pl.tau, &tau);
             }
-            Master::Jacobi if k > 0 => {
+            Master::Jacobi | Master::JacobiRereading if k > 0 => {
                 // Every output first, then every input.
                 let tau = ctrl.get(&cl.tau);
                 let xd = traj.get(&reference);
@@ -120,6 +125,9 @@ fn run_with(master: Master, delay: i32, t_end: f64, h: f64, setup: impl FnOnce(&
                 plant.set(&pl.tau, &tau);
                 ctrl.set(&reference_in, &xd);
                 ctrl.set(&measured_in, &state);
+                if master == Master::JacobiRereading {
+                    ctrl.get(&cl.tau);
+                }
             }
             _ => {}
         }
@@ -162,6 +170,10 @@ fn auto_follows_the_master() {
     assert!(identical(&gs_auto, &gs_current), "Gauss-Seidel: auto differs from input_delay_steps = 0");
     assert!(identical(&jacobi_auto, &jacobi_one), "Jacobi: auto differs from input_delay_steps = 1");
     assert!(!identical(&jacobi_auto, &jacobi_current), "the prediction changed nothing");
+    // A read after the inputs were set does not reach the plant before the next step: the plant
+    // gets the same torques, with auto and with 1.
+    assert!(identical(&run(Master::JacobiRereading, -1, 6.0, h), &jacobi_auto), "re-reading changed the torques (auto)");
+    assert!(identical(&run(Master::JacobiRereading, 1, 6.0, h), &jacobi_auto), "re-reading changed the torques (1)");
     // The same figures as the law-level loops in control::hybrid's tests.
     assert!(gs_auto.max_ex <= 5e-6, "Gauss-Seidel: {}", gs_auto.max_ex);
     assert!(jacobi_current.max_ex >= 1e-4, "Jacobi without prediction: {}", jacobi_current.max_ex);

@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="FlexCompensation"
-  guid="{6ff2c22c-6ffb-56fb-b557-094372ae2fcc}"
+  guid="{163c6517-22ea-556b-a9cc-4e38ae863b9f}"
   description="Redundancy resolution that cancels the torsion of the elastic joints of a planar arm with rigid and elastic joints (Lin 1993, ch. 6)"
   author="The flexarm developers"
   version="0.1.0"
@@ -126,67 +126,67 @@
       <Real unit="1/s" min="0.0" start="5.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.link[1].length" valueReference="14" description="Controller model: length of link 1" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="1.0"/>
+      <Real unit="m" min="0.0" start="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.link[1].mass" valueReference="15" description="Controller model: mass of link 1" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="10.0"/>
+      <Real unit="kg" min="0.0" start="10.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.link[1].com" valueReference="16" description="Controller model: distance of the centre of mass from its joint, link 1" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.link[1].inertia" valueReference="17" description="Controller model: rotational inertia about the centre of mass, link 1" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="0.0"/>
+      <Real unit="kg.m2" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.link[2].length" valueReference="18" description="Controller model: length of link 2" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="1.0"/>
+      <Real unit="m" min="0.0" start="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.link[2].mass" valueReference="19" description="Controller model: mass of link 2" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="10.0"/>
+      <Real unit="kg" min="0.0" start="10.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.link[2].com" valueReference="20" description="Controller model: distance of the centre of mass from its joint, link 2" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.link[2].inertia" valueReference="21" description="Controller model: rotational inertia about the centre of mass, link 2" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="0.0"/>
+      <Real unit="kg.m2" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.link[3].length" valueReference="22" description="Controller model: length of link 3" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="1.0"/>
+      <Real unit="m" min="0.0" start="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.link[3].mass" valueReference="23" description="Controller model: mass of link 3" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="10.0"/>
+      <Real unit="kg" min="0.0" start="10.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.link[3].com" valueReference="24" description="Controller model: distance of the centre of mass from its joint, link 3" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.link[3].inertia" valueReference="25" description="Controller model: rotational inertia about the centre of mass, link 3" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="0.0"/>
+      <Real unit="kg.m2" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.joint[1].elastic" valueReference="26" description="Controller model: joint 1 is elastic (false: rigid)" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="false"/>
     </ScalarVariable>
     <ScalarVariable name="model.joint[1].stiffness" valueReference="27" description="Controller model: spring stiffness K of joint 1" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m/rad" start="100.0"/>
+      <Real unit="N.m/rad" min="0.0" start="100.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.motor[1].inertia" valueReference="28" description="Controller model: rotor inertia D_m of motor 1" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="1.0"/>
+      <Real unit="kg.m2" min="0.0" start="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.joint[2].elastic" valueReference="29" description="Controller model: joint 2 is elastic (false: rigid)" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="false"/>
     </ScalarVariable>
     <ScalarVariable name="model.joint[2].stiffness" valueReference="30" description="Controller model: spring stiffness K of joint 2" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m/rad" start="100.0"/>
+      <Real unit="N.m/rad" min="0.0" start="100.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.motor[2].inertia" valueReference="31" description="Controller model: rotor inertia D_m of motor 2" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="1.0"/>
+      <Real unit="kg.m2" min="0.0" start="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.joint[3].elastic" valueReference="32" description="Controller model: joint 3 is elastic (false: rigid)" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
     <ScalarVariable name="model.joint[3].stiffness" valueReference="33" description="Controller model: spring stiffness K of joint 3" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m/rad" start="100.0"/>
+      <Real unit="N.m/rad" min="0.0" start="100.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.motor[3].inertia" valueReference="34" description="Controller model: rotor inertia D_m of motor 3" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="1.0"/>
+      <Real unit="kg.m2" min="0.0" start="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.gravity[1]" valueReference="35" description="Controller model: gravity, x component" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s2" start="0.0"/>

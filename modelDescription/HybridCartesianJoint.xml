@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="HybridCartesianJoint"
-  guid="{0bad4517-2820-57fa-a7f4-d7e6ea0b86d3}"
+  guid="{7e38d258-0a21-5672-a5fe-45a053bb7a1c}"
   description="Hybrid Cartesian-joint control of a redundant planar arm with all joints elastic (Lin 1993, ch. 5)"
   author="The flexarm developers"
   version="0.1.0"
@@ -78,15 +78,6 @@
       <BaseUnit kg="1" m="2" s="-2" rad="-1"/>
     </Unit>
   </UnitDefinitions>
-  <TypeDefinitions>
-    <SimpleType name="InputDelay" description="How old a controller&apos;s inputs are when its outputs are read after doStep">
-      <Enumeration>
-        <Item name="auto" value="-1" description="per input group: set since the last doStep = current, else one step old"/>
-        <Item name="current" value="0" description="the master sets the inputs between doStep and the read (Gauss–Seidel)"/>
-        <Item name="one_step" value="1" description="the inputs are those of the last step&apos;s start (Jacobi: libcosim, fmpy SSP)"/>
-      </Enumeration>
-    </SimpleType>
-  </TypeDefinitions>
   <LogCategories>
     <Category name="logStatusError" description="Errors: invalid parameters, non-finite inputs, failed calls"/>
     <Category name="logStatusWarning" description="Warnings: the call succeeded with a caveat (it returns fmi2Warning)"/>
@@ -126,7 +117,7 @@
       <Real unit="s" min="0.0" start="0.00025"/>
     </ScalarVariable>
     <ScalarVariable name="input_delay_steps" valueReference="10" description="Age of the inputs when outputs are read after doStep; old inputs are predicted to the current time (-1 = auto, 0 = current, 1 = one_step)" causality="parameter" variability="fixed" initial="exact">
-      <Enumeration declaredType="InputDelay" start="-1"/>
+      <Integer min="-1" max="1" start="-1"/>
     </ScalarVariable>
     <ScalarVariable name="damping.h0" valueReference="11" description="Manipulability h = sqrt(det(J Jᵀ)) below which J⁺ is replaced by damped least squares with automatic damping (2.3.14), in the generator and the link level (0: never)" causality="parameter" variability="tunable" initial="exact">
       <Real unit="m2" min="0.0" start="0.05"/>

@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="ImpactImpedance"
-  guid="{bcf382d2-2158-5a2b-a2ef-3c7311bcb33f}"
+  guid="{ab1ba125-b0a9-5f48-8ce1-8b8a81f0e6a0}"
   description="Augmented simplified impedance control of a rigid redundant planar arm that uses its self-motion to minimise the impact force on a surface (Lin 1993, ch. 4)"
   author="The flexarm developers"
   version="0.1.0"
@@ -110,70 +110,70 @@
       <Real unit="1" min="0.0" start="0.05"/>
     </ScalarVariable>
     <ScalarVariable name="model.link[1].length" valueReference="9" description="Controller model: length of link 1" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="1.0"/>
+      <Real unit="m" min="0.0" start="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.link[1].mass" valueReference="10" description="Controller model: mass of link 1" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="10.0"/>
+      <Real unit="kg" min="0.0" start="10.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.link[1].com" valueReference="11" description="Controller model: distance of the centre of mass from its joint, link 1" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.link[1].inertia" valueReference="12" description="Controller model: rotational inertia about the centre of mass, link 1" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="0.0"/>
+      <Real unit="kg.m2" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.motor[1].inertia" valueReference="13" description="Controller model: rotor inertia D_m of motor 1" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="0.0"/>
+      <Real unit="kg.m2" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.joint[1].viscous" valueReference="14" description="Controller model: viscous friction of joint 1" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m.s/rad" start="0.0"/>
+      <Real unit="N.m.s/rad" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.joint[1].coulomb" valueReference="15" description="Controller model: Coulomb friction torque of joint 1" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m" start="0.0"/>
+      <Real unit="N.m" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.link[2].length" valueReference="16" description="Controller model: length of link 2" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="1.0"/>
+      <Real unit="m" min="0.0" start="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.link[2].mass" valueReference="17" description="Controller model: mass of link 2" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="10.0"/>
+      <Real unit="kg" min="0.0" start="10.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.link[2].com" valueReference="18" description="Controller model: distance of the centre of mass from its joint, link 2" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.link[2].inertia" valueReference="19" description="Controller model: rotational inertia about the centre of mass, link 2" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="0.0"/>
+      <Real unit="kg.m2" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.motor[2].inertia" valueReference="20" description="Controller model: rotor inertia D_m of motor 2" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="0.0"/>
+      <Real unit="kg.m2" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.joint[2].viscous" valueReference="21" description="Controller model: viscous friction of joint 2" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m.s/rad" start="0.0"/>
+      <Real unit="N.m.s/rad" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.joint[2].coulomb" valueReference="22" description="Controller model: Coulomb friction torque of joint 2" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m" start="0.0"/>
+      <Real unit="N.m" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.link[3].length" valueReference="23" description="Controller model: length of link 3" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="m" start="1.0"/>
+      <Real unit="m" min="0.0" start="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.link[3].mass" valueReference="24" description="Controller model: mass of link 3" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg" start="10.0"/>
+      <Real unit="kg" min="0.0" start="10.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.link[3].com" valueReference="25" description="Controller model: distance of the centre of mass from its joint, link 3" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.link[3].inertia" valueReference="26" description="Controller model: rotational inertia about the centre of mass, link 3" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="0.0"/>
+      <Real unit="kg.m2" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.motor[3].inertia" valueReference="27" description="Controller model: rotor inertia D_m of motor 3" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="kg.m2" start="0.0"/>
+      <Real unit="kg.m2" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.joint[3].viscous" valueReference="28" description="Controller model: viscous friction of joint 3" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m.s/rad" start="0.0"/>
+      <Real unit="N.m.s/rad" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.joint[3].coulomb" valueReference="29" description="Controller model: Coulomb friction torque of joint 3" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="N.m" start="0.0"/>
+      <Real unit="N.m" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="model.friction.coulomb_velocity" valueReference="30" description="Controller model: velocity scale of the Coulomb friction smoothing" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" displayUnit="deg/s" start="0.001"/>
+      <Real unit="rad/s" displayUnit="deg/s" min="0.0" start="0.001"/>
     </ScalarVariable>
     <ScalarVariable name="model.gravity[1]" valueReference="31" description="Controller model: gravity, x component" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s2" start="0.0"/>

@@ -62,6 +62,51 @@ impl InputAge {
     }
 }
 
+/// What a controller unit remembers about the age of its inputs and the torque the plant held.
+///
+/// The torque held over a step is the first one computed after the step before it: what
+/// either kind of master hands to the plant (a Gauss–Seidel master reads it after setting the
+/// inputs, a Jacobi master right after the step). A later read, after the master has set the
+/// inputs (a Jacobi master recording outputs), does not reach the plant before the next step.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct DelayState<const N: usize> {
+    pub delay: InputDelay,
+    pub age: InputAge,
+    /// The torque held over the last step.
+    pub held_tau: SVector<f64, N>,
+    /// The first torque computed since the last step (or since initialization).
+    pub first_output: Option<SVector<f64, N>>,
+}
+
+impl<const N: usize> DelayState<N> {
+    pub fn new(delay: InputDelay) -> Self {
+        Self { delay, age: InputAge::default(), held_tau: SVector::zeros(), first_output: None }
+    }
+
+    /// How old the inputs of `group` are (None: current).
+    pub fn lag(&self, group: usize) -> Option<f64> {
+        self.age.lag(self.delay, group)
+    }
+
+    /// A torque was computed for the outputs.
+    pub fn output(&mut self, tau: &SVector<f64, N>) {
+        self.first_output.get_or_insert(*tau);
+    }
+
+    /// The torque the plant holds over the step about to be taken (`last_output` if no output
+    /// was computed since the last step).
+    pub fn held_over_step(&self, last_output: SVector<f64, N>) -> SVector<f64, N> {
+        self.first_output.unwrap_or(last_output)
+    }
+
+    /// A step of `step_size` under `held` was completed.
+    pub fn stepped(&mut self, step_size: f64, held: SVector<f64, N>) {
+        self.held_tau = held;
+        self.first_output = None;
+        self.age.stepped(step_size);
+    }
+}
+
 /// The arm's state `dt` after `state`, by the model's forward dynamics ([`arm::accelerations`])
 /// under the motor torques `tau` held over the interval (a master's zero-order hold), in `steps`
 /// RK4 steps. No tip force: the model knows of none.
@@ -72,12 +117,24 @@ pub fn predict_arm<const N: usize>(
     dt: f64,
     steps: usize,
 ) -> Result<ArmState<f64, N>, SolverError> {
+    predict_arm_with_force(model, state, tau, &Vector2::zeros(), dt, steps)
+}
+
+/// As [`predict_arm`], with a tip force held over the interval too (a measured contact force).
+pub fn predict_arm_with_force<const N: usize>(
+    model: &ArmParams<N>,
+    state: &ArmState<f64, N>,
+    tau: &SVector<f64, N>,
+    tip_force: &Vector2<f64>,
+    dt: f64,
+    steps: usize,
+) -> Result<ArmState<f64, N>, SolverError> {
     // Columns q, q̇, q_m, q̇_m.
     let unpack = |y: &SMatrix<f64, N, 4>| ArmState { q: y.column(0).into_owned(), dq: y.column(1).into_owned(), qm: y.column(2).into_owned(), dqm: y.column(3).into_owned() };
     let mut y = SMatrix::<f64, N, 4>::from_columns(&[state.q, state.dq, state.qm, state.dqm]);
     let rhs = |_t: f64, y: &SMatrix<f64, N, 4>| {
         let s = unpack(y);
-        let (ddq, ddqm) = arm::accelerations(model, &s, tau, &Vector2::zeros()).ok_or(RhsError("the model's inertia matrix is not positive definite"))?;
+        let (ddq, ddqm) = arm::accelerations(model, &s, tau, tip_force).ok_or(RhsError("the model's inertia matrix is not positive definite"))?;
         Ok(SMatrix::<f64, N, 4>::from_columns(&[s.dq, ddq, s.dqm, ddqm]))
     };
     rk4(rhs, 0.0, &mut y, dt, steps)?;

@@ -12,10 +12,12 @@
 //! i; `xi_p[k]` has one entry per redundant degree of freedom, k = 1 … N − 2.
 use super::arm_table::{ArmRole, ArmRow, ArmTable};
 use super::checks::{finite_nonneg, item};
+use super::input_delay::{self, InputGroups, prediction_substeps};
 use super::reference::ReferenceInputs;
 use super::table::standard_log_categories;
 use super::{DefaultExperiment, Enumeration, LogEntry, ModelSpec, TableBuilder, Unit, UnitDoc, UnitError, Values, Variability};
 use crate::arm::ArmState;
+use crate::control::delay::{DelayState, InputDelay, predict_arm, taylor_shift};
 use crate::control::compensation::{AutoDamping, Compensation, CompensationCommand, CompensationLaw, CompensationState, Gains, JacobianDamping, MotorLaw, Options, Secondary};
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
@@ -36,12 +38,14 @@ pub struct Layout {
     pub secondary: u32,
     pub lambda: u32,
     pub secondary_damping: u32,
+    pub input_delay_steps: u32,
     pub model: ArmTable,
     pub q: Vec<u32>,
     pub dq: Vec<u32>,
     pub qm: Vec<u32>,
     pub dqm: Vec<u32>,
     pub reference: ReferenceInputs,
+    pub input_groups: InputGroups,
     pub tau: Vec<u32>,
     pub e_x: [u32; 2],
     pub q_md: Vec<u32>,
@@ -106,6 +110,7 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
     let secondary_vr = b.enumeration_parameter("secondary", &secondary(), 1, "Secondary criterion for r > s").vr();
     let lambda = gain(&mut b, "lambda", "1/s2", 0.0, "Gain λ of the joint-range term of the secondary criterion");
     let secondary_damping = gain(&mut b, "secondary.damping", "1/s", 5.0, "Damping κ of the remaining self-motion in the secondary criterion");
+    let input_delay_steps = input_delay::add_parameter(&mut b);
     let model = ArmTable::add(&mut b, n, "model.", ArmRole::Model, MODEL_ROWS);
     // The thesis' chapter-6 arm: joints 1 … N−1 rigid, the last elastic.
     for (i, &vr) in model.elastic.iter().enumerate() {
@@ -121,7 +126,10 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
     let qm = per_joint(&mut b, "qm", "rad", "deg", &|i| pose[i], "Measured motor angle of joint");
     let dqm = per_joint(&mut b, "dqm", "rad/s", "deg/s", &|_| 0.0, "Measured motor rate of joint");
     let reference = ReferenceInputs::add(&mut b, super::plant::default_tip(n));
-    let inputs: Vec<u32> = q.iter().chain(&dq).chain(&qm).chain(&dqm).copied().chain(reference.all()).collect();
+    let measurements: Vec<u32> = q.iter().chain(&dq).chain(&qm).chain(&dqm).copied().collect();
+    let references: Vec<u32> = reference.all().collect();
+    let input_groups = InputGroups::new(&[&measurements, &references]);
+    let inputs: Vec<u32> = measurements.iter().chain(&references).copied().collect();
     let out = |b: &mut TableBuilder, name: &str, count: usize, unit: &'static str, display: Option<&'static str>, what: &str| -> Vec<u32> {
         (1..=count)
             .map(|i| {
@@ -152,7 +160,7 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
 
     let layout = Layout {
         beta_p, beta_v, k_pm, k_vm, approach: approach_vr, motor_law: motor_law_vr, compensation, alpha0, h0, jacobian_alpha0, jacobian_w0,
-        secondary: secondary_vr, lambda, secondary_damping, model, q, dq, qm, dqm, reference, tau, e_x, q_md, gamma, xi_p, coupling, damping, measure, torsion,
+        secondary: secondary_vr, lambda, secondary_damping, input_delay_steps, model, q, dq, qm, dqm, reference, input_groups, tau, e_x, q_md, gamma, xi_p, coupling, damping, measure, torsion,
     };
     let eq = |n: &str, f: &str, e: &str| (n.to_string(), f.to_string(), e.to_string());
     let spec = ModelSpec {
@@ -176,8 +184,9 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
                       nothing there; it acts when the mass is away from the tip. A is also ∝ sin q₂. See \
                       control::compensation for the proofs and the reading of the OCR's equations. Diagnostics per elastic \
                       joint are indexed by joint (0 for rigid joints). A near-singular J is damped and reported with \
-                      fmi2Warning, as is α₀ = 0 near A = 0."
-                .into(),
+                      fmi2Warning, as is α₀ = 0 near A = 0. Master types: {rule} (measurement group q, dq, qm, dqm; \
+                      reference group xd … d4xd; the prediction uses substeps of at most 0.25 ms)."
+                .replace("{rule}", input_delay::RULE),
             equations: vec![
                 eq("6.4.1", "τ_l1 = [D11 D12]{J⁺(ẍ_d + β_v ė + β_p e − J̇ q̇_l) + N ξ} + C_1 + G_1", "rigid joints"),
                 eq("6.4.2", "q_md = K_t⁻¹{[D21 D22]{J⁺(…) + N ξ} + C_2 + G_2 + K_t q_l2}", "elastic joints; rows include the rigid rotors' D_mr"),
@@ -209,12 +218,17 @@ pub struct FlexCompensation<const N: usize> {
     layout: Layout,
     law: Option<CompensationLaw<N>>,
     state: Option<CompensationState<N>>,
+    inputs: DelayState<N>,
     /// Warned about a damped J⁺ / an undamped A solve: warn again only after leaving.
     warned_jacobian: bool,
     warned_undamped: bool,
 }
 
 impl<const N: usize> FlexCompensation<N> {
+    fn read_delay(&self, values: &Values) -> Result<InputDelay, UnitError> {
+        input_delay::read(values, self.layout.input_delay_steps)
+    }
+
     fn read_law(&self, values: &Values) -> Result<CompensationLaw<N>, UnitError> {
         let l = &self.layout;
         let model = l.model.read::<N>(values)?;
@@ -274,8 +288,16 @@ impl<const N: usize> FlexCompensation<N> {
 
     fn command(&self, values: &Values) -> Result<CompensationCommand<N>, UnitError> {
         let (law, state) = self.parts()?;
-        let meas = self.measured(values)?;
-        let xd = self.layout.reference.read(values)?;
+        let mut meas = self.measured(values)?;
+        let mut xd = self.layout.reference.read(values)?;
+        // Inputs one step old (a Jacobi master) are predicted to the current time.
+        if let Some(lag) = self.inputs.lag(MEASUREMENTS) {
+            meas = predict_arm(&law.model, &meas, &self.inputs.held_tau, lag, prediction_substeps(lag)?)
+                .map_err(|e| UnitError::Error(format!("cannot predict the measured arm state across the input lag of {lag} s: {e}")))?;
+        }
+        if let Some(lag) = self.inputs.lag(REFERENCE) {
+            xd = taylor_shift(&xd, lag);
+        }
         law.command(state, &meas, &xd).map_err(|e| UnitError::Error(format!("{e} (q = {:?})", meas.q.as_slice())))
     }
 
@@ -320,22 +342,35 @@ impl<const N: usize> FlexCompensation<N> {
             });
         }
         self.warned_undamped = undamped;
+        self.inputs.output(&cmd.tau);
         Ok(())
     }
 }
+
+/// Input groups of [`InputGroups`]: their age decides whether they are predicted.
+const MEASUREMENTS: usize = 0;
+const REFERENCE: usize = 1;
 
 impl<const N: usize> Unit for FlexCompensation<N> {
     fn spec_for(joints: usize) -> ModelSpec {
         spec(joints)
     }
     fn new() -> Self {
-        Self { layout: layout_for::<N>(), law: None, state: None, warned_jacobian: false, warned_undamped: false }
+        Self { layout: layout_for::<N>(), law: None, state: None, inputs: DelayState::new(InputDelay::Auto), warned_jacobian: false, warned_undamped: false }
     }
     fn initialize(&mut self, values: &mut Values, _time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         let law = self.read_law(values)?;
+        let delay = self.read_delay(values)?;
         let meas = self.measured(values)?;
         let state = law.initial_state(&meas.q).map_err(|e| UnitError::Error(format!("{e} at the start configuration")))?;
-        let mut next = Self { layout: self.layout.clone(), law: Some(law), state: Some(state), warned_jacobian: false, warned_undamped: false };
+        let mut next = Self {
+            layout: self.layout.clone(),
+            law: Some(law),
+            state: Some(state),
+            inputs: DelayState::new(delay),
+            warned_jacobian: false,
+            warned_undamped: false,
+        };
         next.output(values, log)?;
         *self = next;
         Ok(())
@@ -343,18 +378,22 @@ impl<const N: usize> Unit for FlexCompensation<N> {
     fn update_outputs(&mut self, values: &mut Values, _time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         self.output(values, log)
     }
+    fn inputs_set(&mut self, value_references: &[u32]) {
+        self.layout.input_groups.note(&mut self.inputs.age, value_references);
+    }
     fn parameters_changed(&mut self, values: &Values) -> Result<(), UnitError> {
         let law = self.read_law(values)?;
         self.law = Some(law);
         Ok(())
     }
     fn step(&mut self, values: &mut Values, _time: f64, step_size: f64, _log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+        // At doStep the inputs are those of the step's start, for either kind of master.
         let meas = self.measured(values)?;
-        // The plant integrates the torque the master read last: the held τ of this step.
-        let tau = SVector::<f64, N>::from_fn(|i, _| values.get(self.layout.tau[i]));
+        let held = self.inputs.held_over_step(SVector::from_fn(|i, _| values.get(self.layout.tau[i])));
         let (law, state) = self.parts()?;
-        let next = law.advance(state, &meas, &tau, step_size).map_err(|e| UnitError::Discard(format!("{e}")))?;
+        let next = law.advance(state, &meas, &held, step_size).map_err(|e| UnitError::Discard(format!("{e}")))?;
         self.state = Some(next);
+        self.inputs.stepped(step_size, held);
         Ok(())
     }
 }

@@ -8,9 +8,12 @@
 //! in Initialization Mode, changes nothing.
 use super::arm_table::{ArmRole, ArmRow, ArmTable};
 use super::checks::{finite, finite_nonneg};
+use super::input_delay::{self, InputGroups, prediction_substeps};
 use super::reference::ReferenceInputs;
 use super::table::standard_log_categories;
 use super::{DefaultExperiment, LogEntry, ModelSpec, TableBuilder, Unit, UnitDoc, UnitError, Values, Variability};
+use crate::arm::ArmState;
+use crate::control::delay::{DelayState, InputDelay, predict_arm_with_force, taylor_shift};
 use crate::control::impact::{Damping, ImpactCommand, ImpactGains, ImpactLaw, ImpactOptions, ImpactState};
 use nalgebra::{SVector, Vector2};
 use serde::{Deserialize, Serialize};
@@ -24,11 +27,13 @@ pub struct Layout {
     pub normal: [u32; 2],
     pub alpha0: u32,
     pub sigma0: u32,
+    pub input_delay_steps: u32,
     pub model: ArmTable,
     pub q: Vec<u32>,
     pub dq: Vec<u32>,
     pub contact_force: [u32; 2],
     pub reference: ReferenceInputs,
+    pub input_groups: InputGroups,
     pub tau: Vec<u32>,
     pub e_x: [u32; 2],
     pub z: Vec<u32>,
@@ -77,6 +82,7 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
     let Damping::Automatic { alpha0: alpha0_start, sigma0: sigma0_start } = Damping::THESIS else { unreachable!("the thesis damping is automatic") };
     let alpha0 = b.parameter("damping.alpha0", Some("1"), alpha0_start, "Largest damping α₀ of the inverse of J_a near a singularity (2.3.14); 0 = exact inverse").min(0.0).variability(tunable).vr();
     let sigma0 = b.parameter("damping.sigma0", Some("1"), sigma0_start, "Damping starts below this smallest singular value σ₀ of J_a: α = α₀(1 − σ_min/σ₀)").min(0.0).variability(tunable).vr();
+    let input_delay_steps = input_delay::add_parameter(&mut b);
     let model = ArmTable::add(&mut b, n, "model.", ArmRole::Model, MODEL_ROWS);
     for &vr in &model.motor_inertia {
         b.set_start(vr, 0.0);
@@ -89,8 +95,10 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
         b.input(format!("contact_force[{}]", k + 1), Some("N"), 0.0, format!("Measured force of the surface on the tip, {} component (used for ρ ≠ 1)", ["x", "y"][k])).vr()
     });
     let reference = ReferenceInputs::add(&mut b, super::plant::default_tip(n));
-
-    let inputs: Vec<u32> = q_dq_force(&q, &dq, &contact_force).chain(reference.all()).collect();
+    let measurements: Vec<u32> = q_dq_force(&q, &dq, &contact_force).collect();
+    let references: Vec<u32> = reference.all().collect();
+    let input_groups = InputGroups::new(&[&measurements, &references]);
+    let inputs: Vec<u32> = measurements.iter().chain(&references).copied().collect();
     let tau = (1..=n).map(|i| b.output(format!("tau[{i}]"), Some("N.m"), format!("Joint torque {i}")).depends_on(&inputs).vr()).collect();
     let e_x = std::array::from_fn(|k| b.output(format!("e_x[{}]", k + 1), Some("m"), format!("Tip error x_d − Λ(q), {} component", ["x", "y"][k])).depends_on(&inputs).vr());
     let z = (1..=n.saturating_sub(2)).map(|j| b.output(format!("z[{j}]"), Some("kg/rad"), format!("Self-motion coordinate z[{j}] = N_e ∂L/∂q (driven to 0)")).depends_on(&inputs).vr()).collect();
@@ -99,7 +107,10 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
     let cond_ja = b.output("cond_Ja", Some("1"), "Condition number of the augmented Jacobian J_a").depends_on(&inputs).vr();
     let damping = b.output("damping", Some("1"), "Damping α of the inverse of J_a (0: exact inverse)").depends_on(&inputs).vr();
 
-    let layout = Layout { stiffness, rho, scale_with_rho, normal, alpha0, sigma0, model, q, dq, contact_force, reference, tau, e_x, z, impulse_mass, contact_angle, cond_ja, damping };
+    let layout = Layout {
+        stiffness, rho, scale_with_rho, normal, alpha0, sigma0, input_delay_steps, model, q, dq, contact_force, reference, input_groups,
+        tau, e_x, z, impulse_mass, contact_angle, cond_ja, damping,
+    };
     let eq = |n: &str, f: &str, e: &str| (n.to_string(), f.to_string(), e.to_string());
     let spec = ModelSpec {
         model_identifier: "ImpactImpedance".into(),
@@ -119,9 +130,13 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
                       every mode critically damped. Derivatives of L up to ∂²L/∂q² and J̇_a come from num-dual numbers through \
                       the arm model shared with the plant. Near a singular J_a (the thesis circle near (1, 0)) the inverse is \
                       damped (2.3.11, 2.3.14); the call then returns fmi2Warning with a log line, once per entry into the damped \
-                      region. Differences from the project's reading (control-laws.md): B is evaluated as 2K^½(K^-½MK^-½)^½K^½, \
-                      equal to 2M^½(M^-½KM^-½)^½M^½ but finite where M degenerates."
-                .into(),
+                      region. Where the law is undefined (a stretched arm: J loses rank and the self-motion with it, as \
+                      fmpy's SSP runner's all-zero first inputs give) the torque is the model's gravity and bias \
+                      compensation C + G, with fmi2Warning. Differences from the project's reading (control-laws.md): B is \
+                      evaluated as 2K^½(K^-½MK^-½)^½K^½, equal to 2M^½(M^-½KM^-½)^½M^½ but finite where M degenerates. \
+                      Master types: {rule} (measurement group q, dq, contact_force, predicted with the contact force held; \
+                      reference group xd … d4xd; prediction substeps of at most 0.25 ms)."
+                .replace("{rule}", input_delay::RULE),
             equations: vec![
                 eq("4.6.2", "L(q) = 1 / (nᵀ J D⁻¹ Jᵀ n)", "normalized impulsive force along the surface normal n"),
                 eq("4.4.1", "z = N_e ∂L/∂q,  y = [x; z],  J_a = [J; ∂z/∂q]", "augmented task; z_d = 0"),
@@ -147,6 +162,10 @@ pub fn spec(joints: usize) -> ModelSpec {
     build(joints).0
 }
 
+/// Input groups of [`InputGroups`]: their age decides whether they are predicted.
+const MEASUREMENTS: usize = 0;
+const REFERENCE: usize = 1;
+
 fn layout_for<const N: usize>() -> Layout {
     build(N).1
 }
@@ -163,6 +182,9 @@ pub struct ImpactImpedance<const N: usize> {
     pending: Option<ImpactState<N>>,
     /// The damped inverse was in use at the last output: warn once per entry.
     damped: bool,
+    /// The law was undefined at the last output (fallback torque): warn once per entry.
+    undefined: bool,
+    inputs: DelayState<N>,
 }
 
 impl<const N: usize> ImpactImpedance<N> {
@@ -188,7 +210,9 @@ impl<const N: usize> ImpactImpedance<N> {
         Ok(law)
     }
 
-    fn command(&self, values: &Values) -> Result<ImpactCommand<N>, UnitError> {
+    /// The measured (q, q̇), contact force and reference, predicted to the current time when they
+    /// are one step old; a non-finite input is an error naming it.
+    fn inputs_now(&self, values: &Values) -> Result<(SVector<f64, N>, SVector<f64, N>, Vector2<f64>, [Vector2<f64>; 5]), UnitError> {
         let l = &self.layout;
         let law = self.law.as_ref().ok_or_else(|| UnitError::Error("the controller is not initialized".into()))?;
         let read = |vrs: &[u32], name: &str| -> Result<SVector<f64, N>, UnitError> {
@@ -206,8 +230,23 @@ impl<const N: usize> ImpactImpedance<N> {
         if !(force.x.is_finite() && force.y.is_finite()) {
             return Err(UnitError::Error(format!("input contact_force = ({}, {}) is not finite", force.x, force.y)));
         }
-        let xd = l.reference.read(values)?;
-        law.command(&self.state, &q, &dq, &force, &[xd[0], xd[1], xd[2]]).map_err(UnitError::Error)
+        let mut xd = l.reference.read(values)?;
+        let (mut q, mut dq) = (q, dq);
+        if let Some(lag) = self.inputs.lag(MEASUREMENTS) {
+            let now = ArmState { q, dq, qm: q, dqm: dq };
+            let predicted = predict_arm_with_force(&law.model, &now, &self.inputs.held_tau, &force, lag, prediction_substeps(lag)?)
+                .map_err(|e| UnitError::Error(format!("cannot predict the measured arm state across the input lag of {lag} s: {e}")))?;
+            (q, dq) = (predicted.q, predicted.dq);
+        }
+        if let Some(lag) = self.inputs.lag(REFERENCE) {
+            xd = taylor_shift(&xd, lag);
+        }
+        Ok((q, dq, force, xd))
+    }
+
+    fn command(&self, law: &ImpactLaw<N>, inputs: &(SVector<f64, N>, SVector<f64, N>, Vector2<f64>, [Vector2<f64>; 5])) -> Result<ImpactCommand<N>, String> {
+        let (q, dq, force, xd) = inputs;
+        law.command(&self.state, q, dq, force, &[xd[0], xd[1], xd[2]])
     }
 
     fn write(&self, values: &mut Values, cmd: &ImpactCommand<N>) {
@@ -226,10 +265,50 @@ impl<const N: usize> ImpactImpedance<N> {
         values.set(l.damping, cmd.damping_factor);
     }
 
-    /// Computes and writes the outputs; logs a warning when the damped inverse takes over.
+    /// Where the law is undefined: the model's C + G (bounded), no self-motion diagnostics.
+    fn fallback(&self, values: &mut Values, law: &ImpactLaw<N>, q: &SVector<f64, N>, dq: &SVector<f64, N>, xd: &Vector2<f64>) {
+        let l = &self.layout;
+        let tau = crate::arm::bias_forces(&law.model, q, dq) + crate::arm::gravity_forces(&law.model, q);
+        let tau = if tau.iter().all(|x| x.is_finite()) { tau } else { SVector::zeros() };
+        for i in 0..N {
+            values.set(l.tau[i], tau[i]);
+        }
+        let e = xd - crate::arm::tip(&law.model, q);
+        values.set(l.e_x[0], e.x);
+        values.set(l.e_x[1], e.y);
+        for &vr in &l.z {
+            values.set(vr, 0.0);
+        }
+        values.set(l.impulse_mass, law.impulse_mass(q).filter(|m| m.is_finite()).unwrap_or(0.0));
+        values.set(l.contact_angle, 0.0);
+        values.set(l.cond_ja, f64::INFINITY);
+        values.set(l.damping, 0.0);
+    }
+
+    /// Computes and writes the outputs; logs a warning when the damped inverse takes over, or
+    /// when the law is undefined and the fallback torque is used.
     fn output(&mut self, values: &mut Values, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
-        let cmd = self.command(values)?;
+        let law = self.law.clone().ok_or_else(|| UnitError::Error("the controller is not initialized".into()))?;
+        let inputs = self.inputs_now(values)?;
+        let cmd = match self.command(&law, &inputs) {
+            Ok(cmd) => cmd,
+            Err(why) => {
+                self.fallback(values, &law, &inputs.0, &inputs.1, &inputs.3[0]);
+                if !self.undefined {
+                    log.push(LogEntry {
+                        category: "logStatusWarning",
+                        message: format!("the impedance law is undefined at q = {:?} ({why}): the torque compensates the model's C + G only", inputs.0.as_slice()),
+                    });
+                }
+                self.undefined = true;
+                let tau = SVector::from_fn(|i, _| values.get(self.layout.tau[i]));
+                self.inputs.output(&tau);
+                return Ok(());
+            }
+        };
+        self.undefined = false;
         self.write(values, &cmd);
+        self.inputs.output(&cmd.tau);
         if cmd.damped && !self.damped {
             log.push(LogEntry {
                 category: "logStatusWarning",
@@ -250,13 +329,20 @@ impl<const N: usize> Unit for ImpactImpedance<N> {
         spec(joints)
     }
     fn new() -> Self {
-        Self { layout: layout_for::<N>(), law: None, state: ImpactState::default(), pending: None, damped: false }
+        Self {
+            layout: layout_for::<N>(),
+            law: None,
+            state: ImpactState::default(),
+            pending: None,
+            damped: false,
+            undefined: false,
+            inputs: DelayState::new(InputDelay::Auto),
+        }
     }
     fn initialize(&mut self, values: &mut Values, _time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
-        let mut next = self.clone();
+        let mut next = Self::new();
         next.law = Some(next.read_law(values)?);
-        next.state = ImpactState::default();
-        next.damped = false;
+        next.inputs = DelayState::new(input_delay::read(values, next.layout.input_delay_steps)?);
         next.output(values, log)?;
         *self = next;
         Ok(())
@@ -264,11 +350,14 @@ impl<const N: usize> Unit for ImpactImpedance<N> {
     fn update_outputs(&mut self, values: &mut Values, _time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         self.output(values, log)
     }
+    fn inputs_set(&mut self, value_references: &[u32]) {
+        self.layout.input_groups.note(&mut self.inputs.age, value_references);
+    }
     fn parameters_changed(&mut self, values: &Values) -> Result<(), UnitError> {
         self.law = Some(self.read_law(values)?);
         Ok(())
     }
-    fn step(&mut self, values: &mut Values, _time: f64, _step_size: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+    fn step(&mut self, values: &mut Values, _time: f64, step_size: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         if self.pending.is_none() {
             // The master stepped without reading: take the rows of this instant all the same.
             let mut scratch = values.clone();
@@ -277,6 +366,8 @@ impl<const N: usize> Unit for ImpactImpedance<N> {
         if let Some(state) = self.pending.take() {
             self.state = state;
         }
+        let held = self.inputs.held_over_step(SVector::from_fn(|i, _| values.get(self.layout.tau[i])));
+        self.inputs.stepped(step_size, held);
         Ok(())
     }
 }
@@ -311,6 +402,25 @@ mod tests {
         assert_eq!(log.iter().filter(|e| e.category == "logStatusWarning").count(), 1, "{log:?}");
         unit.update_outputs(&mut near, 1e-3, &mut log).unwrap();
         assert_eq!(log.len(), 1, "warned again without leaving the damped region: {log:?}");
+        // fmpy's SSP runner's first step: every input 0 (a stretched arm, where the law is
+        // undefined): a bounded torque and one warning, not an error.
+        let mut zeros = values.clone();
+        for vr in layout.q.iter().chain(&layout.dq).copied().chain(layout.reference.all()) {
+            zeros.set(vr, 0.0);
+        }
+        log.clear();
+        let mut exact = unit.clone();
+        let all: Vec<u32> = layout.q.iter().chain(&layout.dq).copied().chain(layout.reference.all()).collect();
+        exact.inputs_set(&all);
+        exact.update_outputs(&mut zeros, 1e-3, &mut log).unwrap();
+        assert!(layout.tau.iter().all(|&vr| zeros.get(vr).is_finite()));
+        assert!(log.iter().any(|e| e.category == "logStatusWarning" && e.message.contains("undefined")), "{log:?}");
+        // Read as one step old (a Jacobi master), the zeros are predicted just off the
+        // singularity: the damped inverse (already warned about above), a bounded torque.
+        unit.update_outputs(&mut zeros, 1e-3, &mut log).unwrap();
+        let peak = layout.tau.iter().map(|&vr| zeros.get(vr).abs()).fold(0.0, f64::max);
+        assert!(peak.is_finite() && peak < 1e5, "|tau| = {peak}");
+        assert!(zeros.get(layout.damping) > 0.0);
         let mut bad = spec.start_values();
         bad.set(layout.rho, -1.0);
         let e = ImpactImpedance::<3>::new().initialize(&mut bad, 0.0, &mut log).unwrap_err();

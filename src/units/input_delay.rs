@@ -52,6 +52,20 @@ pub fn read(values: &Values, vr: u32) -> Result<InputDelay, UnitError> {
     })
 }
 
+/// Largest RK4 substep of the prediction of one-step-old measurements (in the units without a
+/// step parameter of their own).
+pub const PREDICTION_STEP: f64 = 2.5e-4;
+
+/// Substeps of at most [`PREDICTION_STEP`] across `lag`; a lag needing more than 100,000 is an
+/// error, never a hang.
+pub fn prediction_substeps(lag: f64) -> Result<usize, UnitError> {
+    let n = (lag / PREDICTION_STEP).ceil();
+    if !(n <= 100_000.0) {
+        return Err(UnitError::Error(format!("an input lag of {lag} s needs more than 100000 prediction substeps")));
+    }
+    Ok((n as usize).max(1))
+}
+
 /// The unit's input groups as value-reference ranges (group g = the g-th range).
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct InputGroups(pub Vec<Range<u32>>);

@@ -41,7 +41,8 @@ def _scenarios():
 
 
 SCENARIOS = _scenarios()
-CASES = [(slug, case) for slug, s in SCENARIOS.items() for case in s["case"]]
+# The cases fmu_build packages (a scenario's `ssp` list, else all of them).
+CASES = [(slug, case) for slug, s in SCENARIOS.items() for case in s.get("ssp", list(s["case"]))]
 CASE_IDS = [f"{slug}_{case}" for slug, case in CASES]
 
 
@@ -238,6 +239,10 @@ def test_libcosim_applies_the_parameter_bindings_and_the_step(dist, tmp_path, sl
         for k, value in ((1, x), (2, y)):
             a, b = traj[f"line.start[{k}]"], traj[f"line.end[{k}]"]
             assert np.abs(value - (a + (b - a) * s)).max() < 1e-12
+    elif traj["shape"] == 3:
+        c1, c2, r, w, psi = (traj[k] for k in ("circle.center[1]", "circle.center[2]", "circle.radius", "circle.omega", "circle.phase"))
+        assert np.abs(x - (c1 + r * np.cos(w * t + psi))).max() < 1e-12
+        assert np.abs(y - (c2 - r * np.sin(w * t + psi))).max() < 1e-12
     else:
         c1, c2 = traj["ellipse.center[1]"], traj["ellipse.center[2]"]
         a, b = traj["ellipse.semi_axis[1]"], traj["ellipse.semi_axis[2]"]
@@ -296,21 +301,12 @@ def test_ssp_parameter_set_gives_fmpys_runner_every_bound_value(dist, slug, case
 # ----------------------------------------------------------------------------------------------
 # The closed loops in the Jacobi masters
 
-THRESHOLDS = {("s5_line", "hybrid"): 1e-5, ("s5_line", "naive"): 5e-6, ("s5_ellipse", "hybrid"): 2e-5}
-
-
-def _pending(dist):
-    return not _controller_has(dist, "input_delay_steps")
-
-
-PENDING_REASON = ("needs input_delay_steps, outputs computed in Initialization Mode and a bounded torque for "
-                  "zero inputs (other branches)")
+THRESHOLDS = {("s5_line", "hybrid"): 1e-5, ("s5_line", "naive"): 5e-6, ("s5_ellipse", "hybrid"): 2e-5,
+              ("s6_line_midmass", "compensation"): 1e-3}
 
 
 @pytest.mark.parametrize("slug,case", CASES, ids=CASE_IDS)
-def test_libcosim_tracks_the_scenario(dist, request, slug, case):
-    if _pending(dist):
-        request.applymarker(pytest.mark.xfail(reason=PENDING_REASON, raises=masters.MasterFailed, strict=True))
+def test_libcosim_tracks_the_scenario(dist, slug, case):
     scenario = SCENARIOS[slug]
     h = 1e-3
     run = masters.run_libcosim(str(_ssp(dist, slug, case)), h, scenario["stop_time"])
@@ -322,9 +318,7 @@ def test_libcosim_tracks_the_scenario(dist, request, slug, case):
 
 
 @pytest.mark.parametrize("slug,case", CASES, ids=CASE_IDS)
-def test_fmpy_ssp_runner_runs_to_the_end_without_fmi_error(dist, request, slug, case):
-    if _pending(dist):
-        request.applymarker(pytest.mark.xfail(reason=PENDING_REASON, raises=masters.MasterFailed, strict=True))
+def test_fmpy_ssp_runner_runs_to_the_end_without_fmi_error(dist, slug, case):
     scenario = SCENARIOS[slug]
     h = 1e-3
     run = masters.run_fmpy_ssp(str(_ssp(dist, slug, case)), h, scenario["stop_time"])

@@ -10,7 +10,7 @@ Masters:
   libcosim      libcosimpy's CosimExecution.from_ssp_file on <dist>/ssp/<slug>_<case>.ssp (Jacobi),
                 in a subprocess: an FMU error aborts libcosim's process
   fmpy-ssp      fmpy.ssp.simulation.simulate_ssp on the same file (Jacobi; all inputs 0.0 in its first step)
-  rust          `cargo run --release --example s5_master -- <toml> <case> <step> <csv>`, if that example exists
+  rust          `cargo run --release --example s5_master -- <toml> <case> --dist D --step H --csv F` (Gauss–Seidel)
 
 Variants: "as built" (the .ssp with its [jacobi] overrides for the SSP masters, the case alone for the
 others), and the controller's input_delay_steps forced to 0 (inputs current) and to 1 (inputs one step
@@ -213,7 +213,7 @@ def rust_master_available() -> bool:
     return os.path.isfile(os.path.join(ROOT, 'examples', 's5_master.rs'))
 
 
-def run_rust(scenario: dict, case: str, step: float, overrides: dict | None = None) -> dict:
+def run_rust(scenario: dict, dist: str, case: str, step: float, overrides: dict | None = None) -> dict:
     """The Rust master on the scenario file; overrides go into a copy of the file as an extra case."""
     source = os.path.join(SCENARIOS, f"{scenario['slug']}.toml")
     with tempfile.TemporaryDirectory(prefix='flexarm-rust-') as tmp:
@@ -233,7 +233,8 @@ def run_rust(scenario: dict, case: str, step: float, overrides: dict | None = No
             with open(source) as f, open(toml_path, 'w') as g:
                 g.write(f.read() + '\n'.join(lines) + '\n')
         csv = os.path.join(tmp, 'out.csv')
-        cmd = ['cargo', 'run', '--release', '-q', '--example', 's5_master', '--', toml_path, run_case, repr(step), csv]
+        cmd = ['cargo', 'run', '--release', '-q', '--example', 's5_master', '--', toml_path, run_case,
+               '--dist', dist, '--step', repr(step), '--csv', csv]
         proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
         if proc.returncode != 0:
             raise MasterFailed(f"s5_master exited with {proc.returncode}\n{proc.stderr.strip()}")
@@ -269,7 +270,7 @@ def run_master(master: str, scenario: dict, dist: str, case: str, step: float, o
     if master == 'fmpy-ssp':
         return run_fmpy_ssp(ssp, step, scenario['stop_time'], overrides)
     if master == 'rust':
-        return run_rust(scenario, case, step, overrides)
+        return run_rust(scenario, dist, case, step, overrides)
     raise ValueError(f"unknown master {master!r}")
 
 

@@ -19,7 +19,7 @@ use super::plant::default_start_angle;
 use super::reference::ReferenceInputs;
 use super::singular::SingularRegion;
 use crate::arm::ArmState;
-use crate::control::delay::{InputAge, InputDelay, predict_arm, taylor_shift};
+use crate::control::delay::{DelayState, InputDelay, predict_arm, taylor_shift};
 use crate::control::hybrid::{Command, Criterion, DEFAULT_DAMPING, Gains, HybridLaw, Mode, integrate_generator};
 use crate::math::linalg::AutomaticDamping;
 use nalgebra::{SVector, Vector2};
@@ -248,19 +248,10 @@ pub struct HybridCartesianJoint<const N: usize> {
     layout: Layout,
     law: Option<HybridLaw<N>>,
     max_step: f64,
-    delay: InputDelay,
     q_ld: SVector<f64, N>,
     dq_ld: SVector<f64, N>,
-    /// Which input groups the master set since the last step, and that step's size.
-    age: InputAge,
-    /// The torque the master held over the last step: the first one computed after the step
-    /// before it (`first_output`).
-    held_tau: SVector<f64, N>,
-    /// The first torque computed since the last step (or since initialization): what either
-    /// kind of master hands to the plant — a Gauss–Seidel master reads it after setting the
-    /// inputs, a Jacobi master right after the step. A later read, after the master has set the
-    /// inputs (a Jacobi master recording outputs), does not reach the plant before the next step.
-    first_output: Option<SVector<f64, N>>,
+    /// The inputs' age and the torque the plant held (see [`DelayState`]).
+    inputs: DelayState<N>,
     /// Singular-region state of the link level (measured links) and of the generator (q_ld).
     singular_links: SingularRegion,
     singular_generator: SingularRegion,
@@ -334,11 +325,11 @@ impl<const N: usize> HybridCartesianJoint<N> {
     fn command(&self, values: &Values) -> Result<Command<N>, UnitError> {
         let (mut state, mut xd) = self.read_inputs(values)?;
         let law = self.law()?;
-        if let Some(lag) = self.age.lag(self.delay, MEASUREMENTS) {
-            state = predict_arm(&law.model, &state, &self.held_tau, lag, self.substeps(lag)?)
+        if let Some(lag) = self.inputs.lag(MEASUREMENTS) {
+            state = predict_arm(&law.model, &state, &self.inputs.held_tau, lag, self.substeps(lag)?)
                 .map_err(|e| UnitError::Error(format!("cannot predict the measured arm state across the input lag of {lag} s: {e}")))?;
         }
-        if let Some(lag) = self.age.lag(self.delay, REFERENCE) {
+        if let Some(lag) = self.inputs.lag(REFERENCE) {
             xd = taylor_shift(&xd, lag);
         }
         law.command(&state, &self.q_ld, &self.dq_ld, &xd).ok_or_else(|| {
@@ -386,12 +377,9 @@ impl<const N: usize> HybridCartesianJoint<N> {
             layout,
             law: None,
             max_step: 2.5e-4,
-            delay: InputDelay::Auto,
             q_ld: SVector::zeros(),
             dq_ld: SVector::zeros(),
-            age: InputAge::default(),
-            held_tau: SVector::zeros(),
-            first_output: None,
+            inputs: DelayState::new(InputDelay::Auto),
             singular_links: SingularRegion::default(),
             singular_generator: SingularRegion::default(),
         }
@@ -417,12 +405,12 @@ impl<const N: usize> Unit for HybridCartesianJoint<N> {
         let mut next = Self::fresh(self.layout.clone());
         next.law = Some(settings.law);
         next.max_step = settings.max_step;
-        next.delay = settings.delay;
+        next.inputs = DelayState::new(settings.delay);
         next.q_ld = state.q;
         let cmd = next.command(values)?;
         next.watch_links(&cmd, values, log);
         next.write(values, &cmd);
-        next.first_output = Some(cmd.tau);
+        next.inputs.output(&cmd.tau);
         *self = next;
         Ok(())
     }
@@ -430,11 +418,11 @@ impl<const N: usize> Unit for HybridCartesianJoint<N> {
         let cmd = self.command(values)?;
         self.watch_links(&cmd, values, log);
         self.write(values, &cmd);
-        self.first_output.get_or_insert(cmd.tau);
+        self.inputs.output(&cmd.tau);
         Ok(())
     }
     fn inputs_set(&mut self, value_references: &[u32]) {
-        self.layout.input_groups.note(&mut self.age, value_references);
+        self.layout.input_groups.note(&mut self.inputs.age, value_references);
     }
     fn parameters_changed(&mut self, values: &Values) -> Result<(), UnitError> {
         // Only the tunable gains and damping can have changed; the rest re-reads to the same values.
@@ -452,7 +440,7 @@ impl<const N: usize> Unit for HybridCartesianJoint<N> {
             return Err(UnitError::Error("the desired link motion q_ld became non-finite".into()));
         }
         let h0 = law.damping.h0;
-        let held_tau = self.first_output.unwrap_or_else(|| SVector::from_fn(|i, _| values.get(self.layout.tau[i])));
+        let held_tau = self.inputs.held_over_step(SVector::from_fn(|i, _| values.get(self.layout.tau[i])));
         if self.singular_generator.entered(next.min_manipulability, h0) {
             log.push(LogEntry {
                 category: "logStatusWarning",
@@ -466,9 +454,7 @@ impl<const N: usize> Unit for HybridCartesianJoint<N> {
         }
         self.q_ld = next.q_ld;
         self.dq_ld = next.dq_ld;
-        self.held_tau = held_tau;
-        self.first_output = None;
-        self.age.stepped(step_size);
+        self.inputs.stepped(step_size, held_tau);
         Ok(())
     }
 }

@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="FlexArm"
-  guid="{abcbee08-bd58-5a86-9482-a6ccff12e4c7}"
+  guid="{23fc4a1d-ad8c-510f-b4aa-716ca5cb4df5}"
   description="Planar 3-link arm with elastic (Spong model) or rigid joints, viscous and Coulomb friction and gravity, driven by motor torques (zero-order hold), integrated by an adaptive Dormand-Prince 5(4) solver inside doStep (Z. Lin, Dynamic Control of Kinematically Redundant Manipulators, 1993, ch. 3)"
   author="The flexarm developers"
   version="0.1.0"
@@ -206,151 +206,153 @@
     <ScalarVariable name="qm_start_relaxed" valueReference="39" description="true: every elastic joint starts with its spring relaxed (motor angle and rate equal to the link&apos;s; qm_start and dqm_start are ignored); false: the motors start at qm_start, dqm_start" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="true"/>
     </ScalarVariable>
-    <ScalarVariable name="qm_start[1]" valueReference="40" description="Initial motor angle of joint 1 (elastic joint, qm_start_relaxed = false)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" displayUnit="deg" start="1.0471975511965976"/>
-    </ScalarVariable>
-    <ScalarVariable name="qm_start[2]" valueReference="41" description="Initial motor angle of joint 2 (elastic joint, qm_start_relaxed = false)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" displayUnit="deg" start="-2.0943951023931953"/>
-    </ScalarVariable>
-    <ScalarVariable name="qm_start[3]" valueReference="42" description="Initial motor angle of joint 3 (elastic joint, qm_start_relaxed = false)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad" displayUnit="deg" start="1.0471975511965976"/>
-    </ScalarVariable>
-    <ScalarVariable name="dqm_start[1]" valueReference="43" description="Initial motor rate of joint 1 (elastic joint, qm_start_relaxed = false)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" displayUnit="deg/s" start="0.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="dqm_start[2]" valueReference="44" description="Initial motor rate of joint 2 (elastic joint, qm_start_relaxed = false)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" displayUnit="deg/s" start="0.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="dqm_start[3]" valueReference="45" description="Initial motor rate of joint 3 (elastic joint, qm_start_relaxed = false)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="rad/s" displayUnit="deg/s" start="0.0"/>
-    </ScalarVariable>
-    <ScalarVariable name="solver.rtol" valueReference="46" description="Relative tolerance of the DOPRI5 integrator inside doStep" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" min="0.0" start="1e-10"/>
-    </ScalarVariable>
-    <ScalarVariable name="solver.atol" valueReference="47" description="Absolute tolerance of the integrator (on angles in rad and rates in rad/s alike)" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="1" min="0.0" start="1e-12"/>
-    </ScalarVariable>
-    <ScalarVariable name="solver.max_steps" valueReference="48" description="Most integrator steps (accepted + rejected) in one doStep; more makes the step fail (fmi2Discard)" causality="parameter" variability="fixed" initial="exact">
-      <Integer min="1" start="100000"/>
-    </ScalarVariable>
-    <ScalarVariable name="solver.max_step" valueReference="49" description="Largest internal step: bounds how far the integrator looks between two checks of the contact, so that a touch and a release within one step are not missed" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" min="0.0" start="0.001"/>
-    </ScalarVariable>
-    <ScalarVariable name="surface.enabled" valueReference="50" description="A workpiece surface (half-plane) that the tip can touch (thesis ch. 4)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="qm_start_static" valueReference="40" description="true: every elastic joint&apos;s motor starts where its spring holds the link still under gravity, qm = q + G_i(q)/K_i, at the link&apos;s rate (overrides qm_start_relaxed and qm_start); the static start for an arm with gravity" causality="parameter" variability="fixed" initial="exact">
       <Boolean start="false"/>
     </ScalarVariable>
-    <ScalarVariable name="surface.point[1]" valueReference="51" description="A point on the surface, x component" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="qm_start[1]" valueReference="41" description="Initial motor angle of joint 1 (elastic joint, qm_start_relaxed = false)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" displayUnit="deg" start="1.0471975511965976"/>
+    </ScalarVariable>
+    <ScalarVariable name="qm_start[2]" valueReference="42" description="Initial motor angle of joint 2 (elastic joint, qm_start_relaxed = false)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" displayUnit="deg" start="-2.0943951023931953"/>
+    </ScalarVariable>
+    <ScalarVariable name="qm_start[3]" valueReference="43" description="Initial motor angle of joint 3 (elastic joint, qm_start_relaxed = false)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad" displayUnit="deg" start="1.0471975511965976"/>
+    </ScalarVariable>
+    <ScalarVariable name="dqm_start[1]" valueReference="44" description="Initial motor rate of joint 1 (elastic joint, qm_start_relaxed = false)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" displayUnit="deg/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="dqm_start[2]" valueReference="45" description="Initial motor rate of joint 2 (elastic joint, qm_start_relaxed = false)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" displayUnit="deg/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="dqm_start[3]" valueReference="46" description="Initial motor rate of joint 3 (elastic joint, qm_start_relaxed = false)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="rad/s" displayUnit="deg/s" start="0.0"/>
+    </ScalarVariable>
+    <ScalarVariable name="solver.rtol" valueReference="47" description="Relative tolerance of the DOPRI5 integrator inside doStep" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.0" start="1e-10"/>
+    </ScalarVariable>
+    <ScalarVariable name="solver.atol" valueReference="48" description="Absolute tolerance of the integrator (on angles in rad and rates in rad/s alike)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.0" start="1e-12"/>
+    </ScalarVariable>
+    <ScalarVariable name="solver.max_steps" valueReference="49" description="Most integrator steps (accepted + rejected) in one doStep; more makes the step fail (fmi2Discard)" causality="parameter" variability="fixed" initial="exact">
+      <Integer min="1" start="100000"/>
+    </ScalarVariable>
+    <ScalarVariable name="solver.max_step" valueReference="50" description="Largest internal step: bounds how far the integrator looks between two checks of the contact, so that a touch and a release within one step are not missed" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="s" min="0.0" start="0.001"/>
+    </ScalarVariable>
+    <ScalarVariable name="surface.enabled" valueReference="51" description="A workpiece surface (half-plane) that the tip can touch (thesis ch. 4)" causality="parameter" variability="fixed" initial="exact">
+      <Boolean start="false"/>
+    </ScalarVariable>
+    <ScalarVariable name="surface.point[1]" valueReference="52" description="A point on the surface, x component" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="surface.point[2]" valueReference="52" description="A point on the surface, y component" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="surface.point[2]" valueReference="53" description="A point on the surface, y component" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="surface.normal[1]" valueReference="53" description="Unit normal of the surface, pointing out of the material into free space (default: the floor y &lt;= 0), x component" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="surface.normal[1]" valueReference="54" description="Unit normal of the surface, pointing out of the material into free space (default: the floor y &lt;= 0), x component" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="surface.normal[2]" valueReference="54" description="Unit normal of the surface, pointing out of the material into free space (default: the floor y &lt;= 0), y component" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="surface.normal[2]" valueReference="55" description="Unit normal of the surface, pointing out of the material into free space (default: the floor y &lt;= 0), y component" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="surface.stiffness" valueReference="55" description="Contact stiffness k of Hunt-Crossley&apos;s F_n = k d (1 + c d&apos;)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="surface.stiffness" valueReference="56" description="Contact stiffness k of Hunt-Crossley&apos;s F_n = k d (1 + c d&apos;)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N/m" min="0.0" start="100000.0"/>
     </ScalarVariable>
-    <ScalarVariable name="surface.damping" valueReference="56" description="Hunt-Crossley damping c; F_n is clamped at &gt;= 0, so the surface never pulls" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="surface.damping" valueReference="57" description="Hunt-Crossley damping c; F_n is clamped at &gt;= 0, so the surface never pulls" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s/m" min="0.0" start="0.2"/>
     </ScalarVariable>
-    <ScalarVariable name="surface.friction" valueReference="57" description="Coulomb friction coefficient along the surface" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="surface.friction" valueReference="58" description="Coulomb friction coefficient along the surface" causality="parameter" variability="fixed" initial="exact">
       <Real unit="1" min="0.0" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="surface.friction_velocity" valueReference="58" description="Tangential speed of the tanh smoothing of the surface friction" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="surface.friction_velocity" valueReference="59" description="Tangential speed of the tanh smoothing of the surface friction" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m/s" min="0.0" start="0.001"/>
     </ScalarVariable>
-    <ScalarVariable name="tau[1]" valueReference="59" description="Torque of motor 1 (on the link directly if joint 1 is rigid)" causality="input" variability="continuous">
+    <ScalarVariable name="tau[1]" valueReference="60" description="Torque of motor 1 (on the link directly if joint 1 is rigid)" causality="input" variability="continuous">
       <Real unit="N.m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="tau[2]" valueReference="60" description="Torque of motor 2 (on the link directly if joint 2 is rigid)" causality="input" variability="continuous">
+    <ScalarVariable name="tau[2]" valueReference="61" description="Torque of motor 2 (on the link directly if joint 2 is rigid)" causality="input" variability="continuous">
       <Real unit="N.m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="tau[3]" valueReference="61" description="Torque of motor 3 (on the link directly if joint 3 is rigid)" causality="input" variability="continuous">
+    <ScalarVariable name="tau[3]" valueReference="62" description="Torque of motor 3 (on the link directly if joint 3 is rigid)" causality="input" variability="continuous">
       <Real unit="N.m" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="q[1]" valueReference="62" description="Angle of link 1 (relative)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="q[1]" valueReference="63" description="Angle of link 1 (relative)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <ScalarVariable name="q[2]" valueReference="63" description="Angle of link 2 (relative)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="q[2]" valueReference="64" description="Angle of link 2 (relative)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <ScalarVariable name="q[3]" valueReference="64" description="Angle of link 3 (relative)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="q[3]" valueReference="65" description="Angle of link 3 (relative)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <ScalarVariable name="dq[1]" valueReference="65" description="Rate of joint 1 (link side)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="dq[1]" valueReference="66" description="Rate of joint 1 (link side)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s" displayUnit="deg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="dq[2]" valueReference="66" description="Rate of joint 2 (link side)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="dq[2]" valueReference="67" description="Rate of joint 2 (link side)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s" displayUnit="deg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="dq[3]" valueReference="67" description="Rate of joint 3 (link side)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="dq[3]" valueReference="68" description="Rate of joint 3 (link side)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s" displayUnit="deg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="qm[1]" valueReference="68" description="Motor angle of joint 1 (equals q[1] if rigid)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="qm[1]" valueReference="69" description="Motor angle of joint 1 (equals q[1] if rigid)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <ScalarVariable name="qm[2]" valueReference="69" description="Motor angle of joint 2 (equals q[2] if rigid)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="qm[2]" valueReference="70" description="Motor angle of joint 2 (equals q[2] if rigid)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <ScalarVariable name="qm[3]" valueReference="70" description="Motor angle of joint 3 (equals q[3] if rigid)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="qm[3]" valueReference="71" description="Motor angle of joint 3 (equals q[3] if rigid)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
     </ScalarVariable>
-    <ScalarVariable name="dqm[1]" valueReference="71" description="Motor rate of joint 1 (equals dq[1] if rigid)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="dqm[1]" valueReference="72" description="Motor rate of joint 1 (equals dq[1] if rigid)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s" displayUnit="deg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="dqm[2]" valueReference="72" description="Motor rate of joint 2 (equals dq[2] if rigid)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="dqm[2]" valueReference="73" description="Motor rate of joint 2 (equals dq[2] if rigid)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s" displayUnit="deg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="dqm[3]" valueReference="73" description="Motor rate of joint 3 (equals dq[3] if rigid)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="dqm[3]" valueReference="74" description="Motor rate of joint 3 (equals dq[3] if rigid)" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad/s" displayUnit="deg/s"/>
     </ScalarVariable>
-    <ScalarVariable name="tip[1]" valueReference="74" description="Tip position, x" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="tip[1]" valueReference="75" description="Tip position, x" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="tip[2]" valueReference="75" description="Tip position, y" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="tip[2]" valueReference="76" description="Tip position, y" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="tip_velocity[1]" valueReference="76" description="Tip velocity, x" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="tip_velocity[1]" valueReference="77" description="Tip velocity, x" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="tip_velocity[2]" valueReference="77" description="Tip velocity, y" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="tip_velocity[2]" valueReference="78" description="Tip velocity, y" causality="output" variability="continuous" initial="calculated">
       <Real unit="m/s"/>
     </ScalarVariable>
-    <ScalarVariable name="spring_torque[1]" valueReference="78" description="Torque of the spring-damper of joint 1 on its link, K(qm - q) + d(dqm - dq); 0 if rigid" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="spring_torque[1]" valueReference="79" description="Torque of the spring-damper of joint 1 on its link, K(qm - q) + d(dqm - dq); 0 if rigid" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
-    <ScalarVariable name="spring_torque[2]" valueReference="79" description="Torque of the spring-damper of joint 2 on its link, K(qm - q) + d(dqm - dq); 0 if rigid" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="spring_torque[2]" valueReference="80" description="Torque of the spring-damper of joint 2 on its link, K(qm - q) + d(dqm - dq); 0 if rigid" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
-    <ScalarVariable name="spring_torque[3]" valueReference="80" description="Torque of the spring-damper of joint 3 on its link, K(qm - q) + d(dqm - dq); 0 if rigid" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="spring_torque[3]" valueReference="81" description="Torque of the spring-damper of joint 3 on its link, K(qm - q) + d(dqm - dq); 0 if rigid" causality="output" variability="continuous" initial="calculated">
       <Real unit="N.m"/>
     </ScalarVariable>
-    <ScalarVariable name="energy" valueReference="81" description="Mechanical energy: kinetic (links and rotors) + gravity potential + springs + surface compression" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="energy" valueReference="82" description="Mechanical energy: kinetic (links and rotors) + gravity potential + springs + surface compression" causality="output" variability="continuous" initial="calculated">
       <Real unit="J"/>
     </ScalarVariable>
-    <ScalarVariable name="contact_force[1]" valueReference="82" description="Force of the surface on the tip, x" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="contact_force[1]" valueReference="83" description="Force of the surface on the tip, x" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <ScalarVariable name="contact_force[2]" valueReference="83" description="Force of the surface on the tip, y" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="contact_force[2]" valueReference="84" description="Force of the surface on the tip, y" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <ScalarVariable name="peak_contact_force" valueReference="84" description="Largest magnitude of the contact force during the last communication step, at the integrator&apos;s internal steps and located events (independent of the communication step, unlike samples of contact_force)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="peak_contact_force" valueReference="85" description="Largest magnitude of the contact force during the last communication step, at the integrator&apos;s internal steps and located events (independent of the communication step, unlike samples of contact_force)" causality="output" variability="continuous" initial="calculated">
       <Real unit="N"/>
     </ScalarVariable>
-    <ScalarVariable name="penetration" valueReference="85" description="Depth d of the tip inside the surface (negative: distance above it; 0 without a surface)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="penetration" valueReference="86" description="Depth d of the tip inside the surface (negative: distance above it; 0 without a surface)" causality="output" variability="continuous" initial="calculated">
       <Real unit="m"/>
     </ScalarVariable>
-    <ScalarVariable name="in_contact" valueReference="86" description="The tip is inside the surface (d &gt; 0)" causality="output" variability="discrete" initial="calculated">
+    <ScalarVariable name="in_contact" valueReference="87" description="The tip is inside the surface (d &gt; 0)" causality="output" variability="discrete" initial="calculated">
       <Boolean/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="63" dependencies=""/>
       <Unknown index="64" dependencies=""/>
       <Unknown index="65" dependencies=""/>
       <Unknown index="66" dependencies=""/>
@@ -375,9 +377,9 @@
       <Unknown index="85" dependencies=""/>
       <Unknown index="86" dependencies=""/>
       <Unknown index="87" dependencies=""/>
+      <Unknown index="88" dependencies=""/>
     </Outputs>
     <InitialUnknowns>
-      <Unknown index="63"/>
       <Unknown index="64"/>
       <Unknown index="65"/>
       <Unknown index="66"/>
@@ -402,6 +404,7 @@
       <Unknown index="85"/>
       <Unknown index="86"/>
       <Unknown index="87"/>
+      <Unknown index="88"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

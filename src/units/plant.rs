@@ -32,6 +32,7 @@ pub struct PlantLayout {
     pub q_start: Vec<u32>,
     pub dq_start: Vec<u32>,
     pub qm_start_relaxed: u32,
+    pub qm_start_static: u32,
     pub qm_start: Vec<u32>,
     pub dqm_start: Vec<u32>,
     pub rtol: u32,
@@ -158,6 +159,13 @@ pub fn table(joints: usize) -> (ModelSpec, PlantLayout) {
             "true: every elastic joint starts with its spring relaxed (motor angle and rate equal to the link's; qm_start and dqm_start are ignored); false: the motors start at qm_start, dqm_start",
         )
         .vr();
+    let qm_start_static = b
+        .boolean_parameter(
+            "qm_start_static",
+            false,
+            "true: every elastic joint's motor starts where its spring holds the link still under gravity, qm = q + G_i(q)/K_i, at the link's rate (overrides qm_start_relaxed and qm_start); the static start for an arm with gravity",
+        )
+        .vr();
     let qm_start = per_joint(&mut b, &|b, k| {
         b.parameter(format!("qm_start[{k}]"), Some("rad"), default_start_angle(k - 1), format!("Initial motor angle of joint {k} (elastic joint, qm_start_relaxed = false)"))
             .display_unit("deg")
@@ -223,6 +231,7 @@ pub fn table(joints: usize) -> (ModelSpec, PlantLayout) {
         q_start,
         dq_start,
         qm_start_relaxed,
+        qm_start_static,
         qm_start,
         dqm_start,
         rtol,
@@ -412,7 +421,7 @@ impl<const N: usize> Plant<N> {
     /// than let the user believe the spring starts deflected.
     fn warn_ignored_motor_start(&self, values: &Values, arm: &ArmParams<N>, log: &mut Vec<LogEntry>) {
         let l = &self.layout.0;
-        if !values.flag(l.qm_start_relaxed) {
+        if !values.flag(l.qm_start_relaxed) && !values.flag(l.qm_start_static) {
             return;
         }
         for i in (0..N).filter(|&i| arm.elastic[i]) {
@@ -420,7 +429,7 @@ impl<const N: usize> Plant<N> {
                 log.push(LogEntry {
                     category: "logStatusWarning",
                     message: format!(
-                        "qm_start[{k}] / dqm_start[{k}] are ignored because qm_start_relaxed = true: motor {k} starts at the link's angle and rate",
+                        "qm_start[{k}] / dqm_start[{k}] are ignored because qm_start_relaxed or qm_start_static is true: motor {k} starts from the link's angle and rate",
                         k = i + 1
                     ),
                 });
@@ -471,11 +480,15 @@ impl<const N: usize> Plant<N> {
         };
         let q = read(&l.q_start, "q_start", &|_| true)?;
         let dq = read(&l.dq_start, "dq_start", &|_| true)?;
-        let relaxed = values.flag(l.qm_start_relaxed);
+        let static_start = values.flag(l.qm_start_static);
+        let relaxed = values.flag(l.qm_start_relaxed) || static_start;
         let given = |i: usize| !relaxed && arm.elastic[i];
         let qm_given = read(&l.qm_start, "qm_start", &given)?;
         let dqm_given = read(&l.dqm_start, "dqm_start", &given)?;
-        let qm = SVector::from_fn(|i, _| if given(i) { qm_given[i] } else { q[i] });
+        // At rest the link side reads K (q_m − q) = G(q) for an elastic joint (a rigid one
+        // needs its motor torque, which only a controller can supply).
+        let hold = if static_start { arm::gravity_forces(arm, &q) } else { SVector::zeros() };
+        let qm = SVector::from_fn(|i, _| if given(i) { qm_given[i] } else if arm.elastic[i] { q[i] + hold[i] / arm.stiffness[i] } else { q[i] });
         let dqm = SVector::from_fn(|i, _| if given(i) { dqm_given[i] } else { dq[i] });
         Ok(ArmState { q, dq, qm, dqm })
     }

@@ -22,6 +22,18 @@ pub fn finite_positive(values: &Values, vr: u32, name: &str) -> Result<f64, Unit
     if v.is_finite() && v > 0.0 { Ok(v) } else { Err(invalid(name, v, "finite and > 0")) }
 }
 
+/// The inputs `name[1..N]` at `vrs` as a vector; a non-finite one is an error naming it.
+pub fn finite_inputs<const N: usize>(values: &Values, vrs: &[u32], name: &str) -> Result<nalgebra::SVector<f64, N>, UnitError> {
+    let mut v = nalgebra::SVector::<f64, N>::zeros();
+    for i in 0..N {
+        v[i] = values.get(vrs[i]);
+        if !v[i].is_finite() {
+            return Err(UnitError::Error(format!("input {name}[{}] = {} is not finite", i + 1, v[i])));
+        }
+    }
+    Ok(v)
+}
+
 /// An Integer enumeration parameter: its value if it is one of `options` (value, meaning).
 pub fn choice(values: &Values, vr: u32, name: &str, options: &[(i64, &str)]) -> Result<i64, UnitError> {
     let k = values.get(vr).round() as i64;

@@ -11,7 +11,7 @@
 //! diagnostics are indexed by joint: `q_md[i]`, `gamma[i]`, `torsion[i]` are 0 for a rigid joint
 //! i; `xi_p[k]` has one entry per redundant degree of freedom, k = 1 … N − 2.
 use super::arm_table::{ArmRole, ArmRow, ArmTable};
-use super::checks::{finite_nonneg, item};
+use super::checks::{finite_inputs, finite_nonneg, item};
 use super::input_delay::{self, InputGroups, prediction_substeps};
 use super::reference::ReferenceInputs;
 use super::table::standard_log_categories;
@@ -266,17 +266,12 @@ impl<const N: usize> FlexCompensation<N> {
 
     fn measured(&self, values: &Values) -> Result<ArmState<f64, N>, UnitError> {
         let l = &self.layout;
-        let read = |vrs: &[u32], name: &str| -> Result<SVector<f64, N>, UnitError> {
-            let mut v = SVector::<f64, N>::zeros();
-            for i in 0..N {
-                v[i] = values.get(vrs[i]);
-                if !v[i].is_finite() {
-                    return Err(UnitError::Error(format!("input {name}[{}] = {} is not finite", i + 1, v[i])));
-                }
-            }
-            Ok(v)
-        };
-        Ok(ArmState { q: read(&l.q, "q")?, dq: read(&l.dq, "dq")?, qm: read(&l.qm, "qm")?, dqm: read(&l.dqm, "dqm")? })
+        Ok(ArmState {
+            q: finite_inputs(values, &l.q, "q")?,
+            dq: finite_inputs(values, &l.dq, "dq")?,
+            qm: finite_inputs(values, &l.qm, "qm")?,
+            dqm: finite_inputs(values, &l.dqm, "dqm")?,
+        })
     }
 
     fn parts(&self) -> Result<(&CompensationLaw<N>, &CompensationState<N>), UnitError> {

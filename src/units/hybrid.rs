@@ -13,7 +13,7 @@
 //! step's start predicted to its end (`input_delay_steps`, [`super::input_delay`]).
 use super::{DefaultExperiment, LogEntry, ModelSpec, TableBuilder, Unit, UnitDoc, UnitError, Values, Variability, table::standard_log_categories};
 use super::arm_table::{ArmRole, ArmRow, ArmTable};
-use super::checks::{choice, finite_nonneg, finite_positive};
+use super::checks::{choice, finite_inputs, finite_nonneg, finite_positive};
 use super::input_delay::{self, InputGroups};
 use super::plant::default_start_angle;
 use super::reference::ReferenceInputs;
@@ -290,17 +290,13 @@ impl<const N: usize> HybridCartesianJoint<N> {
     /// The measured state and the reference from the inputs; a non-finite input is an error naming it.
     fn read_inputs(&self, values: &Values) -> Result<(ArmState<f64, N>, [Vector2<f64>; 5]), UnitError> {
         let l = &self.layout;
-        for (name, vrs) in [("q", &l.q), ("dq", &l.dq), ("qm", &l.qm), ("dqm", &l.dqm)] {
-            for (i, &vr) in vrs.iter().enumerate() {
-                let x = values.get(vr);
-                if !x.is_finite() {
-                    return Err(UnitError::Error(format!("input {name}[{}] = {x} is not finite", i + 1)));
-                }
-            }
-        }
+        let state = ArmState {
+            q: finite_inputs(values, &l.q, "q")?,
+            dq: finite_inputs(values, &l.dq, "dq")?,
+            qm: finite_inputs(values, &l.qm, "qm")?,
+            dqm: finite_inputs(values, &l.dqm, "dqm")?,
+        };
         let xd = ReferenceInputs(l.xd).read(values)?;
-        let v = |vrs: &[u32]| SVector::<f64, N>::from_fn(|i, _| values.get(vrs[i]));
-        let state = ArmState { q: v(&l.q), dq: v(&l.dq), qm: v(&l.qm), dqm: v(&l.dqm) };
         Ok((state, xd))
     }
 

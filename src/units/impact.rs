@@ -7,7 +7,7 @@
 //! communication point to the next; it is committed by `step`, so that reading outputs twice, or
 //! in Initialization Mode, changes nothing.
 use super::arm_table::{ArmRole, ArmRow, ArmTable};
-use super::checks::{finite, finite_nonneg};
+use super::checks::{finite, finite_inputs, finite_nonneg};
 use super::input_delay::{self, InputGroups, prediction_substeps};
 use super::reference::ReferenceInputs;
 use super::table::standard_log_categories;
@@ -215,17 +215,7 @@ impl<const N: usize> ImpactImpedance<N> {
     fn inputs_now(&self, values: &Values) -> Result<(SVector<f64, N>, SVector<f64, N>, Vector2<f64>, [Vector2<f64>; 5]), UnitError> {
         let l = &self.layout;
         let law = self.law.as_ref().ok_or_else(|| UnitError::Error("the controller is not initialized".into()))?;
-        let read = |vrs: &[u32], name: &str| -> Result<SVector<f64, N>, UnitError> {
-            let mut v = SVector::<f64, N>::zeros();
-            for i in 0..N {
-                v[i] = values.get(vrs[i]);
-                if !v[i].is_finite() {
-                    return Err(UnitError::Error(format!("input {name}[{}] = {} is not finite", i + 1, v[i])));
-                }
-            }
-            Ok(v)
-        };
-        let (q, dq) = (read(&l.q, "q")?, read(&l.dq, "dq")?);
+        let (q, dq) = (finite_inputs::<N>(values, &l.q, "q")?, finite_inputs::<N>(values, &l.dq, "dq")?);
         let force = Vector2::new(values.get(l.contact_force[0]), values.get(l.contact_force[1]));
         if !(force.x.is_finite() && force.y.is_finite()) {
             return Err(UnitError::Error(format!("input contact_force = ({}, {}) is not finite", force.x, force.y)));

@@ -1416,3 +1416,107 @@ fn terminate_reset_and_free_in_every_order() {
         drop(plant_in(start));
     }
 }
+
+// ---------------------------------------------------------------- concurrency and determinism
+
+const COMPENSATION: usize = 3;
+const IMPACT: usize = 4;
+const CONTROLLERS: [usize; 3] = [HYBRID, COMPENSATION, IMPACT];
+
+#[test]
+fn unit_indices_follow_the_catalog() {
+    let names: Vec<&str> = specs().iter().map(|s| s.model_identifier.as_str()).collect();
+    assert_eq!(names[PLANT], "FlexArm");
+    assert_eq!(names[TRAJECTORY], "CartesianTrajectory");
+    assert_eq!(names[HYBRID], "HybridCartesianJoint");
+    assert_eq!(names[COMPENSATION], "FlexCompensation");
+    assert_eq!(names[IMPACT], "ImpactImpedance");
+}
+
+/// The name of a variable of `unit` by value reference.
+fn name_of(unit: usize, vr: u32) -> String {
+    specs()[unit].variables.iter().find(|v| v.value_reference == vr).unwrap().name.clone()
+}
+
+/// A Gauss–Seidel closed loop trajectory → controller → plant, 300 steps of 1 ms, with a
+/// constant torque disturbance `disturbance` (so that the runs differ from each other).
+/// Returns the bits of every status and every output of all three units after every step.
+fn closed_loop_bits(controller: usize, disturbance: f64) -> Vec<u64> {
+    let trajectory = Fmu::started(TRAJECTORY);
+    let ctrl = Fmu::started(controller);
+    let plant = Fmu::started(PLANT);
+    // Controller inputs by name from the plant's or the trajectory's outputs.
+    let outputs = |unit: usize| vrs_of(unit, Causality::Output, Kind::Real);
+    let mut wiring: Vec<(usize, u32, u32)> = Vec::new(); // (source unit, source vr, controller vr)
+    for input in vrs_of(controller, Causality::Input, Kind::Real) {
+        let name = name_of(controller, input);
+        for source in [PLANT, TRAJECTORY] {
+            if let Some(v) = specs()[source].by_name(&name) {
+                if v.causality == Causality::Output {
+                    wiring.push((source, v.value_reference, input));
+                }
+            }
+        }
+    }
+    assert!(wiring.len() >= 10, "controller {controller}: only {} inputs wired", wiring.len());
+    let tau_out: Vec<u32> = (1..=flexarm::JOINTS).map(|i| vr(controller, &format!("tau[{i}]"))).collect();
+    let tau_in: Vec<u32> = (1..=flexarm::JOINTS).map(|i| vr(PLANT, &format!("tau[{i}]"))).collect();
+    let mut bits = Vec::new();
+    let h = 1e-3;
+    for k in 0..300 {
+        let t = k as f64 * h;
+        for (source, from, to) in &wiring {
+            let f = if *source == PLANT { &plant } else { &trajectory };
+            let value = f.get_real(&[*from]).unwrap()[0];
+            assert_eq!(ctrl.set_real(&[*to], &[value]), OK);
+        }
+        let mut tau = vec![0.0; tau_out.len()];
+        let status = unsafe { fmi2GetReal(ctrl.c, tau_out.as_ptr(), tau_out.len(), tau.as_mut_ptr()) };
+        assert!(status == OK || status == WARNING, "controller {controller} t = {t}: {status} {:?}", ctrl.messages());
+        bits.push(status as u64);
+        let tau: Vec<f64> = tau.iter().map(|x| x + disturbance).collect();
+        assert_eq!(plant.set_real(&tau_in, &tau), OK);
+        for f in [&trajectory, &ctrl, &plant] {
+            let s = f.do_step(t, h);
+            assert!(s == OK || s == WARNING, "{} t = {t}: {s} {:?}", specs()[f.unit].model_identifier, f.messages());
+            bits.push(s as u64);
+        }
+        for (f, unit) in [(&trajectory, TRAJECTORY), (&ctrl, controller), (&plant, PLANT)] {
+            bits.extend(f.get_real(&outputs(unit)).unwrap().iter().map(|x| x.to_bits()));
+        }
+    }
+    bits
+}
+
+/// The scenario run by thread `i` of 8: every controller, different disturbances.
+fn scenario(i: usize) -> (usize, f64) {
+    (CONTROLLERS[i % CONTROLLERS.len()], 0.01 * i as f64)
+}
+
+#[test]
+fn eight_threads_give_the_bits_of_eight_sequential_runs() {
+    let sequential: Vec<Vec<u64>> = (0..8).map(|i| closed_loop_bits(scenario(i).0, scenario(i).1)).collect();
+    let threads: Vec<_> = (0..8)
+        .map(|i| {
+            std::thread::spawn(move || {
+                let (controller, disturbance) = scenario(i);
+                closed_loop_bits(controller, disturbance)
+            })
+        })
+        .collect();
+    let parallel: Vec<Vec<u64>> = threads.into_iter().map(|t| t.join().expect("thread")).collect();
+    for i in 0..8 {
+        assert_eq!(sequential[i].len(), parallel[i].len());
+        let first = sequential[i].iter().zip(&parallel[i]).position(|(a, b)| a != b);
+        assert_eq!(first, None, "run {i} ({}) differs on threads", specs()[scenario(i).0].model_identifier);
+    }
+    // The runs really differ from each other (the comparison is not between constants).
+    assert_ne!(sequential[0], sequential[3]);
+}
+
+#[test]
+fn two_runs_of_a_scenario_are_bit_identical() {
+    for controller in CONTROLLERS {
+        assert_eq!(closed_loop_bits(controller, 0.0), closed_loop_bits(controller, 0.0), "{}", specs()[controller].model_identifier);
+    }
+}

@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="FlexArm"
-  guid="{abcbee08-bd58-5a86-9482-a6ccff12e4c7}"
+  guid="{ca214c01-99ae-5f3d-a0fa-d002459d90d6}"
   description="Planar 3-link arm with elastic (Spong model) or rigid joints, viscous and Coulomb friction and gravity, driven by motor torques (zero-order hold), integrated by an adaptive Dormand-Prince 5(4) solver inside doStep (Z. Lin, Dynamic Control of Kinematically Redundant Manipulators, 1993, ch. 3)"
   author="The flexarm developers"
   version="0.1.0"
@@ -176,7 +176,7 @@
     <ScalarVariable name="joint[3].coulomb" valueReference="29" description="Coulomb friction torque of joint 3, on the motor shaft (on the joint if rigid), smoothed by tanh" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m" min="0.0" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="friction.coulomb_velocity" valueReference="30" description="Velocity scale of the Coulomb friction smoothing: friction = coulomb·tanh(rate/coulomb_velocity)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="friction.coulomb_velocity" valueReference="30" description="Stick band of the Coulomb friction: below this rate a motor is held (up to coulomb) and a rigid joint&apos;s friction is coulomb·rate/coulomb_velocity" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad/s" displayUnit="deg/s" min="0.0" start="0.001"/>
     </ScalarVariable>
     <ScalarVariable name="gravity[1]" valueReference="31" description="Gravity acceleration, x component (0: horizontal arm as in the thesis)" causality="parameter" variability="fixed" initial="exact">

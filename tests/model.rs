@@ -267,8 +267,35 @@ fn friction_torque(viscous: f64, coulomb: f64, velocity_scale: f64, rate: f64) -
     viscous * rate + coulomb * (rate / velocity_scale).tanh()
 }
 
+/// Which friction law: the controllers' smooth model (`arm::accelerations`) or the plant's
+/// stick–slip law (`arm::stick_slip_accelerations`, `plant::state_derivative`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Law {
+    Smooth,
+    StickSlip,
+}
+
+/// The friction torque on joint `i`'s driven coordinate (the motor of an elastic joint, the
+/// joint of a rigid one) under `law`, written out from the plant's documented equation.
+fn friction_on<const N: usize>(law: Law, arm: &ArmParams<N>, i: usize, s: &ArmState<f64, N>, tau: &SVector<f64, N>) -> f64 {
+    let (viscous, coulomb, band) = (arm.viscous[i], arm.coulomb[i], arm.coulomb_velocity);
+    let rate = if arm.elastic[i] { s.dqm[i] } else { s.dq[i] };
+    match law {
+        Law::Smooth => friction_torque(viscous, coulomb, band, rate),
+        Law::StickSlip if !arm.elastic[i] => viscous * rate + coulomb * (rate / band).max(-1.0).min(1.0),
+        Law::StickSlip if rate.abs() >= band => viscous * rate + coulomb * rate.signum(),
+        Law::StickSlip => {
+            // Held: whatever up to `coulomb` leaves the motor decelerating as rate / 10 ms.
+            let spring = arm.stiffness[i] * (s.qm[i] - s.q[i]) + arm.spring_damping[i] * (s.dqm[i] - s.dq[i]);
+            let hold = tau[i] - spring - viscous * rate + arm.motor_inertia[i] * rate / 0.01;
+            viscous * rate + hold.max(-coulomb).min(coulomb)
+        }
+    }
+}
+
 /// Accelerations (q̈, q̈m) from the Euler–Lagrange equations d/dt ∂L/∂ż − ∂L/∂z = Q.
 fn euler_lagrange_accelerations<const N: usize>(
+    law: Law,
     arm: &ArmParams<N>,
     s: &ArmState<f64, N>,
     tau: &SVector<f64, N>,
@@ -300,9 +327,9 @@ fn euler_lagrange_accelerations<const N: usize>(
         if arm.elastic[i] {
             let damping = arm.spring_damping[i] * (s.dqm[i] - s.dq[i]);
             force[i] += damping;
-            force[N + i] += tau[i] - damping - friction_torque(arm.viscous[i], arm.coulomb[i], arm.coulomb_velocity, s.dqm[i]);
+            force[N + i] += tau[i] - damping - friction_on(law, arm, i, s, tau);
         } else {
-            force[i] += tau[i] - friction_torque(arm.viscous[i], arm.coulomb[i], arm.coulomb_velocity, s.dq[i]);
+            force[i] += tau[i] - friction_on(law, arm, i, s, tau);
         }
     }
     let active: Vec<usize> = (0..2 * N).filter(|&a| a < N || arm.elastic[a - N]).collect();
@@ -333,15 +360,26 @@ fn check_euler_lagrange<const N: usize>(rng: &mut Random, pattern: &dyn Fn(usize
     for trial in 0..20 {
         let elastic = std::array::from_fn(|i| pattern(trial, i));
         let arm = random_arm::<N>(rng, elastic, trial % 2 == 0);
-        let state = random_state(rng, &arm);
+        let mut state = random_state(rng, &arm);
+        if trial % 4 == 1 {
+            // Rates inside the friction's stick band, where the two laws differ most.
+            state.dq *= 0.01;
+            state.dqm *= 0.01;
+        }
         let tau = rng.vector::<N>(-5.0, 5.0);
         let tip_force = if trial % 3 == 0 { Vector2::zeros() } else { Vector2::new(rng.uniform(-10.0, 10.0), rng.uniform(-10.0, 10.0)) };
-        let (ddq, ddqm) = arm::accelerations(&arm, &state, &tau, &tip_force).expect("model accelerations");
-        let (ddq_el, ddqm_el) = euler_lagrange_accelerations(&arm, &state, &tau, &tip_force);
-        let scale = ddq_el.abs().max().max(ddqm_el.abs().max()).max(1.0);
-        let error = (ddq - ddq_el).abs().max().max((ddqm - ddqm_el).abs().max()) / scale;
-        assert!(error < 1e-8, "N = {N}, elastic {elastic:?}: q̈ {ddq:?} vs {ddq_el:?}, q̈m {ddqm:?} vs {ddqm_el:?}");
-        worst = worst.max(error);
+        for law in [Law::Smooth, Law::StickSlip] {
+            let (ddq, ddqm) = match law {
+                Law::Smooth => arm::accelerations(&arm, &state, &tau, &tip_force),
+                Law::StickSlip => arm::stick_slip_accelerations(&arm, &state, &tau, &tip_force),
+            }
+            .expect("model accelerations");
+            let (ddq_el, ddqm_el) = euler_lagrange_accelerations(law, &arm, &state, &tau, &tip_force);
+            let scale = ddq_el.abs().max().max(ddqm_el.abs().max()).max(1.0);
+            let error = (ddq - ddq_el).abs().max().max((ddqm - ddqm_el).abs().max()) / scale;
+            assert!(error < 1e-8, "{law:?}, N = {N}, elastic {elastic:?}: q̈ {ddq:?} vs {ddq_el:?}, q̈m {ddqm:?} vs {ddqm_el:?}");
+            worst = worst.max(error);
+        }
     }
     worst
 }
@@ -428,7 +466,7 @@ fn power_balance<const N: usize>(arm: &ArmParams<N>, s: &ArmState<f64, N>, tau: 
     let mut power = 0.0;
     for i in 0..N {
         let driven = if arm.elastic[i] { s.dqm[i] } else { s.dq[i] };
-        power += (tau[i] - friction_torque(arm.viscous[i], arm.coulomb[i], arm.coulomb_velocity, driven)) * driven;
+        power += (tau[i] - friction_on(Law::StickSlip, arm, i, s, tau)) * driven;
         if arm.elastic[i] {
             power -= arm.spring_damping[i] * (s.dqm[i] - s.dq[i]).powi(2);
         }

@@ -118,6 +118,51 @@ pub fn accelerations<T: Scalar, const N: usize>(
     Some((ddq, ddqm))
 }
 
+/// Time constant with which a stuck motor's residual rate decays (see [`stick_slip_accelerations`]).
+/// Slow next to a 1 ms step (h/T = 0.1) so that a stuck motor is not a stiff equation.
+pub const STICK_RELAXATION_TIME: f64 = 0.01;
+
+/// The plant's friction for a rigid joint: viscous plus Coulomb saturated linearly,
+/// `viscous·w + coulomb·clamp(w/coulomb_velocity, −1, 1)`. Unlike `tanh`, it reaches the full
+/// Coulomb torque at |w| = coulomb_velocity, so a torque below breakaway makes the joint creep
+/// at `coulomb_velocity·τ/coulomb` at most: under `coulomb_velocity` however close τ is.
+pub fn saturated_friction<const N: usize>(arm: &ArmParams<N>, i: usize, rate: f64) -> f64 {
+    arm.viscous[i] * rate + arm.coulomb[i] * (rate / arm.coulomb_velocity).clamp(-1.0, 1.0)
+}
+
+/// Link and motor accelerations of the plant, with stick–slip friction on the motors of elastic
+/// joints (a Karnopp model): while |q̇_m| < coulomb_velocity the Coulomb friction takes whatever
+/// value up to `coulomb` holds the motor, leaving the residual rate to decay with
+/// [`STICK_RELAXATION_TIME`]; at larger rates it is `coulomb·sign(q̇_m)`. A stuck motor is then no
+/// stiffer than a free one, where the smoothed law (slope coulomb/coulomb_velocity over a rotor
+/// inertia of 1e-3 kg·m²) made the explicit integrator take microsecond steps. Rigid joints use
+/// [`saturated_friction`]. The controllers keep the smooth [`friction`] in their models: their
+/// jets need a differentiable law.
+pub fn stick_slip_accelerations<const N: usize>(
+    arm: &ArmParams<N>,
+    state: &ArmState<f64, N>,
+    tau: &SVector<f64, N>,
+    tip_force: &Vector2<f64>,
+) -> Option<(SVector<f64, N>, SVector<f64, N>)> {
+    let spring = spring_torques(arm, state);
+    let link_torque = SVector::from_fn(|i, _| if arm.elastic[i] { spring[i] } else { tau[i] - saturated_friction(arm, i, state.dq[i]) });
+    let ddq = link_acceleration(arm, &state.q, &state.dq, &link_torque, tip_force)?;
+    let ddqm = SVector::from_fn(|i, _| {
+        if !arm.elastic[i] {
+            return ddq[i];
+        }
+        let rate = state.dqm[i];
+        let driving = tau[i] - spring[i] - arm.viscous[i] * rate;
+        let coulomb = if rate.abs() >= arm.coulomb_velocity {
+            arm.coulomb[i] * rate.signum()
+        } else {
+            (driving + arm.motor_inertia[i] * rate / STICK_RELAXATION_TIME).clamp(-arm.coulomb[i], arm.coulomb[i])
+        };
+        (driving - coulomb) / arm.motor_inertia[i]
+    });
+    Some((ddq, ddqm))
+}
+
 /// Kinetic energy of links and rotors.
 pub fn kinetic_energy<const N: usize>(arm: &ArmParams<N>, state: &ArmState<f64, N>) -> f64 {
     let link = 0.5 * state.dq.dot(&(mass_matrix(arm, &state.q) * state.dq));

@@ -33,7 +33,8 @@ pub struct ArmParams<const N: usize> {
     pub motor_inertia: SVector<f64, N>,
     /// Viscous friction coefficient, acting on the driven shaft (motor of an elastic joint).
     pub viscous: SVector<f64, N>,
-    /// Coulomb friction torque, smoothed as `coulomb · tanh(rate / coulomb_velocity)`.
+    /// Coulomb friction torque: smoothed as `coulomb · tanh(rate / coulomb_velocity)` in the
+    /// controllers' models, stick–slip in the plant (`dynamics::stick_slip_accelerations`).
     pub coulomb: SVector<f64, N>,
     pub coulomb_velocity: f64,
     /// Gravity acceleration vector in the arm's plane (0 for the thesis' horizontal arm).

@@ -147,7 +147,7 @@ fn text(row: ArmRow, k: usize) -> RowText {
                 "friction.coulomb_velocity".into(),
                 "rad/s",
                 t.coulomb_velocity,
-                "Velocity scale of the Coulomb friction smoothing: friction = coulomb·tanh(rate/coulomb_velocity)".into(),
+                "Stick band of the Coulomb friction: below this rate a motor is held (up to coulomb) and a rigid joint's friction is coulomb·rate/coulomb_velocity".into(),
                 "velocity scale of the Coulomb friction smoothing".into(),
                 true,
             )

@@ -296,7 +296,11 @@ fn documentation(joints: usize) -> UnitDoc {
                 "Motor dynamics of an elastic joint; its link torque is tau_link = K (qm - q) + d (qm' - q'). For a rigid joint \
                  tau_link = tau - F_f(q') and qm = q.",
             ),
-            eq("friction", "F_f(w) = viscous * w + coulomb * tanh(w / coulomb_velocity)", "Viscous and smoothed Coulomb friction."),
+            eq(
+                "friction",
+                "F_f(w) = viscous * w + F_c,  F_c = coulomb * sign(w) if |w| >= coulomb_velocity, else clamp(tau - tau_link - viscous * w + D_m w / T, -coulomb, coulomb) (elastic motor, T = 0.01 s) or coulomb * w / coulomb_velocity (rigid joint)",
+                "Viscous and stick-slip Coulomb friction: below coulomb_velocity a motor is held by up to coulomb (its residual rate decays with T) and a rigid joint creeps at most at coulomb_velocity.",
+            ),
             eq(
                 "3.2.13",
                 "x = sum_j l_j (cos theta_j, sin theta_j),  theta_j = q_1 + ... + q_j;  x' = J(q) q'",
@@ -357,7 +361,7 @@ pub fn state_derivative<const N: usize>(arm: &ArmParams<N>, surface: Option<&Sur
     let state = unpack(y);
     let tip_force = contact(arm, surface, &state).force;
     let (link_acceleration, motor_acceleration) =
-        arm::accelerations(arm, &state, tau, &tip_force).ok_or(RhsError("the inertia matrix is not positive definite"))?;
+        arm::stick_slip_accelerations(arm, &state, tau, &tip_force).ok_or(RhsError("the inertia matrix is not positive definite"))?;
     let mut derivative = State::<N, 4>::zeros();
     for i in 0..N {
         derivative[(i, 0)] = state.dq[i];

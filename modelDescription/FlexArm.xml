@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="FlexArm"
-  guid="{ca214c01-99ae-5f3d-a0fa-d002459d90d6}"
+  guid="{f4de0e14-4cea-5ec3-b4fa-040dad9a8aac}"
   description="Planar 3-link arm with elastic (Spong model) or rigid joints, viscous and Coulomb friction and gravity, driven by motor torques (zero-order hold), integrated by an adaptive Dormand-Prince 5(4) solver inside doStep (Z. Lin, Dynamic Control of Kinematically Redundant Manipulators, 1993, ch. 3)"
   author="The flexarm developers"
   version="0.1.0"
@@ -137,7 +137,7 @@
     <ScalarVariable name="joint[1].viscous" valueReference="16" description="Viscous friction of joint 1, on the motor shaft (on the joint if rigid)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m.s/rad" min="0.0" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="joint[1].coulomb" valueReference="17" description="Coulomb friction torque of joint 1, on the motor shaft (on the joint if rigid), smoothed by tanh" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="joint[1].coulomb" valueReference="17" description="Coulomb friction torque of joint 1, on the motor shaft (on the joint if rigid): the breakaway torque" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="joint[2].elastic" valueReference="18" description="Joint 2 has a torsional spring between motor and link (false: rigid joint, the motor drives the link directly)" causality="parameter" variability="fixed" initial="exact">
@@ -155,7 +155,7 @@
     <ScalarVariable name="joint[2].viscous" valueReference="22" description="Viscous friction of joint 2, on the motor shaft (on the joint if rigid)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m.s/rad" min="0.0" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="joint[2].coulomb" valueReference="23" description="Coulomb friction torque of joint 2, on the motor shaft (on the joint if rigid), smoothed by tanh" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="joint[2].coulomb" valueReference="23" description="Coulomb friction torque of joint 2, on the motor shaft (on the joint if rigid): the breakaway torque" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="joint[3].elastic" valueReference="24" description="Joint 3 has a torsional spring between motor and link (false: rigid joint, the motor drives the link directly)" causality="parameter" variability="fixed" initial="exact">
@@ -173,7 +173,7 @@
     <ScalarVariable name="joint[3].viscous" valueReference="28" description="Viscous friction of joint 3, on the motor shaft (on the joint if rigid)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m.s/rad" min="0.0" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="joint[3].coulomb" valueReference="29" description="Coulomb friction torque of joint 3, on the motor shaft (on the joint if rigid), smoothed by tanh" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="joint[3].coulomb" valueReference="29" description="Coulomb friction torque of joint 3, on the motor shaft (on the joint if rigid): the breakaway torque" causality="parameter" variability="fixed" initial="exact">
       <Real unit="N.m" min="0.0" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="friction.coulomb_velocity" valueReference="30" description="Stick band of the Coulomb friction: below this rate a motor is held (up to coulomb) and a rigid joint&apos;s friction is coulomb·rate/coulomb_velocity" causality="parameter" variability="fixed" initial="exact">

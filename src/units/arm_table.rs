@@ -137,7 +137,7 @@ fn text(row: ArmRow, k: usize) -> RowText {
             format!("joint[{k}].coulomb"),
             "N.m",
             t.coulomb[0],
-            format!("Coulomb friction torque of joint {k}, on the motor shaft (on the joint if rigid), smoothed by tanh"),
+            format!("Coulomb friction torque of joint {k}, on the motor shaft (on the joint if rigid): the breakaway torque"),
             format!("Coulomb friction torque of joint {k}"),
             true,
         ),

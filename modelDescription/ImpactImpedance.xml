@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="ImpactImpedance"
-  guid="{4829ae89-8f16-56ee-a7d1-10c38fcc4d4e}"
+  guid="{f96523b6-3686-550e-bb3d-f94efaa1b20d}"
   description="Augmented simplified impedance control of a rigid redundant planar arm that uses its self-motion to minimise the impact force on a surface (Lin 1993, ch. 4)"
   author="The flexarm developers"
   version="0.1.0"
@@ -97,10 +97,10 @@
     <ScalarVariable name="scale_with_rho" valueReference="4" description="true: K and B scaled by ρ with the inertia; false: K fixed (B follows from M and K)" causality="parameter" variability="tunable" initial="exact">
       <Boolean start="false"/>
     </ScalarVariable>
-    <ScalarVariable name="surface.normal[1]" valueReference="5" description="Normal n of the surface used by the objective L = 1/(nᵀJD⁻¹Jᵀn), x component" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="surface.normal[1]" valueReference="5" description="Unit normal n of the surface used by the objective L = 1/(nᵀJD⁻¹Jᵀn), x component (as the plant&apos;s surface.normal: length 1)" causality="parameter" variability="tunable" initial="exact">
       <Real unit="1" start="0.0"/>
     </ScalarVariable>
-    <ScalarVariable name="surface.normal[2]" valueReference="6" description="Normal n of the surface used by the objective L = 1/(nᵀJD⁻¹Jᵀn), y component" causality="parameter" variability="tunable" initial="exact">
+    <ScalarVariable name="surface.normal[2]" valueReference="6" description="Unit normal n of the surface used by the objective L = 1/(nᵀJD⁻¹Jᵀn), y component (as the plant&apos;s surface.normal: length 1)" causality="parameter" variability="tunable" initial="exact">
       <Real unit="1" start="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="damping.alpha0" valueReference="7" description="Largest damping α₀ of the inverse of J_a near a singularity (2.3.14); 0 = exact inverse" causality="parameter" variability="tunable" initial="exact">

@@ -475,7 +475,7 @@ fn setup_tolerance_sets_the_solver_tolerance_unless_set() {
 
 #[test]
 fn deserializing_garbage_is_an_error_never_a_crash() {
-    for unit in [PLANT, TRAJECTORY, HYBRID] {
+    for unit in 0..specs().len() {
         let f = Fmu::started(unit);
         assert_eq!(f.do_step(0.0, 1e-3), OK);
         let s = f.get_state();
@@ -510,7 +510,7 @@ fn deserializing_garbage_is_an_error_never_a_crash() {
         bad[8] = 99;
         refused(&bad, "version 99");
         // A state of another unit.
-        let other = Fmu::started((unit + 1) % 3);
+        let other = Fmu::started((unit + 1) % specs().len());
         let s = other.get_state();
         let foreign = other.serialize(s);
         refused(&foreign, "state of model");
@@ -1518,5 +1518,119 @@ fn eight_threads_give_the_bits_of_eight_sequential_runs() {
 fn two_runs_of_a_scenario_are_bit_identical() {
     for controller in CONTROLLERS {
         assert_eq!(closed_loop_bits(controller, 0.0), closed_loop_bits(controller, 0.0), "{}", specs()[controller].model_identifier);
+    }
+}
+
+// ---------------------------------------------------------------- forbidden parameters, every unit
+
+/// Values no parameter may take: non-finite ones, and one step outside a declared bound.
+fn forbidden_values(v: &flexarm::units::Variable) -> Vec<f64> {
+    let mut bad = vec![f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
+    if let Some(min) = v.min.filter(|m| m.is_finite()) {
+        bad.push(min - 1.0);
+    }
+    if let Some(max) = v.max.filter(|m| m.is_finite()) {
+        bad.push(max + 1.0);
+    }
+    bad
+}
+
+/// Sets `value` on `name` in Initialization Mode; returns the status of the set or of
+/// fmi2ExitInitializationMode, whichever refused it (OK if neither), and the instance.
+fn initialize_with(unit: usize, settings: &[(&str, f64)]) -> (Fmu, sys::fmi2Status) {
+    // Logging on, so that warnings are logged too.
+    let f = Fmu::new(unit, true);
+    assert_eq!(unsafe { fmi2SetupExperiment(f.c, 0, 0.0, 0.0, 0, 0.0) }, OK);
+    assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, OK);
+    for (name, value) in settings {
+        let s = f.set_real(&[vr(unit, name)], &[*value]);
+        if s != OK {
+            return (f, s);
+        }
+    }
+    let s = unsafe { fmi2ExitInitializationMode(f.c) };
+    (f, s)
+}
+
+/// After a refused parameter: Reset, start again with the defaults, take a step.
+fn assert_usable_after_reset(f: &Fmu) {
+    assert_eq!(unsafe { fmi2Reset(f.c) }, OK, "{:?}", f.messages());
+    f.start();
+    let s = f.do_step(0.0, 1e-3);
+    assert!(s == OK || s == WARNING, "{s}: {:?}", f.messages());
+}
+
+#[test]
+fn every_forbidden_parameter_is_an_error_that_names_it() {
+    for unit in 0..specs().len() {
+        let mut refused = 0;
+        for v in specs()[unit].variables.iter().filter(|v| v.causality == Causality::Parameter && v.kind == Kind::Real) {
+            for bad in forbidden_values(v) {
+                let (f, status) = initialize_with(unit, &[(&v.name, bad)]);
+                // The plant ignores qm_start, dqm_start while qm_start_relaxed = 1 (the default) and says so
+                // with a warning naming it; with qm_start_relaxed = 0 it is an error (below).
+                let expected = if unit == PLANT && (v.name.starts_with("qm_start[") || v.name.starts_with("dqm_start[")) { WARNING } else { ERROR };
+                assert_eq!(status, expected, "{} {} = {bad} was accepted", specs()[unit].model_identifier, v.name);
+                f.assert_logged(expected, &[&v.name]);
+                if expected == WARNING {
+                    let f = Fmu::new(unit, false);
+                    assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, OK);
+                    let relaxed = [vr(PLANT, "qm_start_relaxed")];
+                    assert_eq!(unsafe { fmi2SetBoolean(f.c, relaxed.as_ptr(), 1, [0].as_ptr()) }, OK);
+                    assert_eq!(f.set_real(&[v.value_reference], &[bad]), OK);
+                    f.expect(unsafe { fmi2ExitInitializationMode(f.c) }, ERROR, &[&v.name]);
+                    assert_usable_after_reset(&f);
+                }
+                assert_usable_after_reset(&f);
+                refused += 1;
+            }
+        }
+        assert!(refused >= 50, "{}: only {refused} cases", specs()[unit].model_identifier);
+    }
+}
+
+#[test]
+fn forbidden_physical_parameters_name_the_variable() {
+    let cases: &[(usize, &[(&str, f64)], &str)] = &[
+        (PLANT, &[("link[2].mass", -1.0)], "link[2].mass"),
+        (PLANT, &[("link[1].length", 0.0)], "link[1].length"),
+        (PLANT, &[("surface.normal[1]", 1.0), ("surface.normal[2]", 1.0)], "surface.normal"),
+        (PLANT, &[("surface.normal[1]", 0.6), ("surface.normal[2]", 0.6)], "unit vector"),
+        (TRAJECTORY, &[("duration", 0.0)], "duration"),
+        (HYBRID, &[("beta_p", f64::NAN)], "beta_p"),
+        (HYBRID, &[("model.link[3].length", 0.0)], "model.link[3].length"),
+        (COMPENSATION, &[("model.link[1].mass", -10.0)], "model.link[1].mass"),
+        (COMPENSATION, &[("lambda", f64::NAN)], "lambda"),
+        (IMPACT, &[("surface.normal[1]", 0.0), ("surface.normal[2]", 2.0)], "surface.normal"),
+        (IMPACT, &[("model.link[2].mass", -1.0)], "model.link[2].mass"),
+    ];
+    for (unit, settings, needle) in cases {
+        let settings: Vec<(&str, f64)> = settings.iter().filter(|(name, _)| specs()[*unit].by_name(name).is_some()).copied().collect();
+        let (f, status) = initialize_with(*unit, &settings);
+        assert_eq!(status, ERROR, "{} {settings:?} was accepted", specs()[*unit].model_identifier);
+        f.assert_logged(ERROR, &[needle]);
+        assert_usable_after_reset(&f);
+    }
+}
+
+#[test]
+fn a_forbidden_tunable_parameter_in_step_mode_keeps_the_previous_value() {
+    for unit in 0..specs().len() {
+        let tunable: Vec<&flexarm::units::Variable> = specs()[unit]
+            .variables
+            .iter()
+            .filter(|v| v.causality == Causality::Parameter && v.variability == Variability::Tunable && v.kind == Kind::Real)
+            .collect();
+        for v in tunable {
+            let f = Fmu::started(unit);
+            let before = f.get_real(&[v.value_reference]).unwrap();
+            f.clear();
+            let status = f.set_real(&[v.value_reference], &[f64::NAN]);
+            assert_eq!(status, ERROR, "{} {} = NaN in Step Mode", specs()[unit].model_identifier, v.name);
+            f.assert_logged(ERROR, &[&v.name]);
+            assert_eq!(f.get_real(&[v.value_reference]).unwrap(), before, "{}", v.name);
+            let s = f.do_step(0.0, 1e-3);
+            assert!(s == OK || s == WARNING, "{} after a refused {}: {s} {:?}", specs()[unit].model_identifier, v.name, f.messages());
+        }
     }
 }

@@ -247,9 +247,11 @@ impl<const N: usize> FlexCompensation<N> {
             1 => MotorLaw::Compensate,
             _ => MotorLaw::CancelSpring,
         };
+        // The gains are validated whether or not the criterion uses them.
+        let (lambda, secondary_damping) = (finite_nonneg(values, l.lambda, "lambda")?, finite_nonneg(values, l.secondary_damping, "secondary.damping")?);
         let secondary = match item(values, l.secondary, "secondary", &secondary())? {
             1 => Secondary::Zero,
-            _ => Secondary::SelfMotion { lambda: finite_nonneg(values, l.lambda, "lambda")?, damping: finite_nonneg(values, l.secondary_damping, "secondary.damping")? },
+            _ => Secondary::SelfMotion { lambda, damping: secondary_damping },
         };
         let options = Options {
             compensation,

@@ -75,7 +75,7 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
         .vr();
     let normal = std::array::from_fn(|k| {
         let start = [0.0, 1.0][k];
-        b.parameter(format!("surface.normal[{}]", k + 1), Some("1"), start, format!("Normal n of the surface used by the objective L = 1/(nᵀJD⁻¹Jᵀn), {} component", ["x", "y"][k]))
+        b.parameter(format!("surface.normal[{}]", k + 1), Some("1"), start, format!("Unit normal n of the surface used by the objective L = 1/(nᵀJD⁻¹Jᵀn), {} component (as the plant's surface.normal: length 1)", ["x", "y"][k]))
             .variability(tunable)
             .vr()
     });
@@ -206,6 +206,12 @@ impl<const N: usize> ImpactImpedance<N> {
                 },
             },
         };
+        // Unit length, as the plant's surface.normal: a normal of another length is a slip
+        // (a master wiring a different vector), not a choice of scale.
+        let n = law.options.normal;
+        if (n.norm() - 1.0).abs() > 1e-9 {
+            return Err(UnitError::Error(format!("surface.normal = ({}, {}) is invalid: it must be a unit vector (its length is {})", n.x, n.y, n.norm())));
+        }
         law.validate().map_err(UnitError::Error)?;
         Ok(law)
     }

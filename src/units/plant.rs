@@ -85,10 +85,9 @@ impl SurfaceLayout {
         }
     }
 
+    /// The surface, `None` if disabled. Its parameters are validated either way: a forbidden
+    /// value is an error whether or not the surface is used.
     fn read(&self, values: &Values) -> Result<Option<Surface>, UnitError> {
-        if !values.flag(self.enabled) {
-            return Ok(None);
-        }
         let xy = |vrs: &[u32; 2]| Vector2::new(values.get(vrs[0]), values.get(vrs[1]));
         let surface = Surface {
             point: xy(&self.point),
@@ -99,7 +98,7 @@ impl SurfaceLayout {
             friction_velocity: values.get(self.friction_velocity),
         };
         surface.validate("surface.").map_err(UnitError::Error)?;
-        Ok(Some(surface))
+        Ok(values.flag(self.enabled).then_some(surface))
     }
 }
 

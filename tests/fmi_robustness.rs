@@ -1634,3 +1634,49 @@ fn a_forbidden_tunable_parameter_in_step_mode_keeps_the_previous_value() {
         }
     }
 }
+
+// ---------------------------------------------------------------- a failed step, every unit
+
+#[test]
+fn a_failed_step_keeps_the_last_good_state_retrievable() {
+    for unit in 0..specs().len() {
+        let name = &specs()[unit].model_identifier;
+        let f = Fmu::started(unit);
+        for k in 0..5 {
+            let s = f.do_step(k as f64 * 1e-3, 1e-3);
+            assert!(s == OK || s == WARNING, "{name}: {s}");
+        }
+        let t = f.time();
+        let saved = f.get_state();
+        let saved_bytes = f.serialize(saved);
+        let before: Vec<u64> = f.outputs().iter().map(|x| x.to_bits()).collect();
+        // A NaN input where the unit has one; the trajectory has none, so it gets a step it
+        // cannot take instead (a negative size).
+        let inputs = vrs_of(unit, Causality::Input, Kind::Real);
+        f.clear();
+        let failed = if let Some(&input) = inputs.first() {
+            assert_eq!(f.set_real(&[input], &[f64::NAN]), OK);
+            f.do_step(t, 1e-3)
+        } else {
+            f.do_step(t, -1e-3)
+        };
+        assert!(failed == ERROR || failed == DISCARD, "{name}: a failed step returned {failed}");
+        assert!(f.messages().iter().any(|m| m.status == failed), "{name}: nothing logged");
+        if failed == DISCARD {
+            assert_eq!(f.time(), t, "{name}: the time moved");
+        }
+        // The last good state is still there: the one saved, bit for bit, restorable, steppable.
+        let again = f.get_state();
+        assert_eq!(unsafe { fmi2SetFMUstate(f.c, saved) }, OK, "{name}: {:?}", f.messages());
+        let restored = f.get_state();
+        assert_eq!(f.serialize(restored), saved_bytes, "{name}");
+        let after: Vec<u64> = f.outputs().iter().map(|x| x.to_bits()).collect();
+        assert_eq!(after, before, "{name}: outputs after restoring");
+        assert_eq!(f.time(), t, "{name}: time after restoring");
+        let s = f.do_step(t, 1e-3);
+        assert!(s == OK || s == WARNING, "{name} after restoring: {s} {:?}", f.messages());
+        for h in [saved, again, restored] {
+            f.free_state(h);
+        }
+    }
+}

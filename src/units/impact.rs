@@ -364,6 +364,9 @@ impl<const N: usize> Unit for ImpactImpedance<N> {
         Ok(())
     }
     fn step(&mut self, values: &mut Values, _time: f64, step_size: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+        // The state committed below may come from the last read; inputs set since then are
+        // checked all the same, so that a bad one fails this step as in the other controllers.
+        self.inputs_now(values)?;
         if self.pending.is_none() {
             // The master stepped without reading: take the rows of this instant all the same.
             let mut scratch = values.clone();

@@ -1680,3 +1680,135 @@ fn a_failed_step_keeps_the_last_good_state_retrievable() {
         }
     }
 }
+
+// ---------------------------------------------------------------- through the stretched singularity
+
+/// Sets parameters by name in Initialization Mode, whatever their type.
+fn set_by_name(f: &Fmu, settings: &[(&str, f64)]) {
+    for (name, value) in settings {
+        let v = specs()[f.unit].by_name(name).unwrap_or_else(|| panic!("no variable {name}"));
+        let r = [v.value_reference];
+        let s = match v.kind {
+            Kind::Real => f.set_real(&r, &[*value]),
+            Kind::Integer => f.set_integer(&r, &[*value as i32]),
+            Kind::Boolean => unsafe { fmi2SetBoolean(f.c, r.as_ptr(), 1, [*value as i32].as_ptr()) },
+        };
+        assert_eq!(s, OK, "{name} = {value}: {:?}", f.messages());
+    }
+}
+
+fn started_with(unit: usize, settings: &[(&str, f64)]) -> Fmu {
+    let f = Fmu::new(unit, true);
+    assert_eq!(unsafe { fmi2SetupExperiment(f.c, 0, 0.0, 0.0, 0, 0.0) }, OK);
+    assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, OK);
+    set_by_name(&f, settings);
+    assert_eq!(unsafe { fmi2ExitInitializationMode(f.c) }, OK, "{:?}", f.messages());
+    f
+}
+
+#[derive(Debug)]
+struct SingularRun {
+    max_abs_tau: f64,
+    warnings: usize,
+    steps: usize,
+    final_tip_x: f64,
+    /// The first refused call, if any.
+    failure: Option<String>,
+}
+
+/// A Gauss–Seidel loop along the line from the tip's start (2, 0) to (`end_x`, 0) in 2 s,
+/// then holding, `seconds` in all at h = 1 ms.
+fn through_the_singularity(controller: usize, end_x: f64, seconds: f64) -> SingularRun {
+    let rigid: &[(&str, f64)] = &[
+        ("joint[1].elastic", 0.0), ("joint[2].elastic", 0.0), ("joint[3].elastic", 0.0),
+        ("motor[1].inertia", 0.0), ("motor[2].inertia", 0.0), ("motor[3].inertia", 0.0),
+    ];
+    // ImpactImpedance is the chapter-4 law for the rigid arm without rotors; the others drive
+    // the default all-elastic thesis arm.
+    let plant = started_with(PLANT, if controller == IMPACT { rigid } else { &[] });
+    let trajectory = started_with(TRAJECTORY, &[("shape", 1.0), ("duration", 2.0), ("line.start[1]", 2.0), ("line.start[2]", 0.0), ("line.end[1]", end_x), ("line.end[2]", 0.0)]);
+    let ctrl = started_with(controller, &[]);
+    let mut wiring: Vec<(usize, u32, u32)> = Vec::new();
+    for input in vrs_of(controller, Causality::Input, Kind::Real) {
+        let name = name_of(controller, input);
+        for source in [PLANT, TRAJECTORY] {
+            if let Some(v) = specs()[source].by_name(&name).filter(|v| v.causality == Causality::Output) {
+                wiring.push((source, v.value_reference, input));
+            }
+        }
+    }
+    let tau_out: Vec<u32> = (1..=flexarm::JOINTS).map(|i| vr(controller, &format!("tau[{i}]"))).collect();
+    let tau_in: Vec<u32> = (1..=flexarm::JOINTS).map(|i| vr(PLANT, &format!("tau[{i}]"))).collect();
+    let h = 1e-3;
+    let steps = (seconds / h).round() as usize;
+    let mut run = SingularRun { max_abs_tau: 0.0, warnings: 0, steps: 0, final_tip_x: f64::NAN, failure: None };
+    let name = &specs()[controller].model_identifier;
+    for k in 0..steps {
+        let t = k as f64 * h;
+        for (source, from, to) in &wiring {
+            let f = if *source == PLANT { &plant } else { &trajectory };
+            assert_eq!(ctrl.set_real(&[*to], &f.get_real(&[*from]).unwrap()), OK);
+        }
+        let mut tau = vec![0.0; tau_out.len()];
+        let status = unsafe { fmi2GetReal(ctrl.c, tau_out.as_ptr(), tau_out.len(), tau.as_mut_ptr()) };
+        assert!(status == OK || status == WARNING, "{name} t = {t}: {status} {:?}", ctrl.messages());
+        run.warnings += (status == WARNING) as usize;
+        assert!(tau.iter().all(|x| x.is_finite()), "{name} t = {t}: tau = {tau:?}");
+        run.max_abs_tau = tau.iter().fold(run.max_abs_tau, |m, x| m.max(x.abs()));
+        assert_eq!(plant.set_real(&tau_in, &tau), OK);
+        for f in [&trajectory, &ctrl, &plant] {
+            let s = f.do_step(t, h);
+            if !(s == OK || s == WARNING) {
+                let last = f.messages().last().map(|m| m.message.clone()).unwrap_or_default();
+                run.failure = Some(format!("{} at t = {t}: status {s}: {last}", specs()[f.unit].model_identifier));
+                break;
+            }
+            run.warnings += (s == WARNING) as usize;
+            f.clear();
+        }
+        if run.failure.is_some() {
+            break;
+        }
+        run.steps += 1;
+    }
+    run.final_tip_x = plant.get_real(&[vr(PLANT, "tip[1]")]).unwrap()[0];
+    run
+}
+
+/// The torque bound of the singularity tests (README, Verification): along a reachable line
+/// into the stretched pose, and along one that leaves the workspace (the arm stays stretched
+/// while the reference runs away from it).
+const SINGULAR_TAU_LIMIT_REACHABLE: f64 = 1e3;
+const SINGULAR_TAU_LIMIT_UNREACHABLE: f64 = 1e5;
+
+fn assert_passes_the_singularity(controller: usize) {
+    for (end_x, limit) in [(2.9999, SINGULAR_TAU_LIMIT_REACHABLE), (3.0, SINGULAR_TAU_LIMIT_REACHABLE), (3.2, SINGULAR_TAU_LIMIT_UNREACHABLE)] {
+        let run = through_the_singularity(controller, end_x, 5.0);
+        let name = &specs()[controller].model_identifier;
+        eprintln!("{name}, line to ({end_x}, 0): {run:?}");
+        assert_eq!(run.failure, None, "{name}, line to ({end_x}, 0): the run stopped");
+        assert_eq!(run.steps, 5000);
+        assert!(run.max_abs_tau <= limit, "{name}, line to ({end_x}, 0): |tau| reached {:.3e} N.m", run.max_abs_tau);
+        assert!(run.warnings > 0, "{name}, line to ({end_x}, 0): no warning at the singularity");
+        assert!(run.final_tip_x > 2.99, "{name}, line to ({end_x}, 0): the tip ended at x = {}", run.final_tip_x);
+    }
+}
+
+#[test]
+fn impact_impedance_passes_the_stretched_singularity() {
+    assert_passes_the_singularity(IMPACT);
+}
+
+// Known failures (issue 10, item 4), kept so that they are run by hand and fixed, not forgotten:
+// `cargo test --release --test fmi_robustness -- --ignored passes_the_stretched`.
+#[test]
+#[ignore = "issue 10: |tau| grows to 3e23 N.m without a warning and the plant discards at t = 1.837 s (line to (2.9999, 0))"]
+fn hybrid_passes_the_stretched_singularity() {
+    assert_passes_the_singularity(HYBRID);
+}
+
+#[test]
+#[ignore = "issue 10: |tau| grows to 1e19 N.m without a warning and the controller's own integration discards at t = 0.913 s"]
+fn flex_compensation_passes_the_stretched_singularity() {
+    assert_passes_the_singularity(COMPENSATION);
+}

@@ -151,50 +151,37 @@ impl CartesianTrajectory {
         };
         // Every shape's parameters are validated, not only the chosen one's: a forbidden value
         // is an error whether or not it is used.
+        let shape = item(values, l.shape, "shape", &path_shape())?;
         let line = Path::Line { start: named("line.start", &l.line_start)?, end: named("line.end", &l.line_end)?, duration, law };
-        let ellipse = {
-            let axes = named("ellipse.semi_axis", &l.ellipse_semi_axis)?;
-            for k in 0..2 {
-                if !(axes[k] > 0.0) {
-                    return Err(invalid(&format!("ellipse.semi_axis[{}]", k + 1), axes[k], "> 0"));
-                }
+        let ellipse_axes = named("ellipse.semi_axis", &l.ellipse_semi_axis)?;
+        for k in 0..2 {
+            if !(ellipse_axes[k] > 0.0) {
+                return Err(invalid(&format!("ellipse.semi_axis[{}]", k + 1), ellipse_axes[k], "> 0"));
             }
-            let loops = finite(values, l.ellipse_loops, "ellipse.loops")?;
-            if loops < 0.0 {
-                return Err(invalid("ellipse.loops", loops, ">= 0"));
-            }
-            let ramp = finite(values, l.ellipse_ramp, "ellipse.ramp")?;
-            if !(ramp >= 0.0 && 2.0 * ramp < duration) {
-                return Err(invalid("ellipse.ramp", ramp, &format!(">= 0 and less than half the duration ({duration})")));
-            }
-            Path::ellipse(
-                named("ellipse.center", &l.ellipse_center)?,
-                axes,
-                finite(values, l.ellipse_start_angle, "ellipse.start_angle")?,
-                values.flag(l.ellipse_clockwise),
-                loops,
-                duration,
-                ramp,
-                law,
-            )
-        };
-        let circle = {
-            let radius = finite(values, l.circle_radius, "circle.radius")?;
-            if !(radius > 0.0) {
-                return Err(invalid("circle.radius", radius, "> 0"));
-            }
-            Path::circle(
-                named("circle.center", &l.circle_center)?,
-                radius,
-                finite(values, l.circle_omega, "circle.omega")?,
-                finite(values, l.circle_phase, "circle.phase")?,
-                duration,
-            )
-        };
-        let path = match item(values, l.shape, "shape", &path_shape())? {
+        }
+        let loops = finite(values, l.ellipse_loops, "ellipse.loops")?;
+        if loops < 0.0 {
+            return Err(invalid("ellipse.loops", loops, ">= 0"));
+        }
+        let ramp = finite(values, l.ellipse_ramp, "ellipse.ramp")?;
+        // Against the duration only when the ellipse is the path: the default ramp must not
+        // forbid a short line.
+        if !(ramp >= 0.0 && (shape != 2 || 2.0 * ramp < duration)) {
+            return Err(invalid("ellipse.ramp", ramp, &format!(">= 0 and less than half the duration ({duration})")));
+        }
+        let ellipse_center = named("ellipse.center", &l.ellipse_center)?;
+        let ellipse_start_angle = finite(values, l.ellipse_start_angle, "ellipse.start_angle")?;
+        let radius = finite(values, l.circle_radius, "circle.radius")?;
+        if !(radius > 0.0) {
+            return Err(invalid("circle.radius", radius, "> 0"));
+        }
+        let circle_center = named("circle.center", &l.circle_center)?;
+        let omega = finite(values, l.circle_omega, "circle.omega")?;
+        let phase = finite(values, l.circle_phase, "circle.phase")?;
+        let path = match shape {
             1 => line,
-            2 => ellipse,
-            3 => circle,
+            2 => Path::ellipse(ellipse_center, ellipse_axes, ellipse_start_angle, values.flag(l.ellipse_clockwise), loops, duration, ramp, law),
+            3 => Path::circle(circle_center, radius, omega, phase, duration),
             _ => unreachable!("choice admits 1, 2, 3 only"),
         };
         path.validate().map_err(UnitError::Error)?;

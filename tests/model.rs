@@ -377,7 +377,8 @@ fn check_euler_lagrange<const N: usize>(rng: &mut Random, pattern: &dyn Fn(usize
             let (ddq_el, ddqm_el) = euler_lagrange_accelerations(law, &arm, &state, &tau, &tip_force);
             let scale = ddq_el.abs().max().max(ddqm_el.abs().max()).max(1.0);
             let error = (ddq - ddq_el).abs().max().max((ddqm - ddqm_el).abs().max()) / scale;
-            assert!(error < 1e-8, "{law:?}, N = {N}, elastic {elastic:?}: q̈ {ddq:?} vs {ddq_el:?}, q̈m {ddqm:?} vs {ddqm_el:?}");
+            // README quotes 7e-14; asserted within 10x of it.
+            assert!(error < 7e-13, "{law:?}, N = {N}, elastic {elastic:?}: q̈ {ddq:?} vs {ddq_el:?}, q̈m {ddqm:?} vs {ddqm_el:?}");
             worst = worst.max(error);
         }
     }
@@ -432,10 +433,12 @@ fn conservative<const N: usize>(mut arm: ArmParams<N>) -> ArmParams<N> {
 
 /// Relative energy drift over 10 s of the free arm from `start`, as given and then with
 /// gravity, distributed masses and link inertias.
-fn assert_energy_conserved(arm: ArmParams<3>, start: ArmState<f64, 3>, label: &str) {
+/// `limit` bounds the thesis arm's drift (the README quotes 2.7e-12 elastic and 2.6e-14 rigid;
+/// the limits are 10x those); the variant with gravity is not quoted and keeps 1e-9.
+fn assert_energy_conserved(arm: ArmParams<3>, start: ArmState<f64, 3>, label: &str, limit: f64) {
     let drift = energy_drift(&arm, &start);
     println!("{label} thesis arm, 10 s: relative energy drift {drift:.3e}");
-    assert!(drift < 1e-9, "drift {drift}");
+    assert!(drift < limit, "drift {drift} over {limit}");
 
     let mut arm = arm;
     arm.gravity = Vector2::new(0.0, -9.81);
@@ -450,14 +453,14 @@ fn assert_energy_conserved(arm: ArmParams<3>, start: ArmState<f64, 3>, label: &s
 fn energy_is_conserved_by_the_free_elastic_arm() {
     let q = deg([60.0, -120.0, 60.0]);
     let start = ArmState { q, dq: SVector::from([0.3, -0.5, 0.8]), qm: q + SVector::from([0.05, -0.1, 0.07]), dqm: SVector::from([-0.2, 0.4, 0.1]) };
-    assert_energy_conserved(conservative(ArmParams::<3>::thesis()), start, "elastic");
+    assert_energy_conserved(conservative(ArmParams::<3>::thesis()), start, "elastic", 2.7e-11);
 }
 
 #[test]
 fn energy_is_conserved_by_the_free_rigid_arm() {
     let q = deg([60.0, -120.0, 60.0]);
     let start = ArmState { q, dq: SVector::from([0.3, -0.5, 0.8]), qm: q, dqm: SVector::from([0.3, -0.5, 0.8]) };
-    assert_energy_conserved(conservative(ArmParams::<3>::thesis().rigid()), start, "rigid");
+    assert_energy_conserved(conservative(ArmParams::<3>::thesis().rigid()), start, "rigid", 2.6e-13);
 }
 
 /// dE/dt = Σ τ·ω_driven − Σ friction·ω_driven − Σ d (q̇m − q̇)², ω_driven the motor rate of an
@@ -529,12 +532,8 @@ fn energy_changes_at_the_rate_of_input_minus_friction_power() {
 // ---------------------------------------------------------------------------------------------
 // Reference trajectory.
 
-/// Final link angles of the free rigid thesis arm from q = [60, −120, 60]°,
-/// q̇ = [0.1, −0.2, 0.3] rad/s under τ = [1, −2, 0.5] N·m after 1 s (for the Python test too).
-pub const REFERENCE_RIGID_FINAL_Q: [f64; 3] = [1.1676408503340612, -2.3488038057614173, 1.4021264966501505];
-
 #[test]
-fn rigid_reference_trajectory() {
+fn torque_driven_rigid_arm_integrates_as_rk4_does() {
     let arm = ArmParams::<3>::thesis().rigid();
     let q = deg([60.0, -120.0, 60.0]);
     let dq = SVector::from([0.1, -0.2, 0.3]);
@@ -559,7 +558,8 @@ fn rigid_reference_trajectory() {
         assert_eq!(values.get(l.spring_torque[i]), 0.0);
     }
 
-    // Independent integration: classic RK4 with 1e-5 s steps.
+    // A check of the integration only (the same state_derivative, by classic RK4 at 1e-5 s):
+    // the model's oracle is the Euler–Lagrange derivation above and SciPy in test_plant.py.
     let f = |y: &State<3, 4>| plant::state_derivative(&arm, None, y, &tau).unwrap();
     let mut y = plant::pack(&start);
     let h = 1e-5;
@@ -574,8 +574,6 @@ fn rigid_reference_trajectory() {
     let error = (q_plant - q_rk4).abs().max();
     println!("rigid reference: final q = [{:?}, {:?}, {:?}] rad, |plant - RK4| = {error:.3e}", q_plant[0], q_plant[1], q_plant[2]);
     assert!(error < 1e-8, "plant {q_plant:?} vs RK4 {q_rk4:?}");
-    let recorded = SVector::from(REFERENCE_RIGID_FINAL_Q);
-    assert!((q_plant - recorded).abs().max() < 1e-9, "plant {q_plant:?} vs recorded {recorded:?}");
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -29,8 +29,9 @@ def test_fmu_validates(dist):
 
 
 def test_s6_line_thesis_arm_coupling_vanishes(thesis):
-    # On the thesis arm (link 3's mass at its tip) A = [D21 D22] P ≡ 0 (measured 8e-15).
-    assert thesis["compensation"]["max_abs_A"] <= 1e-9
+    # On the thesis arm (link 3's mass at its tip) A = [D21 D22] P ≡ 0 (measured and quoted in
+    # README.md: 8e-15; asserted within 10×).
+    assert thesis["compensation"]["max_abs_A"] <= 8e-14
     # Law 6.4.4 at h = 1 ms tracks the line (measured 2.29e-6 m).
     assert thesis["baseline_644"]["max_abs_ex_m"] <= 5e-6
 

@@ -119,10 +119,11 @@ def line_runs(dist):
 def test_s5_line_hybrid_under_jacobi(line_runs):
     (auto, tau_auto, st_auto), (lagged, _, _), (one, tau_one, _) = line_runs[-1], line_runs[0], line_runs[1]
     print(f"S5-line hybrid, Jacobi, h = 1 ms: auto {auto:.3e}, 1 {one:.3e}, 0 {lagged:.3e}")
-    assert lagged >= 1e-4, lagged
-    assert one <= 1e-5, one
+    # README.md quotes 1.86e-6 m with the prediction and 1.44e-3 m without; asserted within 10×.
+    assert 1.44e-4 <= lagged <= 1.44e-2, lagged
+    assert one <= 1.86e-5, one
     assert np.array_equal(tau_auto, tau_one), "auto differs from input_delay_steps = 1 under a Jacobi master"
-    assert auto <= 1e-5
+    assert auto <= 1.86e-5
     assert set(st_auto) == {FMI2_OK}
 
 
@@ -191,4 +192,5 @@ def test_ssp_runner_zero_start_completes(dist):
     print(f"S5-line hybrid, SSP-runner start (all inputs 0 in the first step): max |e_x| = {max_ex:.3e}")
     assert np.isfinite(taus).all()
     assert statuses[0] == FMI2_WARNING and set(statuses[1:]) == {FMI2_OK}
-    assert math.isfinite(max_ex)
+    # README.md quotes 1.5e-2 m; asserted within 10×.
+    assert 1.5e-3 <= max_ex <= 1.5e-1, max_ex

@@ -158,7 +158,8 @@ def _rigid_rhs(lengths, masses, rotor, tau):
     return rhs
 
 
-def test_free_rigid_arm_matches_independent_integration(dist, load):
+def test_torque_driven_rigid_arm_matches_independent_integration(dist, load):
+    """The rigid thesis arm under constant torques τ = [1, −2, 0.5] N·m (not free: driven)."""
     q0 = np.radians([60.0, -120.0, 60.0])
     dq0 = np.array([0.1, -0.2, 0.3])
     tau = np.array([1.0, -2.0, 0.5])
@@ -188,7 +189,8 @@ def test_free_rigid_arm_matches_independent_integration(dist, load):
     assert ref.success
     error = np.max(np.abs(np.array(fmu_q) - ref.y[:3].T))
     print(f"max |q_fmu - q_scipy| over 1 s: {error:.3e} rad")
-    assert error <= 1e-8
+    # README.md quotes 1.3e-13 rad; asserted within 10×.
+    assert error <= 1.3e-12
 
 
 def test_free_elastic_arm_conserves_energy_output(dist, load):

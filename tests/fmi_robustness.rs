@@ -475,7 +475,7 @@ fn setup_tolerance_sets_the_solver_tolerance_unless_set() {
 
 #[test]
 fn deserializing_garbage_is_an_error_never_a_crash() {
-    for unit in [PLANT, TRAJECTORY, HYBRID] {
+    for unit in 0..specs().len() {
         let f = Fmu::started(unit);
         assert_eq!(f.do_step(0.0, 1e-3), OK);
         let s = f.get_state();
@@ -510,7 +510,7 @@ fn deserializing_garbage_is_an_error_never_a_crash() {
         bad[8] = 99;
         refused(&bad, "version 99");
         // A state of another unit.
-        let other = Fmu::started((unit + 1) % 3);
+        let other = Fmu::started((unit + 1) % specs().len());
         let s = other.get_state();
         let foreign = other.serialize(s);
         refused(&foreign, "state of model");
@@ -1415,4 +1415,400 @@ fn terminate_reset_and_free_in_every_order() {
         // Free without terminate (the Fmu's Drop), from every state.
         drop(plant_in(start));
     }
+}
+
+// ---------------------------------------------------------------- concurrency and determinism
+
+const COMPENSATION: usize = 3;
+const IMPACT: usize = 4;
+const CONTROLLERS: [usize; 3] = [HYBRID, COMPENSATION, IMPACT];
+
+#[test]
+fn unit_indices_follow_the_catalog() {
+    let names: Vec<&str> = specs().iter().map(|s| s.model_identifier.as_str()).collect();
+    assert_eq!(names[PLANT], "FlexArm");
+    assert_eq!(names[TRAJECTORY], "CartesianTrajectory");
+    assert_eq!(names[HYBRID], "HybridCartesianJoint");
+    assert_eq!(names[COMPENSATION], "FlexCompensation");
+    assert_eq!(names[IMPACT], "ImpactImpedance");
+}
+
+/// The name of a variable of `unit` by value reference.
+fn name_of(unit: usize, vr: u32) -> String {
+    specs()[unit].variables.iter().find(|v| v.value_reference == vr).unwrap().name.clone()
+}
+
+/// A Gauss–Seidel closed loop trajectory → controller → plant, 300 steps of 1 ms, with a
+/// constant torque disturbance `disturbance` (so that the runs differ from each other).
+/// Returns the bits of every status and every output of all three units after every step.
+fn closed_loop_bits(controller: usize, disturbance: f64) -> Vec<u64> {
+    let trajectory = Fmu::started(TRAJECTORY);
+    let ctrl = Fmu::started(controller);
+    let plant = Fmu::started(PLANT);
+    // Controller inputs by name from the plant's or the trajectory's outputs.
+    let outputs = |unit: usize| vrs_of(unit, Causality::Output, Kind::Real);
+    let mut wiring: Vec<(usize, u32, u32)> = Vec::new(); // (source unit, source vr, controller vr)
+    for input in vrs_of(controller, Causality::Input, Kind::Real) {
+        let name = name_of(controller, input);
+        for source in [PLANT, TRAJECTORY] {
+            if let Some(v) = specs()[source].by_name(&name) {
+                if v.causality == Causality::Output {
+                    wiring.push((source, v.value_reference, input));
+                }
+            }
+        }
+    }
+    assert!(wiring.len() >= 10, "controller {controller}: only {} inputs wired", wiring.len());
+    let tau_out: Vec<u32> = (1..=flexarm::JOINTS).map(|i| vr(controller, &format!("tau[{i}]"))).collect();
+    let tau_in: Vec<u32> = (1..=flexarm::JOINTS).map(|i| vr(PLANT, &format!("tau[{i}]"))).collect();
+    let mut bits = Vec::new();
+    let h = 1e-3;
+    for k in 0..300 {
+        let t = k as f64 * h;
+        for (source, from, to) in &wiring {
+            let f = if *source == PLANT { &plant } else { &trajectory };
+            let value = f.get_real(&[*from]).unwrap()[0];
+            assert_eq!(ctrl.set_real(&[*to], &[value]), OK);
+        }
+        let mut tau = vec![0.0; tau_out.len()];
+        let status = unsafe { fmi2GetReal(ctrl.c, tau_out.as_ptr(), tau_out.len(), tau.as_mut_ptr()) };
+        assert!(status == OK || status == WARNING, "controller {controller} t = {t}: {status} {:?}", ctrl.messages());
+        bits.push(status as u64);
+        let tau: Vec<f64> = tau.iter().map(|x| x + disturbance).collect();
+        assert_eq!(plant.set_real(&tau_in, &tau), OK);
+        for f in [&trajectory, &ctrl, &plant] {
+            let s = f.do_step(t, h);
+            assert!(s == OK || s == WARNING, "{} t = {t}: {s} {:?}", specs()[f.unit].model_identifier, f.messages());
+            bits.push(s as u64);
+        }
+        for (f, unit) in [(&trajectory, TRAJECTORY), (&ctrl, controller), (&plant, PLANT)] {
+            bits.extend(f.get_real(&outputs(unit)).unwrap().iter().map(|x| x.to_bits()));
+        }
+    }
+    bits
+}
+
+/// The scenario run by thread `i` of 8: every controller, different disturbances.
+fn scenario(i: usize) -> (usize, f64) {
+    (CONTROLLERS[i % CONTROLLERS.len()], 0.01 * i as f64)
+}
+
+#[test]
+fn eight_threads_give_the_bits_of_eight_sequential_runs() {
+    let sequential: Vec<Vec<u64>> = (0..8).map(|i| closed_loop_bits(scenario(i).0, scenario(i).1)).collect();
+    let threads: Vec<_> = (0..8)
+        .map(|i| {
+            std::thread::spawn(move || {
+                let (controller, disturbance) = scenario(i);
+                closed_loop_bits(controller, disturbance)
+            })
+        })
+        .collect();
+    let parallel: Vec<Vec<u64>> = threads.into_iter().map(|t| t.join().expect("thread")).collect();
+    for i in 0..8 {
+        assert_eq!(sequential[i].len(), parallel[i].len());
+        let first = sequential[i].iter().zip(&parallel[i]).position(|(a, b)| a != b);
+        assert_eq!(first, None, "run {i} ({}) differs on threads", specs()[scenario(i).0].model_identifier);
+    }
+    // The runs really differ from each other (the comparison is not between constants).
+    assert_ne!(sequential[0], sequential[3]);
+}
+
+#[test]
+fn two_runs_of_a_scenario_are_bit_identical() {
+    for controller in CONTROLLERS {
+        assert_eq!(closed_loop_bits(controller, 0.0), closed_loop_bits(controller, 0.0), "{}", specs()[controller].model_identifier);
+    }
+}
+
+// ---------------------------------------------------------------- forbidden parameters, every unit
+
+/// Values no parameter may take: non-finite ones, and one step outside a declared bound.
+fn forbidden_values(v: &flexarm::units::Variable) -> Vec<f64> {
+    let mut bad = vec![f64::NAN, f64::INFINITY, f64::NEG_INFINITY];
+    if let Some(min) = v.min.filter(|m| m.is_finite()) {
+        bad.push(min - 1.0);
+    }
+    if let Some(max) = v.max.filter(|m| m.is_finite()) {
+        bad.push(max + 1.0);
+    }
+    bad
+}
+
+/// Sets `value` on `name` in Initialization Mode; returns the status of the set or of
+/// fmi2ExitInitializationMode, whichever refused it (OK if neither), and the instance.
+fn initialize_with(unit: usize, settings: &[(&str, f64)]) -> (Fmu, sys::fmi2Status) {
+    // Logging on, so that warnings are logged too.
+    let f = Fmu::new(unit, true);
+    assert_eq!(unsafe { fmi2SetupExperiment(f.c, 0, 0.0, 0.0, 0, 0.0) }, OK);
+    assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, OK);
+    for (name, value) in settings {
+        let s = f.set_real(&[vr(unit, name)], &[*value]);
+        if s != OK {
+            return (f, s);
+        }
+    }
+    let s = unsafe { fmi2ExitInitializationMode(f.c) };
+    (f, s)
+}
+
+/// After a refused parameter: Reset, start again with the defaults, take a step.
+fn assert_usable_after_reset(f: &Fmu) {
+    assert_eq!(unsafe { fmi2Reset(f.c) }, OK, "{:?}", f.messages());
+    f.start();
+    let s = f.do_step(0.0, 1e-3);
+    assert!(s == OK || s == WARNING, "{s}: {:?}", f.messages());
+}
+
+#[test]
+fn every_forbidden_parameter_is_an_error_that_names_it() {
+    for unit in 0..specs().len() {
+        let mut refused = 0;
+        for v in specs()[unit].variables.iter().filter(|v| v.causality == Causality::Parameter && v.kind == Kind::Real) {
+            for bad in forbidden_values(v) {
+                let (f, status) = initialize_with(unit, &[(&v.name, bad)]);
+                // The plant ignores qm_start, dqm_start while qm_start_relaxed = 1 (the default) and says so
+                // with a warning naming it; with qm_start_relaxed = 0 it is an error (below).
+                let expected = if unit == PLANT && (v.name.starts_with("qm_start[") || v.name.starts_with("dqm_start[")) { WARNING } else { ERROR };
+                assert_eq!(status, expected, "{} {} = {bad} was accepted", specs()[unit].model_identifier, v.name);
+                f.assert_logged(expected, &[&v.name]);
+                if expected == WARNING {
+                    let f = Fmu::new(unit, false);
+                    assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, OK);
+                    let relaxed = [vr(PLANT, "qm_start_relaxed")];
+                    assert_eq!(unsafe { fmi2SetBoolean(f.c, relaxed.as_ptr(), 1, [0].as_ptr()) }, OK);
+                    assert_eq!(f.set_real(&[v.value_reference], &[bad]), OK);
+                    f.expect(unsafe { fmi2ExitInitializationMode(f.c) }, ERROR, &[&v.name]);
+                    assert_usable_after_reset(&f);
+                }
+                assert_usable_after_reset(&f);
+                refused += 1;
+            }
+        }
+        assert!(refused >= 50, "{}: only {refused} cases", specs()[unit].model_identifier);
+    }
+}
+
+#[test]
+fn forbidden_physical_parameters_name_the_variable() {
+    let cases: &[(usize, &[(&str, f64)], &str)] = &[
+        (PLANT, &[("link[2].mass", -1.0)], "link[2].mass"),
+        (PLANT, &[("link[1].length", 0.0)], "link[1].length"),
+        (PLANT, &[("surface.normal[1]", 1.0), ("surface.normal[2]", 1.0)], "surface.normal"),
+        (PLANT, &[("surface.normal[1]", 0.6), ("surface.normal[2]", 0.6)], "unit vector"),
+        (TRAJECTORY, &[("duration", 0.0)], "duration"),
+        (HYBRID, &[("beta_p", f64::NAN)], "beta_p"),
+        (HYBRID, &[("model.link[3].length", 0.0)], "model.link[3].length"),
+        (COMPENSATION, &[("model.link[1].mass", -10.0)], "model.link[1].mass"),
+        (COMPENSATION, &[("lambda", f64::NAN)], "lambda"),
+        (IMPACT, &[("surface.normal[1]", 0.0), ("surface.normal[2]", 2.0)], "surface.normal"),
+        (IMPACT, &[("model.link[2].mass", -1.0)], "model.link[2].mass"),
+    ];
+    for (unit, settings, needle) in cases {
+        let settings: Vec<(&str, f64)> = settings.iter().filter(|(name, _)| specs()[*unit].by_name(name).is_some()).copied().collect();
+        let (f, status) = initialize_with(*unit, &settings);
+        assert_eq!(status, ERROR, "{} {settings:?} was accepted", specs()[*unit].model_identifier);
+        f.assert_logged(ERROR, &[needle]);
+        assert_usable_after_reset(&f);
+    }
+}
+
+#[test]
+fn a_forbidden_tunable_parameter_in_step_mode_keeps_the_previous_value() {
+    for unit in 0..specs().len() {
+        let tunable: Vec<&flexarm::units::Variable> = specs()[unit]
+            .variables
+            .iter()
+            .filter(|v| v.causality == Causality::Parameter && v.variability == Variability::Tunable && v.kind == Kind::Real)
+            .collect();
+        for v in tunable {
+            let f = Fmu::started(unit);
+            let before = f.get_real(&[v.value_reference]).unwrap();
+            f.clear();
+            let status = f.set_real(&[v.value_reference], &[f64::NAN]);
+            assert_eq!(status, ERROR, "{} {} = NaN in Step Mode", specs()[unit].model_identifier, v.name);
+            f.assert_logged(ERROR, &[&v.name]);
+            assert_eq!(f.get_real(&[v.value_reference]).unwrap(), before, "{}", v.name);
+            let s = f.do_step(0.0, 1e-3);
+            assert!(s == OK || s == WARNING, "{} after a refused {}: {s} {:?}", specs()[unit].model_identifier, v.name, f.messages());
+        }
+    }
+}
+
+// ---------------------------------------------------------------- a failed step, every unit
+
+#[test]
+fn a_failed_step_keeps_the_last_good_state_retrievable() {
+    for unit in 0..specs().len() {
+        let name = &specs()[unit].model_identifier;
+        let f = Fmu::started(unit);
+        for k in 0..5 {
+            let s = f.do_step(k as f64 * 1e-3, 1e-3);
+            assert!(s == OK || s == WARNING, "{name}: {s}");
+        }
+        let t = f.time();
+        let saved = f.get_state();
+        let saved_bytes = f.serialize(saved);
+        let before: Vec<u64> = f.outputs().iter().map(|x| x.to_bits()).collect();
+        // A NaN input where the unit has one; the trajectory has none, so it gets a step it
+        // cannot take instead (a negative size).
+        let inputs = vrs_of(unit, Causality::Input, Kind::Real);
+        f.clear();
+        let failed = if let Some(&input) = inputs.first() {
+            assert_eq!(f.set_real(&[input], &[f64::NAN]), OK);
+            f.do_step(t, 1e-3)
+        } else {
+            f.do_step(t, -1e-3)
+        };
+        assert!(failed == ERROR || failed == DISCARD, "{name}: a failed step returned {failed}");
+        assert!(f.messages().iter().any(|m| m.status == failed), "{name}: nothing logged");
+        if failed == DISCARD {
+            assert_eq!(f.time(), t, "{name}: the time moved");
+        }
+        // The last good state is still there: the one saved, bit for bit, restorable, steppable.
+        let again = f.get_state();
+        assert_eq!(unsafe { fmi2SetFMUstate(f.c, saved) }, OK, "{name}: {:?}", f.messages());
+        let restored = f.get_state();
+        assert_eq!(f.serialize(restored), saved_bytes, "{name}");
+        let after: Vec<u64> = f.outputs().iter().map(|x| x.to_bits()).collect();
+        assert_eq!(after, before, "{name}: outputs after restoring");
+        assert_eq!(f.time(), t, "{name}: time after restoring");
+        let s = f.do_step(t, 1e-3);
+        assert!(s == OK || s == WARNING, "{name} after restoring: {s} {:?}", f.messages());
+        for h in [saved, again, restored] {
+            f.free_state(h);
+        }
+    }
+}
+
+// ---------------------------------------------------------------- through the stretched singularity
+
+/// Sets parameters by name in Initialization Mode, whatever their type.
+fn set_by_name(f: &Fmu, settings: &[(&str, f64)]) {
+    for (name, value) in settings {
+        let v = specs()[f.unit].by_name(name).unwrap_or_else(|| panic!("no variable {name}"));
+        let r = [v.value_reference];
+        let s = match v.kind {
+            Kind::Real => f.set_real(&r, &[*value]),
+            Kind::Integer => f.set_integer(&r, &[*value as i32]),
+            Kind::Boolean => unsafe { fmi2SetBoolean(f.c, r.as_ptr(), 1, [*value as i32].as_ptr()) },
+        };
+        assert_eq!(s, OK, "{name} = {value}: {:?}", f.messages());
+    }
+}
+
+fn started_with(unit: usize, settings: &[(&str, f64)]) -> Fmu {
+    let f = Fmu::new(unit, true);
+    assert_eq!(unsafe { fmi2SetupExperiment(f.c, 0, 0.0, 0.0, 0, 0.0) }, OK);
+    assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, OK);
+    set_by_name(&f, settings);
+    assert_eq!(unsafe { fmi2ExitInitializationMode(f.c) }, OK, "{:?}", f.messages());
+    f
+}
+
+#[derive(Debug)]
+struct SingularRun {
+    max_abs_tau: f64,
+    warnings: usize,
+    steps: usize,
+    final_tip_x: f64,
+    /// The first refused call, if any.
+    failure: Option<String>,
+}
+
+/// A Gauss–Seidel loop along the line from the tip's start (2, 0) to (`end_x`, 0) in 2 s,
+/// then holding, `seconds` in all at h = 1 ms.
+fn through_the_singularity(controller: usize, end_x: f64, seconds: f64) -> SingularRun {
+    let rigid: &[(&str, f64)] = &[
+        ("joint[1].elastic", 0.0), ("joint[2].elastic", 0.0), ("joint[3].elastic", 0.0),
+        ("motor[1].inertia", 0.0), ("motor[2].inertia", 0.0), ("motor[3].inertia", 0.0),
+    ];
+    // ImpactImpedance is the chapter-4 law for the rigid arm without rotors; the others drive
+    // the default all-elastic thesis arm.
+    let plant = started_with(PLANT, if controller == IMPACT { rigid } else { &[] });
+    let trajectory = started_with(TRAJECTORY, &[("shape", 1.0), ("duration", 2.0), ("line.start[1]", 2.0), ("line.start[2]", 0.0), ("line.end[1]", end_x), ("line.end[2]", 0.0)]);
+    let ctrl = started_with(controller, &[]);
+    let mut wiring: Vec<(usize, u32, u32)> = Vec::new();
+    for input in vrs_of(controller, Causality::Input, Kind::Real) {
+        let name = name_of(controller, input);
+        for source in [PLANT, TRAJECTORY] {
+            if let Some(v) = specs()[source].by_name(&name).filter(|v| v.causality == Causality::Output) {
+                wiring.push((source, v.value_reference, input));
+            }
+        }
+    }
+    let tau_out: Vec<u32> = (1..=flexarm::JOINTS).map(|i| vr(controller, &format!("tau[{i}]"))).collect();
+    let tau_in: Vec<u32> = (1..=flexarm::JOINTS).map(|i| vr(PLANT, &format!("tau[{i}]"))).collect();
+    let h = 1e-3;
+    let steps = (seconds / h).round() as usize;
+    let mut run = SingularRun { max_abs_tau: 0.0, warnings: 0, steps: 0, final_tip_x: f64::NAN, failure: None };
+    let name = &specs()[controller].model_identifier;
+    for k in 0..steps {
+        let t = k as f64 * h;
+        for (source, from, to) in &wiring {
+            let f = if *source == PLANT { &plant } else { &trajectory };
+            assert_eq!(ctrl.set_real(&[*to], &f.get_real(&[*from]).unwrap()), OK);
+        }
+        let mut tau = vec![0.0; tau_out.len()];
+        let status = unsafe { fmi2GetReal(ctrl.c, tau_out.as_ptr(), tau_out.len(), tau.as_mut_ptr()) };
+        assert!(status == OK || status == WARNING, "{name} t = {t}: {status} {:?}", ctrl.messages());
+        run.warnings += (status == WARNING) as usize;
+        assert!(tau.iter().all(|x| x.is_finite()), "{name} t = {t}: tau = {tau:?}");
+        run.max_abs_tau = tau.iter().fold(run.max_abs_tau, |m, x| m.max(x.abs()));
+        assert_eq!(plant.set_real(&tau_in, &tau), OK);
+        for f in [&trajectory, &ctrl, &plant] {
+            let s = f.do_step(t, h);
+            if !(s == OK || s == WARNING) {
+                let last = f.messages().last().map(|m| m.message.clone()).unwrap_or_default();
+                run.failure = Some(format!("{} at t = {t}: status {s}: {last}", specs()[f.unit].model_identifier));
+                break;
+            }
+            run.warnings += (s == WARNING) as usize;
+            f.clear();
+        }
+        if run.failure.is_some() {
+            break;
+        }
+        run.steps += 1;
+    }
+    run.final_tip_x = plant.get_real(&[vr(PLANT, "tip[1]")]).unwrap()[0];
+    run
+}
+
+/// The torque bound of the singularity tests (README, Verification): along a reachable line
+/// into the stretched pose, and along one that leaves the workspace (the arm stays stretched
+/// while the reference runs away from it).
+const SINGULAR_TAU_LIMIT_REACHABLE: f64 = 1e3;
+const SINGULAR_TAU_LIMIT_UNREACHABLE: f64 = 1e5;
+
+fn assert_passes_the_singularity(controller: usize) {
+    for (end_x, limit) in [(2.9999, SINGULAR_TAU_LIMIT_REACHABLE), (3.0, SINGULAR_TAU_LIMIT_REACHABLE), (3.2, SINGULAR_TAU_LIMIT_UNREACHABLE)] {
+        let run = through_the_singularity(controller, end_x, 5.0);
+        let name = &specs()[controller].model_identifier;
+        eprintln!("{name}, line to ({end_x}, 0): {run:?}");
+        assert_eq!(run.failure, None, "{name}, line to ({end_x}, 0): the run stopped");
+        assert_eq!(run.steps, 5000);
+        assert!(run.max_abs_tau <= limit, "{name}, line to ({end_x}, 0): |tau| reached {:.3e} N.m", run.max_abs_tau);
+        assert!(run.warnings > 0, "{name}, line to ({end_x}, 0): no warning at the singularity");
+        assert!(run.final_tip_x > 2.99, "{name}, line to ({end_x}, 0): the tip ended at x = {}", run.final_tip_x);
+    }
+}
+
+#[test]
+fn impact_impedance_passes_the_stretched_singularity() {
+    assert_passes_the_singularity(IMPACT);
+}
+
+// Known failures (issue 10, item 4), kept so that they are run by hand and fixed, not forgotten:
+// `cargo test --release --test fmi_robustness -- --ignored passes_the_stretched`.
+#[test]
+#[ignore = "issue 10: |tau| grows to 3e23 N.m without a warning and the plant discards at t = 1.837 s (line to (2.9999, 0))"]
+fn hybrid_passes_the_stretched_singularity() {
+    assert_passes_the_singularity(HYBRID);
+}
+
+#[test]
+#[ignore = "issue 10: |tau| grows to 1e19 N.m without a warning and the controller's own integration discards at t = 0.913 s"]
+fn flex_compensation_passes_the_stretched_singularity() {
+    assert_passes_the_singularity(COMPENSATION);
 }

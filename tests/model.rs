@@ -362,6 +362,70 @@ fn equations_of_motion_match_euler_lagrange() {
     println!("largest relative difference to the Euler-Lagrange accelerations: {worst:.3e}");
 }
 
+/// The O(N) kernel against the dense model, 20 random arms and states per pattern. Two measures:
+/// - the difference of the accelerations relative to the largest one, ≤ 1e-12. Beyond a
+///   condition number κ(D) of 10³ the dense Cholesky solve itself loses digits (its forward error
+///   grows as ε κ), so there the bound is 1e-15 κ, which is still 1e-12 at κ = 10³;
+/// - the residual of the kernel's q̈ in the dense equations D q̈ = τ_link − C − G + Jᵀ F,
+///   relative to their terms, ≤ 1e-12 at any κ (a backward error, free of the conditioning).
+///
+/// Returns the largest relative difference.
+fn check_fast_kernel<const N: usize>(rng: &mut Random, pattern: &dyn Fn(usize, usize) -> bool) -> f64 {
+    let mut worst = 0.0f64;
+    for trial in 0..20 {
+        let elastic = std::array::from_fn(|i| pattern(trial, i));
+        // Gravity and a tip force in most trials; some without, to cover the zero paths.
+        let arm = random_arm::<N>(rng, elastic, trial % 4 != 0);
+        let state = random_state(rng, &arm);
+        let tau = rng.vector::<N>(-5.0, 5.0);
+        let tip_force = if trial % 5 == 0 { Vector2::zeros() } else { Vector2::new(rng.uniform(-10.0, 10.0), rng.uniform(-10.0, 10.0)) };
+        let (ddq, ddqm) = arm::accelerations(&arm, &state, &tau, &tip_force).expect("dense accelerations");
+        let (ddq_fast, ddqm_fast) = arm::fast::accelerations(&arm, &state, &tau, &tip_force).expect("fast accelerations");
+
+        let d = arm::mass_matrix(&arm, &state.q);
+        let eigenvalues = DMatrix::from_fn(N, N, |r, k| d[(r, k)]).symmetric_eigenvalues();
+        let kappa = eigenvalues.max() / eigenvalues.min();
+        let scale = ddq.abs().max().max(ddqm.abs().max());
+        let error = (ddq - ddq_fast).abs().max().max((ddqm - ddqm_fast).abs().max()) / scale;
+        let bound = 1e-12 * (kappa / 1e3).max(1.0);
+        assert!(error <= bound, "N = {N}, elastic {elastic:?}, κ = {kappa:.2e}: relative difference {error:.3e} > {bound:.1e}\n q̈ {ddq:?}\n vs {ddq_fast:?}");
+
+        let spring = arm::spring_torques(&arm, &state);
+        let joint_friction = arm::friction(&arm, &state.dq);
+        let link_torque = SVector::<f64, N>::from_fn(|i, _| if elastic[i] { spring[i] } else { tau[i] - joint_friction[i] });
+        let forces = link_torque - arm::bias_forces(&arm, &state.q, &state.dq) - arm::gravity_forces(&arm, &state.q)
+            + arm::jacobian(&arm, &state.q).transpose() * tip_force;
+        let residual = (d * ddq_fast - forces).abs().max() / (d.abs().max() * ddq_fast.abs().max() + forces.abs().max());
+        assert!(residual <= 1e-12, "N = {N}, elastic {elastic:?}: relative residual {residual:.3e} of the kernel's q̈ in the dense equations");
+        worst = worst.max(error);
+    }
+    worst
+}
+
+macro_rules! check_fast_kernel_for {
+    ($rng:expr, $pattern:expr, $($n:literal),*) => {{
+        let mut worst = 0.0f64;
+        $(worst = worst.max(check_fast_kernel::<$n>($rng, $pattern));)*
+        worst
+    }};
+}
+
+#[test]
+fn fast_kernel_matches_the_dense_model() {
+    let mut rng = Random(11);
+    let all_elastic = |_: usize, _: usize| true;
+    let all_rigid = |_: usize, _: usize| false;
+    let mixed = |trial: usize, i: usize| (trial * 7 + i * 3) % 5 < 2;
+    let mut worst = 0.0f64;
+    for pattern in [&all_elastic as &dyn Fn(usize, usize) -> bool, &all_rigid, &mixed] {
+        worst = worst.max(check_fast_kernel_for!(
+            &mut rng, pattern, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27,
+            28, 29, 30, 31, 32, 33, 34, 35, 36, 37, 38, 39, 40, 41, 42, 43, 44, 45, 46, 47, 48, 49, 50
+        ));
+    }
+    println!("largest relative difference, O(N) kernel against the dense model: {worst:.3e}");
+}
+
 // ---------------------------------------------------------------------------------------------
 // Energy.
 

@@ -7,6 +7,7 @@
 pub mod kinematics;
 pub mod dynamics;
 pub mod contact;
+pub mod fast;
 
 pub use contact::{Contact, Surface};
 pub use dynamics::*;

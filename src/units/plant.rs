@@ -357,7 +357,7 @@ pub fn state_derivative<const N: usize>(arm: &ArmParams<N>, surface: Option<&Sur
     let state = unpack(y);
     let tip_force = contact(arm, surface, &state).force;
     let (link_acceleration, motor_acceleration) =
-        arm::accelerations(arm, &state, tau, &tip_force).ok_or(RhsError("the inertia matrix is not positive definite"))?;
+        arm::fast::accelerations(arm, &state, tau, &tip_force).ok_or(RhsError("the inertia matrix is not positive definite"))?;
     let mut derivative = State::<N, 4>::zeros();
     for i in 0..N {
         derivative[(i, 0)] = state.dq[i];

@@ -1,0 +1,141 @@
+//! O(N) forward dynamics of the planar chain for `f64`: Featherstone's articulated-body
+//! algorithm in planar spatial algebra, allocation-free (fixed-size arrays over `const N`).
+//!
+//! It solves exactly the model of [`super::dynamics::accelerations`] (the dense, generic
+//! version that the jets use and that the tests take as the oracle), without forming D(q).
+//!
+//! Planar spatial vectors have three components: a motion vector is (ω, v_x, v_y), the angular
+//! rate and the velocity of the body-fixed point at the reference point; a force vector is
+//! (n, f_x, f_y), the moment about the reference point and the force. Every joint's quantities
+//! are taken at the joint's own point with world-fixed axes, so that its motion subspace is the
+//! constant (1, 0, 0) and the transforms between neighbours are pure translations along a link.
+//! Short names follow Featherstone (Rigid Body Dynamics Algorithms, 2008, table 7.1).
+use super::ArmParams;
+use super::ArmState;
+use nalgebra::{Matrix3, SVector, Vector2, Vector3};
+
+/// Friction torque opposing `rate` (viscous + smoothed Coulomb), as in the dense model.
+#[inline]
+fn friction<const N: usize>(arm: &ArmParams<N>, i: usize, rate: f64) -> f64 {
+    let coulomb = if arm.coulomb[i] == 0.0 { 0.0 } else { arm.coulomb[i] * (rate / arm.coulomb_velocity).tanh() };
+    arm.viscous[i] * rate + coulomb
+}
+
+/// `Tᵀ M T` for the translation T of motion vectors by `d` (moving the reference point from
+/// the far end of `d` back to its start), written out for the symmetric 3×3 inertia `M`.
+#[inline]
+fn shift_inertia(m: &Matrix3<f64>, d: &Vector2<f64>) -> Matrix3<f64> {
+    // T = [[1, 0, 0], [−d_y, 1, 0], [d_x, 0, 1]].
+    let (dx, dy) = (d.x, d.y);
+    let t = Matrix3::new(1.0, 0.0, 0.0, -dy, 1.0, 0.0, dx, 0.0, 1.0);
+    t.transpose() * m * t
+}
+
+/// Moves a force vector's reference point back by `d`: the moment gains d × f.
+#[inline]
+fn shift_force(f: &Vector3<f64>, d: &Vector2<f64>) -> Vector3<f64> {
+    Vector3::new(f.x + d.x * f.z - d.y * f.y, f.y, f.z)
+}
+
+/// Link and motor accelerations of the arm under motor torques `tau` and the force
+/// `tip_force` on the tip — the same as [`super::dynamics::accelerations`] at O(N) cost.
+/// `None` if an articulated inertia is not positive (the inertia matrix is singular).
+pub fn accelerations<const N: usize>(
+    arm: &ArmParams<N>,
+    state: &ArmState<f64, N>,
+    tau: &SVector<f64, N>,
+    tip_force: &Vector2<f64>,
+) -> Option<(SVector<f64, N>, SVector<f64, N>)> {
+    // Outward pass: velocities, velocity-product accelerations, rigid-body inertias and bias forces.
+    let mut offset = [Vector2::<f64>::zeros(); N]; // from joint i to joint i+1: l_i e_i
+    let mut bias_acceleration = [Vector3::<f64>::zeros(); N]; // c_i
+    let mut inertia = [Matrix3::<f64>::zeros(); N]; // I^A_i, at joint i
+    let mut bias_force = [Vector3::<f64>::zeros(); N]; // p^A_i, at joint i
+    let mut link_torque = [0.0; N];
+    let mut spring = [0.0; N];
+    let mut theta = 0.0;
+    let mut omega = 0.0;
+    let mut joint_velocity = Vector2::<f64>::zeros(); // velocity of joint i's point
+    for i in 0..N {
+        theta += state.q[i];
+        let (sin, cos) = theta.sin_cos();
+        let e = Vector2::new(cos, sin);
+        if i > 0 {
+            // Joint i rides on link i−1, turning at the previous ω.
+            let d = offset[i - 1];
+            joint_velocity += Vector2::new(-d.y, d.x) * omega;
+        }
+        omega += state.dq[i];
+        offset[i] = e * arm.length[i];
+        // c_i = (v_i ×m s_i) q̇_i with s_i = (1, 0, 0).
+        bias_acceleration[i] = Vector3::new(0.0, joint_velocity.y, -joint_velocity.x) * state.dq[i];
+
+        let (m, r) = (arm.mass[i], e * arm.com[i]);
+        let body = Matrix3::new(
+            arm.inertia[i] + m * r.norm_squared(), -m * r.y, m * r.x, //
+            -m * r.y, m, 0.0, //
+            m * r.x, 0.0, m,
+        );
+        let v = Vector3::new(omega, joint_velocity.x, joint_velocity.y);
+        let h = body * v;
+        // p = v ×f (I v) = (v_x h_y − v_y h_x, −ω h_y, ω h_x).
+        let mut p = Vector3::new(v.y * h.z - v.z * h.y, -omega * h.z, omega * h.y);
+        if i == N - 1 {
+            let tip = offset[i];
+            p -= Vector3::new(tip.x * tip_force.y - tip.y * tip_force.x, tip_force.x, tip_force.y);
+        }
+        inertia[i] = body;
+        bias_force[i] = p;
+
+        if arm.elastic[i] {
+            spring[i] = arm.stiffness[i] * (state.qm[i] - state.q[i]) + arm.spring_damping[i] * (state.dqm[i] - state.dq[i]);
+            link_torque[i] = spring[i];
+        } else {
+            link_torque[i] = tau[i] - friction(arm, i, state.dq[i]);
+        }
+    }
+
+    // Inward pass: articulated inertias and bias forces, each joint's projection.
+    let mut column = [Vector3::<f64>::zeros(); N]; // U_i = I^A_i s_i
+    let mut inverse_pivot = [0.0; N]; // 1 / D_i
+    let mut projected = [0.0; N]; // u_i
+    for i in (0..N).rev() {
+        let u_column = inertia[i].column(0).into_owned();
+        let rotor = if arm.elastic[i] { 0.0 } else { arm.motor_inertia[i] };
+        let pivot = u_column.x + rotor;
+        if !(pivot > 0.0 && pivot.is_finite()) {
+            return None;
+        }
+        let inv = 1.0 / pivot;
+        let u = link_torque[i] - bias_force[i].x;
+        column[i] = u_column;
+        inverse_pivot[i] = inv;
+        projected[i] = u;
+        if i > 0 {
+            let articulated = inertia[i] - u_column * u_column.transpose() * inv;
+            let force = bias_force[i] + articulated * bias_acceleration[i] + u_column * (u * inv);
+            let d = offset[i - 1];
+            inertia[i - 1] += shift_inertia(&articulated, &d);
+            bias_force[i - 1] += shift_force(&force, &d);
+        }
+    }
+
+    // Outward pass: accelerations. Gravity enters as an upward acceleration of the base.
+    let mut acceleration = Vector3::new(0.0, -arm.gravity.x, -arm.gravity.y);
+    let mut link_acceleration = SVector::<f64, N>::zeros();
+    let mut motor_acceleration = SVector::<f64, N>::zeros();
+    for i in 0..N {
+        if i > 0 {
+            let d = offset[i - 1];
+            acceleration.y -= acceleration.x * d.y;
+            acceleration.z += acceleration.x * d.x;
+        }
+        acceleration += bias_acceleration[i];
+        let ddq = (projected[i] - column[i].dot(&acceleration)) * inverse_pivot[i];
+        acceleration.x += ddq;
+        link_acceleration[i] = ddq;
+        motor_acceleration[i] =
+            if arm.elastic[i] { (tau[i] - spring[i] - friction(arm, i, state.dqm[i])) / arm.motor_inertia[i] } else { ddq };
+    }
+    Some((link_acceleration, motor_acceleration))
+}

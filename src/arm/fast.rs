@@ -12,7 +12,7 @@
 //! Short names follow Featherstone (Rigid Body Dynamics Algorithms, 2008, table 7.1).
 use super::ArmParams;
 use super::ArmState;
-use nalgebra::{Matrix3, SVector, Vector2, Vector3};
+use nalgebra::{SVector, Vector2, Vector3};
 
 /// Friction torque opposing `rate` (viscous + smoothed Coulomb), as in the dense model.
 #[inline]
@@ -21,14 +21,46 @@ fn friction<const N: usize>(arm: &ArmParams<N>, i: usize, rate: f64) -> f64 {
     arm.viscous[i] * rate + coulomb
 }
 
-/// `Tᵀ M T` for the translation T of motion vectors by `d` (moving the reference point from
-/// the far end of `d` back to its start), written out for the symmetric 3×3 inertia `M`.
-#[inline]
-fn shift_inertia(m: &Matrix3<f64>, d: &Vector2<f64>) -> Matrix3<f64> {
-    // T = [[1, 0, 0], [−d_y, 1, 0], [d_x, 0, 1]].
-    let (dx, dy) = (d.x, d.y);
-    let t = Matrix3::new(1.0, 0.0, 0.0, -dy, 1.0, 0.0, dx, 0.0, 1.0);
-    t.transpose() * m * t
+/// A symmetric 3×3 spatial inertia, the six distinct entries (rotation r, x, y).
+#[derive(Clone, Copy, Default)]
+struct Inertia {
+    rr: f64,
+    rx: f64,
+    ry: f64,
+    xx: f64,
+    xy: f64,
+    yy: f64,
+}
+
+impl Inertia {
+    #[inline]
+    fn times(&self, v: &Vector3<f64>) -> Vector3<f64> {
+        Vector3::new(
+            self.rr * v.x + self.rx * v.y + self.ry * v.z,
+            self.rx * v.x + self.xx * v.y + self.xy * v.z,
+            self.ry * v.x + self.xy * v.y + self.yy * v.z,
+        )
+    }
+
+    #[inline]
+    fn add(&mut self, other: &Inertia) {
+        self.rr += other.rr;
+        self.rx += other.rx;
+        self.ry += other.ry;
+        self.xx += other.xx;
+        self.xy += other.xy;
+        self.yy += other.yy;
+    }
+
+    /// `Tᵀ M T` with T = [[1, 0, 0], [−d_y, 1, 0], [d_x, 0, 1]], the translation of motion
+    /// vectors by `d`: the inertia seen from the point `d` before this one's reference point.
+    #[inline]
+    fn shifted(&self, d: &Vector2<f64>) -> Inertia {
+        let w0 = self.rr - self.rx * d.y + self.ry * d.x;
+        let rx = self.rx - self.xx * d.y + self.xy * d.x;
+        let ry = self.ry - self.xy * d.y + self.yy * d.x;
+        Inertia { rr: w0 - rx * d.y + ry * d.x, rx, ry, xx: self.xx, xy: self.xy, yy: self.yy }
+    }
 }
 
 /// Moves a force vector's reference point back by `d`: the moment gains d × f.
@@ -49,7 +81,7 @@ pub fn accelerations<const N: usize>(
     // Outward pass: velocities, velocity-product accelerations, rigid-body inertias and bias forces.
     let mut offset = [Vector2::<f64>::zeros(); N]; // from joint i to joint i+1: l_i e_i
     let mut bias_acceleration = [Vector3::<f64>::zeros(); N]; // c_i
-    let mut inertia = [Matrix3::<f64>::zeros(); N]; // I^A_i, at joint i
+    let mut inertia = [Inertia::default(); N]; // I^A_i, at joint i
     let mut bias_force = [Vector3::<f64>::zeros(); N]; // p^A_i, at joint i
     let mut link_torque = [0.0; N];
     let mut spring = [0.0; N];
@@ -71,13 +103,9 @@ pub fn accelerations<const N: usize>(
         bias_acceleration[i] = Vector3::new(0.0, joint_velocity.y, -joint_velocity.x) * state.dq[i];
 
         let (m, r) = (arm.mass[i], e * arm.com[i]);
-        let body = Matrix3::new(
-            arm.inertia[i] + m * r.norm_squared(), -m * r.y, m * r.x, //
-            -m * r.y, m, 0.0, //
-            m * r.x, 0.0, m,
-        );
+        let body = Inertia { rr: arm.inertia[i] + m * r.norm_squared(), rx: -m * r.y, ry: m * r.x, xx: m, xy: 0.0, yy: m };
         let v = Vector3::new(omega, joint_velocity.x, joint_velocity.y);
-        let h = body * v;
+        let h = body.times(&v);
         // p = v ×f (I v) = (v_x h_y − v_y h_x, −ω h_y, ω h_x).
         let mut p = Vector3::new(v.y * h.z - v.z * h.y, -omega * h.z, omega * h.y);
         if i == N - 1 {
@@ -100,7 +128,8 @@ pub fn accelerations<const N: usize>(
     let mut inverse_pivot = [0.0; N]; // 1 / D_i
     let mut projected = [0.0; N]; // u_i
     for i in (0..N).rev() {
-        let u_column = inertia[i].column(0).into_owned();
+        let a = inertia[i];
+        let u_column = Vector3::new(a.rr, a.rx, a.ry);
         let rotor = if arm.elastic[i] { 0.0 } else { arm.motor_inertia[i] };
         let pivot = u_column.x + rotor;
         if !(pivot > 0.0 && pivot.is_finite()) {
@@ -112,10 +141,17 @@ pub fn accelerations<const N: usize>(
         inverse_pivot[i] = inv;
         projected[i] = u;
         if i > 0 {
-            let articulated = inertia[i] - u_column * u_column.transpose() * inv;
-            let force = bias_force[i] + articulated * bias_acceleration[i] + u_column * (u * inv);
+            let articulated = Inertia {
+                rr: a.rr - a.rr * a.rr * inv,
+                rx: a.rx - a.rr * a.rx * inv,
+                ry: a.ry - a.rr * a.ry * inv,
+                xx: a.xx - a.rx * a.rx * inv,
+                xy: a.xy - a.rx * a.ry * inv,
+                yy: a.yy - a.ry * a.ry * inv,
+            };
+            let force = bias_force[i] + articulated.times(&bias_acceleration[i]) + u_column * (u * inv);
             let d = offset[i - 1];
-            inertia[i - 1] += shift_inertia(&articulated, &d);
+            inertia[i - 1].add(&articulated.shifted(&d));
             bias_force[i - 1] += shift_force(&force, &d);
         }
     }

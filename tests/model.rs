@@ -397,6 +397,15 @@ fn check_fast_kernel<const N: usize>(rng: &mut Random, pattern: &dyn Fn(usize, u
             + arm::jacobian(&arm, &state.q).transpose() * tip_force;
         let residual = (d * ddq_fast - forces).abs().max() / (d.abs().max() * ddq_fast.abs().max() + forces.abs().max());
         assert!(residual <= 1e-12, "N = {N}, elastic {elastic:?}: relative residual {residual:.3e} of the kernel's q̈ in the dense equations");
+
+        // The one-pass outputs against the dense model's.
+        let outputs = arm::fast::tip_and_energy(&arm, &state);
+        let energy = arm::energy(&arm, &state);
+        let reach: f64 = arm.length.sum();
+        assert!((outputs.energy - energy).abs() <= 1e-12 * energy.abs().max(1.0), "N = {N}: energy {} against {energy}", outputs.energy);
+        assert!((outputs.tip - arm::tip(&arm, &state.q)).norm() <= 1e-13 * reach, "N = {N}: tip");
+        let tip_velocity = arm::jacobian(&arm, &state.q) * state.dq;
+        assert!((outputs.tip_velocity - tip_velocity).norm() <= 1e-13 * reach * state.dq.abs().sum(), "N = {N}: tip velocity");
         worst = worst.max(error);
     }
     worst

@@ -175,3 +175,56 @@ pub fn accelerations<const N: usize>(
     }
     Some((link_acceleration, motor_acceleration))
 }
+
+/// Tip position, tip velocity and mechanical energy in one O(N) pass: what an output refresh
+/// needs, without the dense model's Jacobians (they are the same quantities as
+/// [`super::tip`], `J q̇` and [`super::energy`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TipAndEnergy {
+    pub tip: Vector2<f64>,
+    pub tip_velocity: Vector2<f64>,
+    /// Kinetic (links and rotors) plus potential (gravity and springs) energy.
+    pub energy: f64,
+}
+
+/// Tip position and velocity alone (for the contact force at every stage).
+#[inline]
+pub fn tip_motion<const N: usize>(arm: &ArmParams<N>, q: &SVector<f64, N>, dq: &SVector<f64, N>) -> (Vector2<f64>, Vector2<f64>) {
+    let (mut theta, mut omega) = (0.0, 0.0);
+    let (mut point, mut velocity) = (Vector2::<f64>::zeros(), Vector2::<f64>::zeros());
+    for i in 0..N {
+        theta += q[i];
+        omega += dq[i];
+        let (sin, cos) = theta.sin_cos();
+        point += Vector2::new(cos, sin) * arm.length[i];
+        velocity += Vector2::new(-sin, cos) * (omega * arm.length[i]);
+    }
+    (point, velocity)
+}
+
+/// See [`TipAndEnergy`].
+pub fn tip_and_energy<const N: usize>(arm: &ArmParams<N>, state: &ArmState<f64, N>) -> TipAndEnergy {
+    let (mut theta, mut omega) = (0.0, 0.0);
+    // Position and velocity of joint i.
+    let (mut joint, mut joint_velocity) = (Vector2::<f64>::zeros(), Vector2::<f64>::zeros());
+    let mut energy = 0.0;
+    for i in 0..N {
+        theta += state.q[i];
+        omega += state.dq[i];
+        let (sin, cos) = theta.sin_cos();
+        let (along, across) = (Vector2::new(cos, sin), Vector2::new(-sin, cos) * omega);
+        let centre = joint + along * arm.com[i];
+        let centre_velocity = joint_velocity + across * arm.com[i];
+        energy += 0.5 * (arm.mass[i] * centre_velocity.norm_squared() + arm.inertia[i] * omega * omega);
+        energy -= arm.mass[i] * arm.gravity.dot(&centre);
+        if arm.elastic[i] {
+            energy += 0.5 * (arm.motor_inertia[i] * state.dqm[i] * state.dqm[i] + arm.stiffness[i] * (state.qm[i] - state.q[i]).powi(2));
+        } else {
+            // The rotor of a rigid joint turns with the joint's relative rate (D_ii + J_m).
+            energy += 0.5 * arm.motor_inertia[i] * state.dq[i] * state.dq[i];
+        }
+        joint += along * arm.length[i];
+        joint_velocity += across * arm.length[i];
+    }
+    TipAndEnergy { tip: joint, tip_velocity: joint_velocity, energy }
+}

@@ -347,7 +347,10 @@ pub struct Plant<const N: usize> {
 pub fn contact<const N: usize>(arm: &ArmParams<N>, surface: Option<&Surface>, state: &ArmState<f64, N>) -> Contact {
     match surface {
         None => Contact::default(),
-        Some(surface) => surface.contact(&arm::tip(arm, &state.q), &(arm::jacobian(arm, &state.q) * state.dq)),
+        Some(surface) => {
+            let (tip, tip_velocity) = arm::fast::tip_motion(arm, &state.q, &state.dq);
+            surface.contact(&tip, &tip_velocity)
+        }
     }
 }
 
@@ -489,8 +492,7 @@ impl<const N: usize> Plant<N> {
             values.set(l.qm[i], s.qm[i]);
             values.set(l.dqm[i], s.dqm[i]);
         }
-        let tip = arm::tip(&self.arm, &s.q);
-        let tip_velocity = arm::jacobian(&self.arm, &s.q) * s.dq;
+        let arm::fast::TipAndEnergy { tip, tip_velocity, energy } = arm::fast::tip_and_energy(&self.arm, s);
         let spring = arm::spring_torques(&self.arm, s);
         for axis in 0..2 {
             values.set(l.tip[axis], tip[axis]);
@@ -499,9 +501,9 @@ impl<const N: usize> Plant<N> {
         for i in 0..N {
             values.set(l.spring_torque[i], spring[i]);
         }
-        let contact = contact(&self.arm, self.surface.as_ref(), s);
+        let contact = self.surface.map_or_else(Contact::default, |surface| surface.contact(&tip, &tip_velocity));
         let surface_energy = self.surface.map_or(0.0, |surface| surface.energy(&tip));
-        values.set(l.energy, arm::energy(&self.arm, s) + surface_energy);
+        values.set(l.energy, energy + surface_energy);
         values.set(l.contact_force[0], contact.force.x);
         values.set(l.contact_force[1], contact.force.y);
         // The step raises it to the largest value inside the step.

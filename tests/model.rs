@@ -899,3 +899,30 @@ fn ignored_motor_start_values_are_reported() {
     assert!(log.is_empty());
     assert_eq!(values.get(layout.qm[1]), 0.3);
 }
+
+/// A doStep under the same torques as the last one reuses its final derivative as the first
+/// stage: the trajectory must be bit-identical to one whose unit starts every step afresh (a
+/// serialised and restored FMU state carries no such cache), torques held and changed alike.
+#[test]
+fn reusing_the_last_stage_changes_no_bit() {
+    let setup = |values: &mut Values, l: &PlantLayout| {
+        for (i, rate) in [0.3, -0.4, 0.5].into_iter().enumerate() {
+            values.set(l.dq_start[i], rate);
+        }
+    };
+    let (mut reusing, mut values) = initialised::<3>(setup);
+    let (mut fresh, mut fresh_values) = initialised::<3>(setup);
+    let l = reusing.layout().clone();
+    let mut log = Vec::new();
+    for k in 0..200 {
+        // Held for 50 steps at a time, then changed.
+        let torques = SVector::<f64, 3>::new(2.0, -1.0, 0.5) * (1.0 + (k / 50) as f64);
+        set_tau(&mut values, &l, &torques);
+        set_tau(&mut fresh_values, &l, &torques);
+        let t = k as f64 * 1e-3;
+        reusing.step(&mut values, t, 1e-3, &mut log).expect("step");
+        fresh = postcard::from_bytes(&postcard::to_allocvec(&fresh).unwrap()).unwrap();
+        fresh.step(&mut fresh_values, t, 1e-3, &mut log).expect("step");
+        assert_eq!(reusing.state(), fresh.state(), "step {k}");
+    }
+}

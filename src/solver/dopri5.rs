@@ -333,7 +333,25 @@ impl Dopri5 {
     where
         F: FnMut(f64, &State<R, C>) -> Result<State<R, C>, RhsError>,
     {
-        self.run(rhs, None::<&mut fn(f64, &State<R, C>) -> f64>, EventDirection::Either, start, y, end)
+        self.run(rhs, None::<&mut fn(f64, &State<R, C>) -> f64>, EventDirection::Either, start, y, end, &mut None)
+    }
+
+    /// As [`Self::integrate`], handing the first-same-as-last stage across calls: `derivative`
+    /// is f(start, y) if the caller knows it (it is then not evaluated again), and becomes
+    /// f(end, y(end)) on success, the next call's first stage if it continues from `end` with
+    /// the same right-hand side. The result is bit-identical to [`Self::integrate`]'s.
+    pub fn integrate_with_derivative<const R: usize, const C: usize, F>(
+        &mut self,
+        rhs: F,
+        start: f64,
+        y: &mut State<R, C>,
+        end: f64,
+        derivative: &mut Option<State<R, C>>,
+    ) -> Result<StepReport, SolverError>
+    where
+        F: FnMut(f64, &State<R, C>) -> Result<State<R, C>, RhsError>,
+    {
+        self.run(rhs, None::<&mut fn(f64, &State<R, C>) -> f64>, EventDirection::Either, start, y, end, derivative)
     }
 
     /// As [`Self::integrate`], but stops at the first sign change of `event(t, y)` in
@@ -353,7 +371,7 @@ impl Dopri5 {
         F: FnMut(f64, &State<R, C>) -> Result<State<R, C>, RhsError>,
         G: FnMut(f64, &State<R, C>) -> f64,
     {
-        self.run(rhs, Some(&mut event), direction, start, y, end)
+        self.run(rhs, Some(&mut event), direction, start, y, end, &mut None)
     }
 
     /// Hairer–Wanner's starting step: an explicit Euler probe makes the first local error
@@ -391,11 +409,13 @@ impl Dopri5 {
         start: f64,
         y_io: &mut State<R, C>,
         end: f64,
+        derivative: &mut Option<State<R, C>>,
     ) -> Result<StepReport, SolverError>
     where
         F: FnMut(f64, &State<R, C>) -> Result<State<R, C>, RhsError>,
         G: FnMut(f64, &State<R, C>) -> f64,
     {
+        let known_derivative = derivative.take();
         self.options.validate()?;
         if !(start.is_finite() && end.is_finite() && end >= start) {
             return Err(SolverError::InvalidInterval { start, end });
@@ -410,7 +430,10 @@ impl Dopri5 {
         let options = self.options;
         let mut t = start;
         let mut y = *y_io;
-        let mut k1 = evaluate(&mut rhs, t, &y, &mut report.rhs_evaluations)?;
+        let mut k1 = match known_derivative {
+            Some(k1) => k1,
+            None => evaluate(&mut rhs, t, &y, &mut report.rhs_evaluations)?,
+        };
         if !all_finite(&k1) {
             return Err(SolverError::NonFinite { time: t });
         }
@@ -475,6 +498,7 @@ impl Dopri5 {
                 self.previous_error = previous_error;
                 if last {
                     *y_io = y;
+                    *derivative = Some(k1);
                     report.time = end;
                     return Ok(report);
                 }
@@ -529,6 +553,23 @@ mod tests {
             y = attempt(&mut rhs, &options, t, &y, &k1, h, &mut count).unwrap().y_new;
         }
         y
+    }
+
+    #[test]
+    fn handing_the_last_stage_over_saves_one_evaluation_and_changes_nothing() {
+        let mut plain = Dopri5::new(SolverOptions { rtol: 1e-9, atol: 1e-12, ..SolverOptions::default() });
+        let mut handing = plain.clone();
+        let (mut y_plain, mut y_handing) = (Vector2::new(1.0, 0.0), Vector2::new(1.0, 0.0));
+        let mut derivative = None;
+        let (mut plain_count, mut handing_count) = (0, 0);
+        for k in 0..10 {
+            let (start, end) = (0.1 * k as f64, 0.1 * (k + 1) as f64);
+            plain_count += plain.integrate(oscillator, start, &mut y_plain, end).unwrap().rhs_evaluations;
+            handing_count += handing.integrate_with_derivative(oscillator, start, &mut y_handing, end, &mut derivative).unwrap().rhs_evaluations;
+            assert_eq!(y_plain, y_handing, "call {k}");
+            assert_eq!(derivative, Some(oscillator(end, &y_handing).unwrap()));
+        }
+        assert_eq!(handing_count, plain_count - 9, "every call after the first skips its first stage");
     }
 
     #[test]

@@ -339,6 +339,11 @@ pub struct Plant<const N: usize> {
     in_contact: bool,
     solver: Dopri5,
     initialized: bool,
+    /// The torques of the last doStep and the state derivative at its end (DOPRI5's last stage):
+    /// the next doStep's first stage if the torques are the same bit for bit. A cache of a pure
+    /// function of the state, so a restored FMU state simply starts without it.
+    #[serde(skip)]
+    last_stage: Option<(SVector<f64, N>, State<N, 4>)>,
     #[serde(skip)]
     layout: Layout<N>,
 }
@@ -531,6 +536,7 @@ impl<const N: usize> Unit for Plant<N> {
             in_contact: false,
             solver: Dopri5::new(SolverOptions::default()),
             initialized: false,
+            last_stage: None,
             layout: Layout::default(),
         }
     }
@@ -550,6 +556,7 @@ impl<const N: usize> Unit for Plant<N> {
         self.state = state;
         self.solver = Dopri5::new(options);
         self.initialized = true;
+        self.last_stage = None;
         self.write_outputs(values);
         Ok(())
     }
@@ -579,9 +586,13 @@ impl<const N: usize> Unit for Plant<N> {
         let mut y = pack(&self.state);
         let mut in_contact = self.in_contact;
         let mut peak = 0.0f64;
+        let mut last_stage = None;
         match surface {
             None => {
-                solver.integrate(rhs, time, &mut y, end).map_err(failed)?;
+                let same_torques = |held: &SVector<f64, N>| held.iter().zip(tau.iter()).all(|(a, b)| a.to_bits() == b.to_bits());
+                let mut derivative = self.last_stage.filter(|(held, _)| same_torques(held)).map(|(_, k)| k);
+                solver.integrate_with_derivative(rhs, time, &mut y, end, &mut derivative).map_err(failed)?;
+                last_stage = derivative.map(|k| (tau, k));
             }
             Some(surface) => {
                 let penetration = |_t: f64, y: &State<N, 4>| surface.penetration(&arm::tip(arm, &y.column(0).into_owned()));
@@ -620,6 +631,7 @@ impl<const N: usize> Unit for Plant<N> {
             }
         }
         self.solver = solver;
+        self.last_stage = last_stage;
         self.state = unpack(&y);
         self.in_contact = in_contact;
         self.write_outputs(values);

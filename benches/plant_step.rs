@@ -66,17 +66,23 @@ fn step_cost(rigid: bool, rtol: f64, changing_torque: bool) -> (f64, f64) {
 
 /// The integrator's work per 1 ms doStep over the first second: the same solver and
 /// right-hand side that `Plant::step` runs, with the report it returns.
-fn work_per_step(rtol: f64) -> (f64, f64, f64) {
+fn work_per_step(rtol: f64, torques_held: bool) -> (f64, f64, f64) {
     let (plant, _, _) = started(false, rtol, rtol * 1e-2);
     let arm = plant.params().clone();
     let mut y = plant::pack(plant.state());
     let tau = SVector::<f64, 3>::from(TAU);
     let mut solver = Dopri5::new(SolverOptions { rtol, atol: rtol * 1e-2, max_step: plant::DEFAULT_MAX_STEP, ..SolverOptions::default() });
     let (mut evaluations, mut accepted, mut rejected) = (0, 0, 0);
+    let mut last_stage = None;
     let steps = 1000;
     for k in 0..steps {
         let t = k as f64 * H;
-        let report = solver.integrate(|_t, y| plant::state_derivative(&arm, None, y, &tau), t, &mut y, t + H).expect("integrate");
+        // As FlexArm does: the last stage is handed over while the torques stay the same.
+        let mut derivative = if torques_held { last_stage } else { None };
+        let report = solver
+            .integrate_with_derivative(|_t, y| plant::state_derivative(&arm, None, y, &tau), t, &mut y, t + H, &mut derivative)
+            .expect("integrate");
+        last_stage = derivative;
         evaluations += report.rhs_evaluations;
         accepted += report.accepted_steps;
         rejected += report.rejected_steps;
@@ -116,8 +122,11 @@ fn main() {
         let (median, p90) = step_cost(rigid, 1e-10, changing);
         println!("| {label} | {median:.2} | {p90:.2} |");
     }
-    let (evaluations, accepted, rejected) = work_per_step(1e-10);
-    println!("\nIntegrator work per doStep (rtol 1e-10, first second): {evaluations:.2} RHS evaluations, {accepted:.2} accepted and {rejected:.3} rejected steps");
+    println!();
+    for (held, label) in [(true, "τ held"), (false, "τ changed every step")] {
+        let (evaluations, accepted, rejected) = work_per_step(1e-10, held);
+        println!("Integrator work per doStep (rtol 1e-10, first second, {label}): {evaluations:.2} RHS evaluations, {accepted:.2} accepted and {rejected:.3} rejected steps");
+    }
 
     println!("\n## Work–precision, FlexArm N = 3, t = 0…1 s (error: max over the state against rtol 1e-13; atol = rtol/100)");
     println!("| rtol | one 1 s step: error | RHS evals | time (µs) | 1000 doSteps of 1 ms: error |");

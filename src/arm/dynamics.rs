@@ -147,20 +147,21 @@ pub fn stick_slip_accelerations<const N: usize>(
     let spring = spring_torques(arm, state);
     let link_torque = SVector::from_fn(|i, _| if arm.elastic[i] { spring[i] } else { tau[i] - saturated_friction(arm, i, state.dq[i]) });
     let ddq = link_acceleration(arm, &state.q, &state.dq, &link_torque, tip_force)?;
-    let ddqm = SVector::from_fn(|i, _| {
-        if !arm.elastic[i] {
-            return ddq[i];
-        }
-        let rate = state.dqm[i];
-        let driving = tau[i] - spring[i] - arm.viscous[i] * rate;
-        let coulomb = if rate.abs() >= arm.coulomb_velocity {
-            arm.coulomb[i] * rate.signum()
-        } else {
-            (driving + arm.motor_inertia[i] * rate / STICK_RELAXATION_TIME).clamp(-arm.coulomb[i], arm.coulomb[i])
-        };
-        (driving - coulomb) / arm.motor_inertia[i]
-    });
+    let ddqm = SVector::from_fn(|i, _| if arm.elastic[i] { stick_slip_motor_acceleration(arm, i, tau[i], spring[i], state.dqm[i]) } else { ddq[i] });
     Some((ddq, ddqm))
+}
+
+/// The acceleration of the motor of elastic joint `i` under its torque, the spring torque on
+/// the link and stick–slip friction at the motor `rate` (see [`stick_slip_accelerations`]).
+#[inline]
+pub fn stick_slip_motor_acceleration<const N: usize>(arm: &ArmParams<N>, i: usize, tau: f64, spring: f64, rate: f64) -> f64 {
+    let driving = tau - spring - arm.viscous[i] * rate;
+    let coulomb = if rate.abs() >= arm.coulomb_velocity {
+        arm.coulomb[i] * rate.signum()
+    } else {
+        (driving + arm.motor_inertia[i] * rate / STICK_RELAXATION_TIME).clamp(-arm.coulomb[i], arm.coulomb[i])
+    };
+    (driving - coulomb) / arm.motor_inertia[i]
 }
 
 /// Kinetic energy of links and rotors.

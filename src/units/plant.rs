@@ -351,6 +351,11 @@ pub struct Plant<const N: usize> {
     in_contact: bool,
     solver: Dopri5,
     initialized: bool,
+    /// The torques of the last doStep and the state derivative at its end (DOPRI5's last stage):
+    /// the next doStep's first stage if the torques are the same bit for bit. A cache of a pure
+    /// function of the state, so a restored FMU state simply starts without it.
+    #[serde(skip)]
+    last_stage: Option<(SVector<f64, N>, State<N, 4>)>,
     #[serde(skip)]
     layout: Layout<N>,
 }
@@ -359,7 +364,10 @@ pub struct Plant<const N: usize> {
 pub fn contact<const N: usize>(arm: &ArmParams<N>, surface: Option<&Surface>, state: &ArmState<f64, N>) -> Contact {
     match surface {
         None => Contact::default(),
-        Some(surface) => surface.contact(&arm::tip(arm, &state.q), &(arm::jacobian(arm, &state.q) * state.dq)),
+        Some(surface) => {
+            let (tip, tip_velocity) = arm::fast::tip_motion(arm, &state.q, &state.dq);
+            surface.contact(&tip, &tip_velocity)
+        }
     }
 }
 
@@ -369,7 +377,7 @@ pub fn state_derivative<const N: usize>(arm: &ArmParams<N>, surface: Option<&Sur
     let state = unpack(y);
     let tip_force = contact(arm, surface, &state).force;
     let (link_acceleration, motor_acceleration) =
-        arm::stick_slip_accelerations(arm, &state, tau, &tip_force).ok_or(RhsError("the inertia matrix is not positive definite"))?;
+        arm::fast::plant_accelerations(arm, &state, tau, &tip_force).ok_or(RhsError("the inertia matrix is not positive definite"))?;
     let mut derivative = State::<N, 4>::zeros();
     for i in 0..N {
         derivative[(i, 0)] = state.dq[i];
@@ -505,8 +513,7 @@ impl<const N: usize> Plant<N> {
             values.set(l.qm[i], s.qm[i]);
             values.set(l.dqm[i], s.dqm[i]);
         }
-        let tip = arm::tip(&self.arm, &s.q);
-        let tip_velocity = arm::jacobian(&self.arm, &s.q) * s.dq;
+        let arm::fast::TipAndEnergy { tip, tip_velocity, energy } = arm::fast::tip_and_energy(&self.arm, s);
         let spring = arm::spring_torques(&self.arm, s);
         for axis in 0..2 {
             values.set(l.tip[axis], tip[axis]);
@@ -515,9 +522,9 @@ impl<const N: usize> Plant<N> {
         for i in 0..N {
             values.set(l.spring_torque[i], spring[i]);
         }
-        let contact = contact(&self.arm, self.surface.as_ref(), s);
+        let contact = self.surface.map_or_else(Contact::default, |surface| surface.contact(&tip, &tip_velocity));
         let surface_energy = self.surface.map_or(0.0, |surface| surface.energy(&tip));
-        values.set(l.energy, arm::energy(&self.arm, s) + surface_energy);
+        values.set(l.energy, energy + surface_energy);
         values.set(l.contact_force[0], contact.force.x);
         values.set(l.contact_force[1], contact.force.y);
         // The step raises it to the largest value inside the step.
@@ -545,6 +552,7 @@ impl<const N: usize> Unit for Plant<N> {
             in_contact: false,
             solver: Dopri5::new(SolverOptions::default()),
             initialized: false,
+            last_stage: None,
             layout: Layout::default(),
         }
     }
@@ -564,6 +572,7 @@ impl<const N: usize> Unit for Plant<N> {
         self.state = state;
         self.solver = Dopri5::new(options);
         self.initialized = true;
+        self.last_stage = None;
         self.write_outputs(values);
         Ok(())
     }
@@ -593,9 +602,13 @@ impl<const N: usize> Unit for Plant<N> {
         let mut y = pack(&self.state);
         let mut in_contact = self.in_contact;
         let mut peak = 0.0f64;
+        let mut last_stage = None;
         match surface {
             None => {
-                solver.integrate(rhs, time, &mut y, end).map_err(failed)?;
+                let same_torques = |held: &SVector<f64, N>| held.iter().zip(tau.iter()).all(|(a, b)| a.to_bits() == b.to_bits());
+                let mut derivative = self.last_stage.filter(|(held, _)| same_torques(held)).map(|(_, k)| k);
+                solver.integrate_with_derivative(rhs, time, &mut y, end, &mut derivative).map_err(failed)?;
+                last_stage = derivative.map(|k| (tau, k));
             }
             Some(surface) => {
                 let penetration = |_t: f64, y: &State<N, 4>| surface.penetration(&arm::tip(arm, &y.column(0).into_owned()));
@@ -634,6 +647,7 @@ impl<const N: usize> Unit for Plant<N> {
             }
         }
         self.solver = solver;
+        self.last_stage = last_stage;
         self.state = unpack(&y);
         self.in_contact = in_contact;
         self.write_outputs(values);

@@ -1,0 +1,3 @@
+//! Random FMI call sequences on unit 1 of `flexarm::units::catalog` (see common.rs).
+#![no_main]
+libfuzzer_sys::fuzz_target!(|data: &[u8]| flexarm_fuzz::run(1, data));

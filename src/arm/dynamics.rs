@@ -13,8 +13,10 @@ use nalgebra::{SMatrix, SVector, Vector2};
 /// Link inertia matrix D(q) of the links alone (no rotors).
 pub fn link_mass_matrix<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T, N>) -> SMatrix<T, N, N> {
     let mut d = SMatrix::<T, N, N>::zeros();
+    // The link directions once for all links: their sines and cosines dominate the cost.
+    let e = directions(q);
     for i in 0..N {
-        let jc = point_jacobian(arm, q, i, arm.com[i]);
+        let jc = point_jacobian_along(arm, &e, i, arm.com[i]);
         d += jc.transpose() * jc * c::<T>(arm.mass[i]);
         // Link i turns at θ̇_i = q̇_1 + … + q̇_i.
         let inertia = c::<T>(arm.inertia[i]);
@@ -41,9 +43,10 @@ pub fn mass_matrix<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T,
 /// Coriolis and centrifugal forces C(q, q̇).
 pub fn bias_forces<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T, N>, dq: &SVector<T, N>) -> SVector<T, N> {
     let mut bias = SVector::<T, N>::zeros();
+    let (e, omega) = (directions(q), absolute_angles(dq));
     for i in 0..N {
-        let jc = point_jacobian(arm, q, i, arm.com[i]);
-        let a = point_bias_acceleration(arm, q, dq, i, arm.com[i]);
+        let jc = point_jacobian_along(arm, &e, i, arm.com[i]);
+        let a = point_bias_acceleration_along(arm, &e, &omega, i, arm.com[i]);
         bias += jc.transpose() * a * c::<T>(arm.mass[i]);
     }
     bias
@@ -56,8 +59,9 @@ pub fn gravity_forces<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector
         return forces;
     }
     let g = Vector2::new(c::<T>(arm.gravity.x), c::<T>(arm.gravity.y));
+    let e = directions(q);
     for i in 0..N {
-        let jc = point_jacobian(arm, q, i, arm.com[i]);
+        let jc = point_jacobian_along(arm, &e, i, arm.com[i]);
         forces -= jc.transpose() * g * c::<T>(arm.mass[i]);
     }
     forces

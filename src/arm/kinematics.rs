@@ -13,7 +13,7 @@ pub fn absolute_angles<T: Scalar, const N: usize>(q: &SVector<T, N>) -> SVector<
 }
 
 /// Unit vectors along each link, (cos θ_i, sin θ_i).
-fn directions<T: Scalar, const N: usize>(q: &SVector<T, N>) -> [Vector2<T>; N] {
+pub(crate) fn directions<T: Scalar, const N: usize>(q: &SVector<T, N>) -> [Vector2<T>; N] {
     let theta = absolute_angles(q);
     std::array::from_fn(|i| Vector2::new(theta[i].cos(), theta[i].sin()))
 }
@@ -30,7 +30,12 @@ pub fn point<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T, N>, l
 
 /// Jacobian ∂p/∂q of the point at distance `s` along link `link`.
 pub fn point_jacobian<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T, N>, link: usize, s: f64) -> SMatrix<T, 2, N> {
-    let e = directions(q);
+    point_jacobian_along(arm, &directions(q), link, s)
+}
+
+/// [`point_jacobian`] from the link directions `e` (of [`directions`]), for callers that
+/// need it for many points of one configuration.
+pub(crate) fn point_jacobian_along<T: Scalar, const N: usize>(arm: &ArmParams<N>, e: &[Vector2<T>; N], link: usize, s: f64) -> SMatrix<T, 2, N> {
     let mut jac = SMatrix::<T, 2, N>::zeros();
     // Column k collects the perpendicular of every segment from joint k to the point.
     let mut column = Vector2::new(-e[link].y, e[link].x) * c::<T>(s);
@@ -51,8 +56,17 @@ pub fn point_bias_acceleration<T: Scalar, const N: usize>(
     link: usize,
     s: f64,
 ) -> Vector2<T> {
-    let e = directions(q);
-    let omega = absolute_angles(dq);
+    point_bias_acceleration_along(arm, &directions(q), &absolute_angles(dq), link, s)
+}
+
+/// [`point_bias_acceleration`] from the link directions `e` and absolute rates `omega`.
+pub(crate) fn point_bias_acceleration_along<T: Scalar, const N: usize>(
+    arm: &ArmParams<N>,
+    e: &[Vector2<T>; N],
+    omega: &SVector<T, N>,
+    link: usize,
+    s: f64,
+) -> Vector2<T> {
     let mut a = -e[link] * (omega[link] * omega[link] * c::<T>(s));
     for j in 0..link {
         a -= e[j] * (omega[j] * omega[j] * c::<T>(arm.length[j]));

@@ -354,3 +354,12 @@ def plot_arm_path(ax, data, q, lengths, snapshot_every):
     ax.set_aspect('equal')
     ax.set_xlabel('x [m]')
     ax.set_ylabel('y [m]')
+
+
+def label_panels(axes, titles):
+    """Titles, a time axis, a grid and a legend for each of the given subplots."""
+    for a, title in zip(axes, titles):
+        a.set_title(title)
+        a.set_xlabel('t [s]')
+        a.grid(True, alpha=0.3)
+        a.legend(fontsize=8)

@@ -19,7 +19,7 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from _scenario import load_scenario, plot_arm_path, save_csv, scenario_simulation  # noqa: E402
+from _scenario import label_panels, load_scenario, plot_arm_path, save_csv, scenario_simulation  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 N = 3
@@ -91,11 +91,7 @@ def plot_case(data, out_dir, case, title, snapshot_every=0.2):
     axes[1, 1].plot(t, data['plant.peak_contact_force'], lw=0.8, label='peak within the step')
     axes[1, 2].plot(t, data['ctrl.L'], label='L [kg]')
     axes[1, 2].plot(t, data['ctrl.contact_angle'] * 180 / np.pi, label='link 3 angle [deg]')
-    for a, label in zip(axes.flat[1:], ['tip position [m]', 'joint angles [deg]', 'torque [N·m]', 'contact force [N]', 'L and contact angle']):
-        a.set_title(label)
-        a.set_xlabel('t [s]')
-        a.grid(True, alpha=0.3)
-        a.legend(fontsize=8)
+    label_panels(axes.flat[1:], ['tip position [m]', 'joint angles [deg]', 'torque [N·m]', 'contact force [N]', 'L and contact angle'])
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(os.path.join(out_dir, f'{case}.png'), dpi=100)

@@ -19,7 +19,7 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from _scenario import joints_of, plot_arm_path, load_scenario, save_csv, scenario_simulation  # noqa: E402
+from _scenario import label_panels, joints_of, plot_arm_path, load_scenario, save_csv, scenario_simulation  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CASES = ['compensation', 'direct', 'baseline_645', 'baseline_644']
@@ -86,11 +86,7 @@ def plot_case(data, n, elastic, lengths, out_dir, case, title, snapshot_every=0.
         axes[1, 1].plot(t, data[f'ctrl.xi_p[{k}]'], label=f'ξ_p[{k}]')
     axes[1, 2].plot(t, data['ctrl.damping'], label='α')
     axes[1, 2].plot(t, data['ctrl.measure'], label='h')
-    for a, label in zip(axes.flat[1:], ['torsion $q_m - q_l$ [deg]', 'torque [N·m]', 'γ [rad]', 'ξ_p', 'damping α, measure h']):
-        a.set_title(label)
-        a.set_xlabel('t [s]')
-        a.grid(True, alpha=0.3)
-        a.legend(fontsize=8)
+    label_panels(axes.flat[1:], ['torsion $q_m - q_l$ [deg]', 'torque [N·m]', 'γ [rad]', 'ξ_p', 'damping α, measure h'])
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(os.path.join(out_dir, f'{case}.png'), dpi=100)

@@ -12,12 +12,37 @@ use nalgebra::{SMatrix, SVector, Vector2};
 
 /// Link inertia matrix D(q) of the links alone (no rotors).
 pub fn link_mass_matrix<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T, N>) -> SMatrix<T, N, N> {
-    let mut d = SMatrix::<T, N, N>::zeros();
-    // The link directions once for all links: their sines and cosines dominate the cost.
-    let e = directions(q);
-    for i in 0..N {
-        let jc = point_jacobian_along(arm, &e, i, arm.com[i]);
-        d += jc.transpose() * jc * c::<T>(arm.mass[i]);
+    Pose::new(q).link_mass_matrix(arm)
+}
+
+/// The inertia the link coordinates see: D(q) plus the rotor inertia of each rigid joint.
+pub fn mass_matrix<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T, N>) -> SMatrix<T, N, N> {
+    Pose::new(q).mass_matrix(arm)
+}
+
+/// Coriolis and centrifugal forces C(q, q̇).
+pub fn bias_forces<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T, N>, dq: &SVector<T, N>) -> SVector<T, N> {
+    Pose::new(q).bias_forces(arm, dq)
+}
+
+/// Gravity forces G(q) = ∂V/∂q with V = −Σ m_i g·p_ci.
+pub fn gravity_forces<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T, N>) -> SVector<T, N> {
+    Pose::new(q).gravity_forces(arm)
+}
+
+/// D (with the rigid joints' rotors), C and G at one configuration and rate.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DynamicsTerms<T: Scalar, const N: usize> {
+    pub mass: SMatrix<T, N, N>,
+    pub bias: SVector<T, N>,
+    pub gravity: SVector<T, N>,
+}
+
+/// The dynamics at a [`Pose`]: the same operations as the free functions of the same names.
+impl<T: Scalar, const N: usize> Pose<T, N> {
+    /// Adds link i's inertia, `m_i J_ciᵀ J_ci` and the rotational inertia, to `d`.
+    fn add_link_inertia(&self, arm: &ArmParams<N>, i: usize, jc: &SMatrix<T, 2, N>, d: &mut SMatrix<T, N, N>) {
+        *d += jc.transpose() * jc * c::<T>(arm.mass[i]);
         // Link i turns at θ̇_i = q̇_1 + … + q̇_i.
         let inertia = c::<T>(arm.inertia[i]);
         for r in 0..=i {
@@ -26,45 +51,87 @@ pub fn link_mass_matrix<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVect
             }
         }
     }
-    d
-}
 
-/// The inertia the link coordinates see: D(q) plus the rotor inertia of each rigid joint.
-pub fn mass_matrix<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T, N>) -> SMatrix<T, N, N> {
-    let mut d = link_mass_matrix(arm, q);
-    for i in 0..N {
-        if !arm.elastic[i] {
-            d[(i, i)] += c::<T>(arm.motor_inertia[i]);
+    fn add_rotors(arm: &ArmParams<N>, d: &mut SMatrix<T, N, N>) {
+        for i in 0..N {
+            if !arm.elastic[i] {
+                d[(i, i)] += c::<T>(arm.motor_inertia[i]);
+            }
         }
     }
-    d
-}
 
-/// Coriolis and centrifugal forces C(q, q̇).
-pub fn bias_forces<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T, N>, dq: &SVector<T, N>) -> SVector<T, N> {
-    let mut bias = SVector::<T, N>::zeros();
-    let (e, omega) = (directions(q), absolute_angles(dq));
-    for i in 0..N {
-        let jc = point_jacobian_along(arm, &e, i, arm.com[i]);
-        let a = point_bias_acceleration_along(arm, &e, &omega, i, arm.com[i]);
-        bias += jc.transpose() * a * c::<T>(arm.mass[i]);
+    /// [`link_mass_matrix`].
+    pub fn link_mass_matrix(&self, arm: &ArmParams<N>) -> SMatrix<T, N, N> {
+        let mut d = SMatrix::<T, N, N>::zeros();
+        for i in 0..N {
+            let jc = self.point_jacobian(arm, i, arm.com[i]);
+            self.add_link_inertia(arm, i, &jc, &mut d);
+        }
+        d
     }
-    bias
-}
 
-/// Gravity forces G(q) = ∂V/∂q with V = −Σ m_i g·p_ci.
-pub fn gravity_forces<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T, N>) -> SVector<T, N> {
-    let mut forces = SVector::<T, N>::zeros();
-    if arm.gravity == Vector2::zeros() {
-        return forces;
+    /// [`mass_matrix`].
+    pub fn mass_matrix(&self, arm: &ArmParams<N>) -> SMatrix<T, N, N> {
+        let mut d = self.link_mass_matrix(arm);
+        Self::add_rotors(arm, &mut d);
+        d
     }
-    let g = Vector2::new(c::<T>(arm.gravity.x), c::<T>(arm.gravity.y));
-    let e = directions(q);
-    for i in 0..N {
-        let jc = point_jacobian_along(arm, &e, i, arm.com[i]);
-        forces -= jc.transpose() * g * c::<T>(arm.mass[i]);
+
+    /// [`bias_forces`].
+    pub fn bias_forces(&self, arm: &ArmParams<N>, dq: &SVector<T, N>) -> SVector<T, N> {
+        let mut bias = SVector::<T, N>::zeros();
+        let omega = absolute_angles(dq);
+        for i in 0..N {
+            let jc = self.point_jacobian(arm, i, arm.com[i]);
+            let a = self.point_bias_acceleration(arm, &omega, i, arm.com[i]);
+            bias += jc.transpose() * a * c::<T>(arm.mass[i]);
+        }
+        bias
     }
-    forces
+
+    /// [`gravity_forces`].
+    pub fn gravity_forces(&self, arm: &ArmParams<N>) -> SVector<T, N> {
+        let mut forces = SVector::<T, N>::zeros();
+        if arm.gravity == Vector2::zeros() {
+            return forces;
+        }
+        let g = Vector2::new(c::<T>(arm.gravity.x), c::<T>(arm.gravity.y));
+        for i in 0..N {
+            let jc = self.point_jacobian(arm, i, arm.com[i]);
+            forces -= jc.transpose() * g * c::<T>(arm.mass[i]);
+        }
+        forces
+    }
+
+    /// D, C and G together, each link's centre-of-mass Jacobian built once for all three.
+    pub fn dynamics_terms(&self, arm: &ArmParams<N>, dq: &SVector<T, N>) -> DynamicsTerms<T, N> {
+        let (mut mass, mut bias, mut gravity) = (SMatrix::<T, N, N>::zeros(), SVector::<T, N>::zeros(), SVector::<T, N>::zeros());
+        let omega = absolute_angles(dq);
+        let g = (arm.gravity != Vector2::zeros()).then(|| Vector2::new(c::<T>(arm.gravity.x), c::<T>(arm.gravity.y)));
+        for i in 0..N {
+            let jc = self.point_jacobian(arm, i, arm.com[i]);
+            self.add_link_inertia(arm, i, &jc, &mut mass);
+            let a = self.point_bias_acceleration(arm, &omega, i, arm.com[i]);
+            bias += jc.transpose() * a * c::<T>(arm.mass[i]);
+            if let Some(g) = &g {
+                gravity -= jc.transpose() * g * c::<T>(arm.mass[i]);
+            }
+        }
+        Self::add_rotors(arm, &mut mass);
+        DynamicsTerms { mass, bias, gravity }
+    }
+
+    /// [`link_acceleration`] at this pose; `tip_force` `None` for a free tip (no Jᵀ F term).
+    pub fn link_acceleration(
+        &self,
+        arm: &ArmParams<N>,
+        dq: &SVector<T, N>,
+        link_torque: &SVector<T, N>,
+        tip_force: Option<&Vector2<T>>,
+    ) -> Option<SVector<T, N>> {
+        let tip_torque = tip_force.map(|force| self.jacobian(arm).transpose() * force);
+        self.dynamics_terms(arm, dq).link_acceleration(link_torque, tip_torque.as_ref())
+    }
 }
 
 /// Viscous + smoothed Coulomb friction torque opposing `rate`, joint by joint.
@@ -94,9 +161,7 @@ pub fn link_acceleration<T: Scalar, const N: usize>(
     link_torque: &SVector<T, N>,
     tip_force: &Vector2<T>,
 ) -> Option<SVector<T, N>> {
-    let d = mass_matrix(arm, q);
-    let rhs = link_torque - bias_forces(arm, q, dq) - gravity_forces(arm, q) + jacobian(arm, q).transpose() * tip_force;
-    d.cholesky().map(|ch| ch.solve(&rhs))
+    Pose::new(q).link_acceleration(arm, dq, link_torque, Some(tip_force))
 }
 
 /// Link and motor accelerations under motor torques `tau` and a force `tip_force` on the tip.
@@ -107,19 +172,71 @@ pub fn accelerations<T: Scalar, const N: usize>(
     tau: &SVector<T, N>,
     tip_force: &Vector2<T>,
 ) -> Option<(SVector<T, N>, SVector<T, N>)> {
-    let spring = spring_torques(arm, state);
-    let joint_friction = friction(arm, &state.dq);
-    let motor_friction = friction(arm, &state.dqm);
-    let link_torque = SVector::from_fn(|i, _| if arm.elastic[i] { spring[i] } else { tau[i] - joint_friction[i] });
-    let ddq = link_acceleration(arm, &state.q, &state.dq, &link_torque, tip_force)?;
-    let ddqm = SVector::from_fn(|i, _| {
-        if arm.elastic[i] {
-            (tau[i] - spring[i] - motor_friction[i]) / c::<T>(arm.motor_inertia[i])
-        } else {
-            ddq[i]
+    accelerations_with(arm, state, tau, Some(tip_force))
+}
+
+/// [`accelerations`] with nothing acting on the tip (the controllers' models).
+pub fn free_accelerations<T: Scalar, const N: usize>(arm: &ArmParams<N>, state: &ArmState<T, N>, tau: &SVector<T, N>) -> Option<(SVector<T, N>, SVector<T, N>)> {
+    accelerations_with(arm, state, tau, None)
+}
+
+fn accelerations_with<T: Scalar, const N: usize>(
+    arm: &ArmParams<N>,
+    state: &ArmState<T, N>,
+    tau: &SVector<T, N>,
+    tip_force: Option<&Vector2<T>>,
+) -> Option<(SVector<T, N>, SVector<T, N>)> {
+    Pose::new(&state.q).accelerations(arm, state, tau, tip_force)
+}
+
+impl<T: Scalar, const N: usize> Pose<T, N> {
+    /// [`accelerations`] at this pose, which must be that of `state.q`; `tip_force` `None`
+    /// for a free tip.
+    pub fn accelerations(
+        &self,
+        arm: &ArmParams<N>,
+        state: &ArmState<T, N>,
+        tau: &SVector<T, N>,
+        tip_force: Option<&Vector2<T>>,
+    ) -> Option<(SVector<T, N>, SVector<T, N>)> {
+        let tip_torque = tip_force.map(|force| self.jacobian(arm).transpose() * force);
+        self.dynamics_terms(arm, &state.dq).accelerations(arm, state, tau, tip_torque.as_ref())
+    }
+}
+
+impl<T: Scalar, const N: usize> DynamicsTerms<T, N> {
+    /// [`accelerations`] from these terms, which must be those of (`state.q`, `state.dq`),
+    /// with the joint torque `tip_torque` = Jᵀ F of a force on the tip (`None`: a free tip).
+    pub fn accelerations(
+        &self,
+        arm: &ArmParams<N>,
+        state: &ArmState<T, N>,
+        tau: &SVector<T, N>,
+        tip_torque: Option<&SVector<T, N>>,
+    ) -> Option<(SVector<T, N>, SVector<T, N>)> {
+        let spring = spring_torques(arm, state);
+        let joint_friction = friction(arm, &state.dq);
+        let motor_friction = friction(arm, &state.dqm);
+        let link_torque = SVector::from_fn(|i, _| if arm.elastic[i] { spring[i] } else { tau[i] - joint_friction[i] });
+        let ddq = self.link_acceleration(&link_torque, tip_torque)?;
+        let ddqm = SVector::from_fn(|i, _| {
+            if arm.elastic[i] {
+                (tau[i] - spring[i] - motor_friction[i]) / c::<T>(arm.motor_inertia[i])
+            } else {
+                ddq[i]
+            }
+        });
+        Some((ddq, ddqm))
+    }
+
+    /// `D⁻¹(τ_link − C − G + tip_torque)`; `None` if D is not positive definite.
+    pub fn link_acceleration(&self, link_torque: &SVector<T, N>, tip_torque: Option<&SVector<T, N>>) -> Option<SVector<T, N>> {
+        let mut rhs = link_torque - self.bias - self.gravity;
+        if let Some(torque) = tip_torque {
+            rhs += torque;
         }
-    });
-    Some((ddq, ddqm))
+        self.mass.cholesky().map(|ch| ch.solve(&rhs))
+    }
 }
 
 /// Time constant with which a stuck motor's residual rate decays (see [`stick_slip_accelerations`]).

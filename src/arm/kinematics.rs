@@ -18,34 +18,94 @@ pub(crate) fn directions<T: Scalar, const N: usize>(q: &SVector<T, N>) -> [Vecto
     std::array::from_fn(|i| Vector2::new(theta[i].cos(), theta[i].sin()))
 }
 
+/// One configuration q of the arm, as its link directions: their sines and cosines dominate
+/// the cost of every kinematic quantity, so a caller that needs several of them at the same q
+/// computes them once here. Each method does the same operations as the free function of the
+/// same name (which builds a `Pose` for one use), so the results are the same to the bit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pose<T: Scalar, const N: usize> {
+    /// (cos θ_i, sin θ_i), θ_i = q_1 + … + q_i.
+    pub directions: [Vector2<T>; N],
+}
+
+impl<T: Scalar, const N: usize> Pose<T, N> {
+    pub fn new(q: &SVector<T, N>) -> Self {
+        Self { directions: directions(q) }
+    }
+
+    /// Position of the point at distance `s` along link `link` (0-based).
+    pub fn point(&self, arm: &ArmParams<N>, link: usize, s: f64) -> Vector2<T> {
+        let e = &self.directions;
+        let mut p = Vector2::zeros();
+        for j in 0..link {
+            p += e[j] * c::<T>(arm.length[j]);
+        }
+        p + e[link] * c::<T>(s)
+    }
+
+    /// Jacobian ∂p/∂q of the point at distance `s` along link `link`.
+    pub fn point_jacobian(&self, arm: &ArmParams<N>, link: usize, s: f64) -> SMatrix<T, 2, N> {
+        let e = &self.directions;
+        let mut jac = SMatrix::<T, 2, N>::zeros();
+        // Column k collects the perpendicular of every segment from joint k to the point.
+        let mut column = Vector2::new(-e[link].y, e[link].x) * c::<T>(s);
+        for k in (0..=link).rev() {
+            if k < link {
+                column += Vector2::new(-e[k].y, e[k].x) * c::<T>(arm.length[k]);
+            }
+            jac.set_column(k, &column);
+        }
+        jac
+    }
+
+    /// The velocity-product acceleration J̇ q̇ of the point at distance `s` along link `link`,
+    /// from the absolute link rates `omega` (of [`absolute_angles`] of q̇).
+    pub fn point_bias_acceleration(&self, arm: &ArmParams<N>, omega: &SVector<T, N>, link: usize, s: f64) -> Vector2<T> {
+        let e = &self.directions;
+        let mut a = -e[link] * (omega[link] * omega[link] * c::<T>(s));
+        for j in 0..link {
+            a -= e[j] * (omega[j] * omega[j] * c::<T>(arm.length[j]));
+        }
+        a
+    }
+
+    /// Tip position Λ(q).
+    pub fn tip(&self, arm: &ArmParams<N>) -> Vector2<T> {
+        self.point(arm, N - 1, arm.length[N - 1])
+    }
+
+    /// Tip Jacobian J(q) = ∂Λ/∂q (2×N).
+    pub fn jacobian(&self, arm: &ArmParams<N>) -> SMatrix<T, 2, N> {
+        self.point_jacobian(arm, N - 1, arm.length[N - 1])
+    }
+
+    /// J̇(q, q̇) (2×N): column k is Σ_{j≥k} l_j ω_j (−cos θ_j, −sin θ_j), ω_j the absolute rate.
+    pub fn jacobian_rate(&self, arm: &ArmParams<N>, dq: &SVector<T, N>) -> SMatrix<T, 2, N> {
+        let e = &self.directions;
+        let omega = absolute_angles(dq);
+        let mut jac = SMatrix::<T, 2, N>::zeros();
+        let mut column = Vector2::zeros();
+        for k in (0..N).rev() {
+            column -= e[k] * (omega[k] * c::<T>(arm.length[k]));
+            jac.set_column(k, &column);
+        }
+        jac
+    }
+
+    /// J̇ q̇ at the tip.
+    pub fn tip_bias_acceleration(&self, arm: &ArmParams<N>, dq: &SVector<T, N>) -> Vector2<T> {
+        self.point_bias_acceleration(arm, &absolute_angles(dq), N - 1, arm.length[N - 1])
+    }
+}
+
 /// Position of the point at distance `s` along link `link` (0-based).
 pub fn point<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T, N>, link: usize, s: f64) -> Vector2<T> {
-    let e = directions(q);
-    let mut p = Vector2::zeros();
-    for j in 0..link {
-        p += e[j] * c::<T>(arm.length[j]);
-    }
-    p + e[link] * c::<T>(s)
+    Pose::new(q).point(arm, link, s)
 }
 
 /// Jacobian ∂p/∂q of the point at distance `s` along link `link`.
 pub fn point_jacobian<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T, N>, link: usize, s: f64) -> SMatrix<T, 2, N> {
-    point_jacobian_along(arm, &directions(q), link, s)
-}
-
-/// [`point_jacobian`] from the link directions `e` (of [`directions`]), for callers that
-/// need it for many points of one configuration.
-pub(crate) fn point_jacobian_along<T: Scalar, const N: usize>(arm: &ArmParams<N>, e: &[Vector2<T>; N], link: usize, s: f64) -> SMatrix<T, 2, N> {
-    let mut jac = SMatrix::<T, 2, N>::zeros();
-    // Column k collects the perpendicular of every segment from joint k to the point.
-    let mut column = Vector2::new(-e[link].y, e[link].x) * c::<T>(s);
-    for k in (0..=link).rev() {
-        if k < link {
-            column += Vector2::new(-e[k].y, e[k].x) * c::<T>(arm.length[k]);
-        }
-        jac.set_column(k, &column);
-    }
-    jac
+    Pose::new(q).point_jacobian(arm, link, s)
 }
 
 /// The velocity-product acceleration J̇ q̇ of the point at distance `s` along link `link`.
@@ -56,50 +116,27 @@ pub fn point_bias_acceleration<T: Scalar, const N: usize>(
     link: usize,
     s: f64,
 ) -> Vector2<T> {
-    point_bias_acceleration_along(arm, &directions(q), &absolute_angles(dq), link, s)
-}
-
-/// [`point_bias_acceleration`] from the link directions `e` and absolute rates `omega`.
-pub(crate) fn point_bias_acceleration_along<T: Scalar, const N: usize>(
-    arm: &ArmParams<N>,
-    e: &[Vector2<T>; N],
-    omega: &SVector<T, N>,
-    link: usize,
-    s: f64,
-) -> Vector2<T> {
-    let mut a = -e[link] * (omega[link] * omega[link] * c::<T>(s));
-    for j in 0..link {
-        a -= e[j] * (omega[j] * omega[j] * c::<T>(arm.length[j]));
-    }
-    a
+    Pose::new(q).point_bias_acceleration(arm, &absolute_angles(dq), link, s)
 }
 
 /// Tip position Λ(q).
 pub fn tip<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T, N>) -> Vector2<T> {
-    point(arm, q, N - 1, arm.length[N - 1])
+    Pose::new(q).tip(arm)
 }
 
 /// Tip Jacobian J(q) = ∂Λ/∂q (2×N).
 pub fn jacobian<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T, N>) -> SMatrix<T, 2, N> {
-    point_jacobian(arm, q, N - 1, arm.length[N - 1])
+    Pose::new(q).jacobian(arm)
 }
 
 /// J̇(q, q̇) (2×N): column k is Σ_{j≥k} l_j ω_j (−cos θ_j, −sin θ_j), ω_j the absolute rate.
 pub fn jacobian_rate<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T, N>, dq: &SVector<T, N>) -> SMatrix<T, 2, N> {
-    let e = directions(q);
-    let omega = absolute_angles(dq);
-    let mut jac = SMatrix::<T, 2, N>::zeros();
-    let mut column = Vector2::zeros();
-    for k in (0..N).rev() {
-        column -= e[k] * (omega[k] * c::<T>(arm.length[k]));
-        jac.set_column(k, &column);
-    }
-    jac
+    Pose::new(q).jacobian_rate(arm, dq)
 }
 
 /// J̇ q̇ at the tip.
 pub fn tip_bias_acceleration<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T, N>, dq: &SVector<T, N>) -> Vector2<T> {
-    point_bias_acceleration(arm, q, dq, N - 1, arm.length[N - 1])
+    Pose::new(q).tip_bias_acceleration(arm, dq)
 }
 
 /// Positions of the joints and the tip (N+1 points, the base first), for drawing the arm.

@@ -124,7 +124,7 @@
 //! reference x_d enters neither ODE (6.4.18 and 6.4.14 contain only the arm's state), so the
 //! Taylor extrapolation of x_d used inside the chapter-5 generator's step
 //! ([`super::hybrid::extrapolate`]) has nothing to act on here.
-use crate::arm::{self, ArmParams, ArmState};
+use crate::arm::{self, ArmParams, ArmState, DynamicsTerms, Pose};
 use crate::math::jets::{jet1, jet2};
 use crate::math::linalg::{Basis, automatic_damping, damped_least_squares, projector_basis, symmetric_eigenvalues};
 use crate::math::{Scalar, c};
@@ -343,6 +343,8 @@ struct Resolved<T: Scalar, const N: usize> {
     xi_p: SVector<T, N>,
     tau_rigid: SVector<T, N>,
     q_md: SVector<T, N>,
+    /// The model's D, C, G at the (q, q̇) of the law.
+    terms: DynamicsTerms<T, N>,
 }
 
 impl<const N: usize> CompensationLaw<N> {
@@ -409,7 +411,13 @@ impl<const N: usize> CompensationLaw<N> {
 
     /// J, its (damped) inverse, the null-space basis P, A = [D21 D22] P, h and α at q.
     fn coupling<T: Scalar>(&self, q: &SVector<T, N>, reference: Option<&SMatrix<f64, N, N>>) -> Result<Coupling<T, N>, LawError> {
-        let jacobian = arm::jacobian(&self.model, q);
+        let pose = Pose::new(q);
+        self.coupling_at(&pose, &pose.mass_matrix(&self.model), reference)
+    }
+
+    /// [`Self::coupling`] at the pose of q, whose inertia matrix is `mass`.
+    fn coupling_at<T: Scalar>(&self, pose: &Pose<T, N>, mass: &SMatrix<T, N, N>, reference: Option<&SMatrix<f64, N, N>>) -> Result<Coupling<T, N>, LawError> {
+        let jacobian = pose.jacobian(&self.model);
         let det = (jacobian * jacobian.transpose()).determinant();
         let jd = self.options.jacobian_damping;
         // α_J = α₀(1 − w²/w₀²)², a polynomial in J: √det has an infinite rate at the
@@ -426,7 +434,7 @@ impl<const N: usize> CompensationLaw<N> {
         let projector = SMatrix::<T, N, N>::identity() - inverse * jacobian;
         let r = self.redundancy();
         let basis = projector_basis(&projector, r, reference);
-        let dp = arm::mass_matrix(&self.model, q) * basis.basis;
+        let dp = mass * basis.basis;
         let elastic = self.model.elastic;
         let coupling = SMatrix::<T, N, N>::from_fn(|i, j| if elastic[i] && j < r { dp[(i, j)] } else { T::zero() });
         let s = self.flexible_joints();
@@ -501,7 +509,9 @@ impl<const N: usize> CompensationLaw<N> {
         null: NullInput<T, N>,
         reference: &SMatrix<f64, N, N>,
     ) -> Result<Resolved<T, N>, LawError> {
-        let cp = self.coupling(q, Some(reference))?;
+        let pose = Pose::new(q);
+        let terms = pose.dynamics_terms(&self.model, dq);
+        let cp = self.coupling_at(&pose, &terms.mass, Some(reference))?;
         let p = &cp.basis.basis;
         let xi_p = match null {
             NullInput::Zero => SVector::zeros(),
@@ -517,22 +527,23 @@ impl<const N: usize> CompensationLaw<N> {
             }
         };
         let g = &self.gains;
-        let e = xd[0] - arm::tip(&self.model, q);
+        let e = xd[0] - pose.tip(&self.model);
         let de = xd[1] - cp.jacobian * dq;
-        let task = xd[2] + de * c::<T>(g.beta_v) + e * c::<T>(g.beta_p) - arm::tip_bias_acceleration(&self.model, q, dq);
+        let task = xd[2] + de * c::<T>(g.beta_v) + e * c::<T>(g.beta_p) - pose.tip_bias_acceleration(&self.model, dq);
         let accel = cp.inverse * task + p * xi_p;
-        let torque = arm::mass_matrix(&self.model, q) * accel + arm::bias_forces(&self.model, q, dq) + arm::gravity_forces(&self.model, q);
+        let torque = terms.mass * accel + terms.bias + terms.gravity;
         let friction = arm::friction(&self.model, dq);
         let m = &self.model;
         let tau_rigid = SVector::from_fn(|i, _| if m.elastic[i] { T::zero() } else { torque[i] + friction[i] });
         let q_md = SVector::from_fn(|i, _| if m.elastic[i] { torque[i] / c::<T>(m.stiffness[i]) + q[i] } else { T::zero() });
-        Ok(Resolved { coupling: cp, xi_p, tau_rigid, q_md })
+        Ok(Resolved { coupling: cp, xi_p, tau_rigid, q_md, terms })
     }
 
     /// The model's link acceleration under the rigid-joint torque (6.7.1); the elastic joints'
-    /// motor torques do not enter the link side.
-    fn link_acceleration<T: Scalar>(&self, state: &ArmState<T, N>, tau_rigid: &SVector<T, N>) -> Result<SVector<T, N>, LawError> {
-        arm::accelerations(&self.model, state, tau_rigid, &Vector2::zeros())
+    /// motor torques do not enter the link side. `terms` are the model's at (state.q, state.dq).
+    fn link_acceleration<T: Scalar>(&self, terms: &DynamicsTerms<T, N>, state: &ArmState<T, N>, tau_rigid: &SVector<T, N>) -> Result<SVector<T, N>, LawError> {
+        terms
+            .accelerations(&self.model, state, tau_rigid, None)
             .map(|(ddq, _)| ddq)
             .ok_or(LawError::Singular("the model's inertia matrix is not positive definite"))
     }
@@ -587,7 +598,7 @@ impl<const N: usize> CompensationLaw<N> {
             Compensation::Direct => NullInput::Coordinates(state.xi_p),
         };
         let r0 = self.resolve(&meas.q, &meas.dq, &[xd[0], xd[1], xd[2]], null0, reference)?;
-        let ddq = self.link_acceleration(meas, &r0.tau_rigid)?;
+        let ddq = self.link_acceleration(&r0.terms, meas, &r0.tau_rigid)?;
         let d2xi_p = match compensation {
             Compensation::Direct => self.direct_acceleration([&meas.q, &meas.dq, &ddq], &meas.qm, &state.xi_p, &state.dxi_p, reference)?,
             _ => zero,
@@ -603,7 +614,7 @@ impl<const N: usize> CompensationLaw<N> {
         let (q1, dq1) = (jet1(&meas.q, &meas.dq), jet1(&meas.dq, &ddq));
         let r1 = self.resolve(&q1, &dq1, &x1, null1, reference)?;
         let state1 = ArmState { q: q1, dq: dq1, qm: jet1(&meas.qm, &meas.dqm), dqm: jet1(&meas.dqm, &zero) };
-        let d3q = self.link_acceleration(&state1, &r1.tau_rigid)?.map(|x| x.eps);
+        let d3q = self.link_acceleration(&r1.terms, &state1, &r1.tau_rigid)?.map(|x| x.eps);
 
         // 3. q_md, q̇_md, q̈_md on second-order jets.
         let null2 = match compensation {
@@ -671,7 +682,7 @@ impl<const N: usize> CompensationLaw<N> {
         let direct = self.options.compensation == Compensation::Direct;
         let predicted = self.options.in_step == InStep::Predicted;
         let reference = state.basis_reference;
-        let model_accel = |s: &ArmState<f64, N>| arm::accelerations(&self.model, s, tau, &Vector2::zeros());
+        let model_accel = |s: &ArmState<f64, N>| arm::free_accelerations(&self.model, s, tau);
         let held_accel = model_accel(meas).ok_or(LawError::Singular("the model's inertia matrix is not positive definite"))?;
         let (z, dz) = if direct { (state.xi_p, state.dxi_p) } else { (state.gamma, state.dgamma) };
         let columns = [meas.q, meas.dq, meas.qm, meas.dqm, z, dz];
@@ -710,10 +721,12 @@ impl<const N: usize> CompensationLaw<N> {
         }
         // Renew the null-space reference at the end of the step if it has gone out of date.
         let (q_end, dq_end) = (y.column(0).into_owned(), y.column(1).into_owned());
-        let old = self.coupling::<Dual64>(&jet1(&q_end, &dq_end), Some(&reference))?.basis;
+        let end_pose = Pose::new(&jet1(&q_end, &dq_end));
+        let end_mass = end_pose.mass_matrix(&self.model);
+        let old = self.coupling_at::<Dual64>(&end_pose, &end_mass, Some(&reference))?.basis;
         if old.conditioning < self.options.rebase_below {
             let renewed_reference = old.basis.map(|x| x.re);
-            let new = self.coupling::<Dual64>(&jet1(&q_end, &dq_end), Some(&renewed_reference))?.basis;
+            let new = self.coupling_at::<Dual64>(&end_pose, &end_mass, Some(&renewed_reference))?.basis;
             if direct {
                 // Keep ξ = Pξ_p and ξ̇ = Ṗξ_p + Pξ̇_p continuous.
                 let (p_old, dp_old) = (old.basis.map(|x| x.re), old.basis.map(|x| x.eps));

@@ -27,7 +27,7 @@
 //! bounded (the tip then tracks only approximately); above it the law is exactly the thesis'.
 //! Inside the region α is a constant for the jets, so q̇_md, q̈_md there omit α̇ (see
 //! [`AutomaticDamping::inverse`]): the torque stays continuous.
-use crate::arm::{self, ArmParams, ArmState};
+use crate::arm::{ArmParams, ArmState, Pose};
 use crate::math::jets::taylor_shift;
 use crate::math::linalg::{AutomaticDamping, null_space_projector};
 use crate::math::{Scalar, c};
@@ -120,12 +120,22 @@ impl<const N: usize> HybridLaw<N> {
     /// shared by the generator (at q_ld) and the link level (at q_l). `xd = [x_d, ẋ_d, ẍ_d]`.
     /// Also returns the manipulability at q; below `damping.h0`, J⁺ was the damped inverse.
     pub fn resolved_acceleration<T: Scalar>(&self, q: &SVector<T, N>, dq: &SVector<T, N>, xd: &[Vector2<T>; 3]) -> Option<(SVector<T, N>, f64)> {
-        let jac = arm::jacobian(&self.model, q);
+        self.resolved_acceleration_at(&Pose::new(q), q, dq, xd)
+    }
+
+    /// [`Self::resolved_acceleration`] at the pose of q.
+    fn resolved_acceleration_at<T: Scalar>(&self, pose: &Pose<T, N>, q: &SVector<T, N>, dq: &SVector<T, N>, xd: &[Vector2<T>; 3]) -> Option<(SVector<T, N>, f64)> {
+        let jac = pose.jacobian(&self.model);
         let (pinv, manipulability) = self.damping.inverse(&jac)?;
-        let e = xd[0] - arm::tip(&self.model, q);
+        let e = xd[0] - pose.tip(&self.model);
         let de = xd[1] - jac * dq;
-        let task = xd[2] + de * c::<T>(self.gains.beta_v) + e * c::<T>(self.gains.beta_p) - arm::tip_bias_acceleration(&self.model, q, dq);
-        Some((pinv * task + null_space_projector(&jac, &pinv) * self.xi(q), manipulability))
+        let task = xd[2] + de * c::<T>(self.gains.beta_v) + e * c::<T>(self.gains.beta_p) - pose.tip_bias_acceleration(&self.model, dq);
+        let accel = pinv * task;
+        Some(match self.criterion {
+            // N ξ = 0: no projector to build.
+            Criterion::MinimumAcceleration => (accel, manipulability),
+            Criterion::JointRange { .. } => (accel + null_space_projector(&jac, &pinv) * self.xi(q), manipulability),
+        })
     }
 
     /// Generator (5.5.4): q̈_ld.
@@ -154,27 +164,34 @@ impl<const N: usize> HybridLaw<N> {
         dq_ld: &SVector<T, N>,
         xd: &[Vector2<T>; 3],
     ) -> Option<(SVector<T, N>, f64)> {
-        let (mut accel, manipulability) = self.resolved_acceleration(q, dq, xd)?;
+        let pose = Pose::new(q);
+        let (mut accel, manipulability) = self.resolved_acceleration_at(&pose, q, dq, xd)?;
         if self.mode == Mode::Hybrid {
             accel += (dq_ld - dq) * c::<T>(self.gains.kappa_v) + (q_ld - q) * c::<T>(self.gains.kappa_p);
         }
-        let d = arm::mass_matrix(&self.model, q);
-        let rhs = d * accel + arm::bias_forces(&self.model, q, dq) + arm::gravity_forces(&self.model, q);
+        let terms = pose.dynamics_terms(&self.model, dq);
+        let rhs = terms.mass * accel + terms.bias + terms.gravity;
         Some((SVector::from_fn(|i, _| rhs[i] / c::<T>(self.model.stiffness[i]) + q[i]), manipulability))
     }
 
     /// Model link acceleration (5.7.4) `q̈_l = D⁻¹(K(q_m − q_l) − C − G)` through the arm's
     /// forward dynamics (motor torques and tip force zero: they do not enter the link side).
     pub fn link_acceleration<T: Scalar>(&self, q: &SVector<T, N>, dq: &SVector<T, N>, qm: &SVector<T, N>, dqm: &SVector<T, N>) -> Option<SVector<T, N>> {
+        self.link_acceleration_at(&Pose::new(q), q, dq, qm, dqm)
+    }
+
+    /// [`Self::link_acceleration`] at the pose of q.
+    fn link_acceleration_at<T: Scalar>(&self, pose: &Pose<T, N>, q: &SVector<T, N>, dq: &SVector<T, N>, qm: &SVector<T, N>, dqm: &SVector<T, N>) -> Option<SVector<T, N>> {
         let state = ArmState { q: *q, dq: *dq, qm: *qm, dqm: *dqm };
-        arm::accelerations(&self.model, &state, &SVector::zeros(), &Vector2::zeros()).map(|(ddq, _)| ddq)
+        pose.accelerations(&self.model, &state, &SVector::zeros(), None).map(|(ddq, _)| ddq)
     }
 
     /// The whole law at one instant: measured state, controller state (q_ld, q̇_ld) and the
     /// reference `xd = [x_d, ẋ_d, ẍ_d, x_d⁽³⁾, x_d⁽⁴⁾]`. `None` at a singularity.
     pub fn command(&self, meas: &ArmState<f64, N>, q_ld: &SVector<f64, N>, dq_ld: &SVector<f64, N>, xd: &[Vector2<f64>; 5]) -> Option<Command<N>> {
         // 5.7.4 and 5.7.5: q̈_l on f64, q_l⁽³⁾ on the jet (q_l + q̇_l ε, q̇_l + q̈_l ε, q_m + q̇_m ε).
-        let ddq = self.link_acceleration(&meas.q, &meas.dq, &meas.qm, &meas.dqm)?;
+        let pose = Pose::new(&meas.q);
+        let ddq = self.link_acceleration_at(&pose, &meas.q, &meas.dq, &meas.qm, &meas.dqm)?;
         let j1 = |v: &SVector<f64, N>, r: &SVector<f64, N>| SVector::<Dual64, N>::from_fn(|i, _| Dual64::new(v[i], r[i]));
         let zero = SVector::<f64, N>::zeros();
         let d3q = self.link_acceleration(&j1(&meas.q, &meas.dq), &j1(&meas.dq, &ddq), &j1(&meas.qm, &meas.dqm), &j1(&meas.dqm, &zero))?.map(|x| x.eps);
@@ -202,7 +219,7 @@ impl<const N: usize> HybridLaw<N> {
             self.model.motor_inertia[i] * (d2q_md[i] + g.k_vm * (dq_md[i] - meas.dqm[i]) + g.k_pm * (q_md[i] - meas.qm[i]))
                 + self.model.stiffness[i] * (meas.qm[i] - meas.q[i])
         });
-        let e_x = xd[0] - arm::tip(&self.model, &meas.q);
+        let e_x = xd[0] - pose.tip(&self.model);
         Some(Command { tau, e_x, q_md, dq_md, d2q_md, ddq_ld, ddq_l: ddq, d3q_l: d3q, manipulability, manipulability_ld })
     }
 }
@@ -251,6 +268,7 @@ pub fn integrate_generator<const N: usize>(
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+    use crate::arm;
     use crate::control::trajectory::Path;
     use crate::math::timing::TimingLaw;
     use nalgebra::Vector3;

@@ -40,16 +40,30 @@ pub struct DynamicsTerms<T: Scalar, const N: usize> {
 
 /// The dynamics at a [`Pose`]: the same operations as the free functions of the same names.
 impl<T: Scalar, const N: usize> Pose<T, N> {
-    /// Adds link i's inertia, `m_i J_ciᵀ J_ci` and the rotational inertia, to `d`.
+    /// Adds link i's inertia, `m_i J_ciᵀ J_ci` and the rotational inertia, to `d`. Columns
+    /// i+1… of J_ci are zero (joints beyond link i do not move it), so only the leading
+    /// (i+1)×(i+1) block changes; its entries are formed as nalgebra forms `Jᵀ J m`
+    /// (`(J_0r J_0k + J_1r J_1k) m`, left factors from column r), so the sums are the same.
     fn add_link_inertia(&self, arm: &ArmParams<N>, i: usize, jc: &SMatrix<T, 2, N>, d: &mut SMatrix<T, N, N>) {
-        *d += jc.transpose() * jc * c::<T>(arm.mass[i]);
+        let mass = c::<T>(arm.mass[i]);
         // Link i turns at θ̇_i = q̇_1 + … + q̇_i.
         let inertia = c::<T>(arm.inertia[i]);
+        for k in 0..=i {
+            for r in 0..=i {
+                d[(r, k)] += (jc[(0, r)] * jc[(0, k)] + jc[(1, r)] * jc[(1, k)]) * mass;
+            }
+        }
         for r in 0..=i {
             for k in 0..=i {
                 d[(r, k)] += inertia;
             }
         }
+    }
+
+    /// `J_ciᵀ f · scale` for link i, entry r (zero beyond r = i), as nalgebra forms the product.
+    #[inline]
+    fn link_force(r: usize, jc: &SMatrix<T, 2, N>, f: &Vector2<T>, scale: T) -> T {
+        (jc[(0, r)] * f.x + jc[(1, r)] * f.y) * scale
     }
 
     fn add_rotors(arm: &ArmParams<N>, d: &mut SMatrix<T, N, N>) {
@@ -84,7 +98,9 @@ impl<T: Scalar, const N: usize> Pose<T, N> {
         for i in 0..N {
             let jc = self.point_jacobian(arm, i, arm.com[i]);
             let a = self.point_bias_acceleration(arm, &omega, i, arm.com[i]);
-            bias += jc.transpose() * a * c::<T>(arm.mass[i]);
+            for r in 0..=i {
+                bias[r] += Self::link_force(r, &jc, &a, c::<T>(arm.mass[i]));
+            }
         }
         bias
     }
@@ -98,7 +114,9 @@ impl<T: Scalar, const N: usize> Pose<T, N> {
         let g = Vector2::new(c::<T>(arm.gravity.x), c::<T>(arm.gravity.y));
         for i in 0..N {
             let jc = self.point_jacobian(arm, i, arm.com[i]);
-            forces -= jc.transpose() * g * c::<T>(arm.mass[i]);
+            for r in 0..=i {
+                forces[r] -= Self::link_force(r, &jc, &g, c::<T>(arm.mass[i]));
+            }
         }
         forces
     }
@@ -112,9 +130,13 @@ impl<T: Scalar, const N: usize> Pose<T, N> {
             let jc = self.point_jacobian(arm, i, arm.com[i]);
             self.add_link_inertia(arm, i, &jc, &mut mass);
             let a = self.point_bias_acceleration(arm, &omega, i, arm.com[i]);
-            bias += jc.transpose() * a * c::<T>(arm.mass[i]);
+            for r in 0..=i {
+                bias[r] += Self::link_force(r, &jc, &a, c::<T>(arm.mass[i]));
+            }
             if let Some(g) = &g {
-                gravity -= jc.transpose() * g * c::<T>(arm.mass[i]);
+                for r in 0..=i {
+                    gravity[r] -= Self::link_force(r, &jc, g, c::<T>(arm.mass[i]));
+                }
             }
         }
         Self::add_rotors(arm, &mut mass);

@@ -45,9 +45,9 @@ impl<T: Scalar, const N: usize> Pose<T, N> {
     /// (i+1)×(i+1) block changes; its entries are formed as nalgebra forms `Jᵀ J m`
     /// (`(J_0r J_0k + J_1r J_1k) m`, left factors from column r), so the sums are the same.
     fn add_link_inertia(&self, arm: &ArmParams<N>, i: usize, jc: &SMatrix<T, 2, N>, d: &mut SMatrix<T, N, N>) {
-        let mass = c::<T>(arm.mass[i]);
+        let mass = arm.mass[i];
         // Link i turns at θ̇_i = q̇_1 + … + q̇_i.
-        let inertia = c::<T>(arm.inertia[i]);
+        let inertia = arm.inertia[i];
         for k in 0..=i {
             for r in 0..=i {
                 d[(r, k)] += (jc[(0, r)] * jc[(0, k)] + jc[(1, r)] * jc[(1, k)]) * mass;
@@ -62,14 +62,14 @@ impl<T: Scalar, const N: usize> Pose<T, N> {
 
     /// `J_ciᵀ f · scale` for link i, entry r (zero beyond r = i), as nalgebra forms the product.
     #[inline]
-    fn link_force(r: usize, jc: &SMatrix<T, 2, N>, f: &Vector2<T>, scale: T) -> T {
+    fn link_force(r: usize, jc: &SMatrix<T, 2, N>, f: &Vector2<T>, scale: f64) -> T {
         (jc[(0, r)] * f.x + jc[(1, r)] * f.y) * scale
     }
 
     fn add_rotors(arm: &ArmParams<N>, d: &mut SMatrix<T, N, N>) {
         for i in 0..N {
             if !arm.elastic[i] {
-                d[(i, i)] += c::<T>(arm.motor_inertia[i]);
+                d[(i, i)] += arm.motor_inertia[i];
             }
         }
     }
@@ -99,7 +99,7 @@ impl<T: Scalar, const N: usize> Pose<T, N> {
             let jc = self.point_jacobian(arm, i, arm.com[i]);
             let a = self.point_bias_acceleration(arm, &omega, i, arm.com[i]);
             for r in 0..=i {
-                bias[r] += Self::link_force(r, &jc, &a, c::<T>(arm.mass[i]));
+                bias[r] += Self::link_force(r, &jc, &a, arm.mass[i]);
             }
         }
         bias
@@ -115,7 +115,7 @@ impl<T: Scalar, const N: usize> Pose<T, N> {
         for i in 0..N {
             let jc = self.point_jacobian(arm, i, arm.com[i]);
             for r in 0..=i {
-                forces[r] -= Self::link_force(r, &jc, &g, c::<T>(arm.mass[i]));
+                forces[r] -= Self::link_force(r, &jc, &g, arm.mass[i]);
             }
         }
         forces
@@ -131,11 +131,11 @@ impl<T: Scalar, const N: usize> Pose<T, N> {
             self.add_link_inertia(arm, i, &jc, &mut mass);
             let a = self.point_bias_acceleration(arm, &omega, i, arm.com[i]);
             for r in 0..=i {
-                bias[r] += Self::link_force(r, &jc, &a, c::<T>(arm.mass[i]));
+                bias[r] += Self::link_force(r, &jc, &a, arm.mass[i]);
             }
             if let Some(g) = &g {
                 for r in 0..=i {
-                    gravity[r] -= Self::link_force(r, &jc, g, c::<T>(arm.mass[i]));
+                    gravity[r] -= Self::link_force(r, &jc, g, arm.mass[i]);
                 }
             }
         }
@@ -159,8 +159,8 @@ impl<T: Scalar, const N: usize> Pose<T, N> {
 /// Viscous + smoothed Coulomb friction torque opposing `rate`, joint by joint.
 pub fn friction<T: Scalar, const N: usize>(arm: &ArmParams<N>, rate: &SVector<T, N>) -> SVector<T, N> {
     SVector::from_fn(|i, _| {
-        let coulomb = if arm.coulomb[i] == 0.0 { T::zero() } else { tanh(rate[i] / c::<T>(arm.coulomb_velocity)) * c::<T>(arm.coulomb[i]) };
-        rate[i] * c::<T>(arm.viscous[i]) + coulomb
+        let coulomb = if arm.coulomb[i] == 0.0 { T::zero() } else { tanh(rate[i] / c::<T>(arm.coulomb_velocity)) * arm.coulomb[i] };
+        rate[i] * arm.viscous[i] + coulomb
     })
 }
 
@@ -168,7 +168,7 @@ pub fn friction<T: Scalar, const N: usize>(arm: &ArmParams<N>, rate: &SVector<T,
 pub fn spring_torques<T: Scalar, const N: usize>(arm: &ArmParams<N>, state: &ArmState<T, N>) -> SVector<T, N> {
     SVector::from_fn(|i, _| {
         if arm.elastic[i] {
-            (state.qm[i] - state.q[i]) * c::<T>(arm.stiffness[i]) + (state.dqm[i] - state.dq[i]) * c::<T>(arm.spring_damping[i])
+            (state.qm[i] - state.q[i]) * arm.stiffness[i] + (state.dqm[i] - state.dq[i]) * arm.spring_damping[i]
         } else {
             T::zero()
         }

@@ -1,6 +1,6 @@
 //! Forward kinematics of the planar arm: points on links, Jacobians and their rates.
 use super::ArmParams;
-use crate::math::{Scalar, c};
+use crate::math::Scalar;
 use nalgebra::{Matrix2xX, SMatrix, SVector, Vector2};
 
 /// Absolute link angles θ_i = q_1 + … + q_i.
@@ -16,6 +16,13 @@ pub fn absolute_angles<T: Scalar, const N: usize>(q: &SVector<T, N>) -> SVector<
 pub(crate) fn directions<T: Scalar, const N: usize>(q: &SVector<T, N>) -> [Vector2<T>; N] {
     let theta = absolute_angles(q);
     std::array::from_fn(|i| Vector2::new(theta[i].cos(), theta[i].sin()))
+}
+
+/// `v k` for a constant k: two products by an f64, which on a jet scale each part (a product
+/// by `c::<T>(k)` would multiply the zero parts too, for the same values).
+#[inline]
+pub(crate) fn scaled<T: Scalar>(v: &Vector2<T>, k: f64) -> Vector2<T> {
+    Vector2::new(v.x * k, v.y * k)
 }
 
 /// One configuration q of the arm, as its link directions: their sines and cosines dominate
@@ -38,9 +45,9 @@ impl<T: Scalar, const N: usize> Pose<T, N> {
         let e = &self.directions;
         let mut p = Vector2::zeros();
         for j in 0..link {
-            p += e[j] * c::<T>(arm.length[j]);
+            p += scaled(&e[j], arm.length[j]);
         }
-        p + e[link] * c::<T>(s)
+        p + scaled(&e[link], s)
     }
 
     /// Jacobian ∂p/∂q of the point at distance `s` along link `link`.
@@ -48,10 +55,10 @@ impl<T: Scalar, const N: usize> Pose<T, N> {
         let e = &self.directions;
         let mut jac = SMatrix::<T, 2, N>::zeros();
         // Column k collects the perpendicular of every segment from joint k to the point.
-        let mut column = Vector2::new(-e[link].y, e[link].x) * c::<T>(s);
+        let mut column = scaled(&Vector2::new(-e[link].y, e[link].x), s);
         for k in (0..=link).rev() {
             if k < link {
-                column += Vector2::new(-e[k].y, e[k].x) * c::<T>(arm.length[k]);
+                column += scaled(&Vector2::new(-e[k].y, e[k].x), arm.length[k]);
             }
             jac.set_column(k, &column);
         }
@@ -62,9 +69,9 @@ impl<T: Scalar, const N: usize> Pose<T, N> {
     /// from the absolute link rates `omega` (of [`absolute_angles`] of q̇).
     pub fn point_bias_acceleration(&self, arm: &ArmParams<N>, omega: &SVector<T, N>, link: usize, s: f64) -> Vector2<T> {
         let e = &self.directions;
-        let mut a = -e[link] * (omega[link] * omega[link] * c::<T>(s));
+        let mut a = -e[link] * (omega[link] * omega[link] * s);
         for j in 0..link {
-            a -= e[j] * (omega[j] * omega[j] * c::<T>(arm.length[j]));
+            a -= e[j] * (omega[j] * omega[j] * arm.length[j]);
         }
         a
     }
@@ -86,7 +93,7 @@ impl<T: Scalar, const N: usize> Pose<T, N> {
         let mut jac = SMatrix::<T, 2, N>::zeros();
         let mut column = Vector2::zeros();
         for k in (0..N).rev() {
-            column -= e[k] * (omega[k] * c::<T>(arm.length[k]));
+            column -= e[k] * (omega[k] * arm.length[k]);
             jac.set_column(k, &column);
         }
         jac

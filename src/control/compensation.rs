@@ -682,7 +682,9 @@ impl<const N: usize> CompensationLaw<N> {
         let direct = self.options.compensation == Compensation::Direct;
         let predicted = self.options.in_step == InStep::Predicted;
         let reference = state.basis_reference;
-        let model_accel = |s: &ArmState<f64, N>| arm::free_accelerations(&self.model, s, tau);
+        // The model's accelerations at every stage, by the O(N) kernel (the same model as the
+        // dense one of the law's jets, to rounding).
+        let model_accel = |s: &ArmState<f64, N>| arm::fast::accelerations(&self.model, s, tau, &Vector2::zeros());
         let held_accel = model_accel(meas).ok_or(LawError::Singular("the model's inertia matrix is not positive definite"))?;
         let (z, dz) = if direct { (state.xi_p, state.dxi_p) } else { (state.gamma, state.dgamma) };
         let columns = [meas.q, meas.dq, meas.qm, meas.dqm, z, dz];

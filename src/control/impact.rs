@@ -46,10 +46,10 @@
 //! over the self-motion (L = 10 kg, the tip mass, on the rigid thesis arm); the start pose
 //! [90, −90, 0]° already satisfies it, and the S4 circle reaches (2, 0) with α ≈ 0, not at the
 //! thesis' 10°–15°, which is near the minimum (L(15°) ≈ 10.35–10.44 kg); see examples/s4_alpha.py.
-use crate::arm::{self, ArmParams};
-use crate::math::linalg::{automatic_damping, damped_least_squares, initial_null_space_rows, null_space_rows, singular_value_range, symmetric_sqrt};
+use crate::arm::{self, ArmParams, Pose};
+use crate::math::linalg::{automatic_damping, damped_least_squares, initial_null_space_rows, null_space_rows_padded, singular_value_range, symmetric_sqrt};
 use crate::math::{Scalar, c};
-use nalgebra::{Const, Dyn, OMatrix, SMatrix, SVector, Vector2};
+use nalgebra::{SMatrix, SVector, Vector2};
 use num_dual::{Dual64, HyperDual64, HyperHyperDual64};
 use serde::{Deserialize, Serialize};
 
@@ -172,12 +172,15 @@ const fn redundancy(n: usize) -> usize {
     n.saturating_sub(2)
 }
 
-fn embed<const N: usize>(rows: &OMatrix<f64, Dyn, Const<N>>) -> SMatrix<f64, N, N> {
+/// N_e from rows 0..r (as [`null_space_rows_padded`] has them) to rows 2..N (as the state and
+/// J_a have them).
+fn embed<const N: usize>(rows: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
     SMatrix::from_fn(|i, k| if i >= 2 { rows[(i - 2, k)] } else { 0.0 })
 }
 
-fn extract<const N: usize>(embedded: &SMatrix<f64, N, N>) -> OMatrix<f64, Dyn, Const<N>> {
-    OMatrix::<f64, Dyn, Const<N>>::from_fn(redundancy(N), |i, k| embedded[(i + 2, k)])
+/// The inverse of [`embed`].
+fn extract<const N: usize>(embedded: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
+    SMatrix::from_fn(|i, k| if i < redundancy(N) { embedded[(i + 2, k)] } else { 0.0 })
 }
 
 impl<const N: usize> ImpactLaw<N> {
@@ -232,8 +235,9 @@ impl<const N: usize> ImpactLaw<N> {
     /// L(q) = 1/(nᵀ J D⁻¹ Jᵀ n) (4.6.2). `None` if D is not positive definite or the tip cannot
     /// move along n (L infinite).
     pub fn impulse_mass<T: Scalar>(&self, q: &SVector<T, N>) -> Option<T> {
-        let v = arm::jacobian(&self.model, q).transpose() * self.unit_normal::<T>();
-        let mobility = v.dot(&arm::mass_matrix(&self.model, q).cholesky()?.solve(&v));
+        let pose = Pose::new(q);
+        let v = pose.jacobian(&self.model).transpose() * self.unit_normal::<T>();
+        let mobility = v.dot(&pose.mass_matrix(&self.model).cholesky()?.solve(&v));
         (mobility.re() > 0.0).then(|| T::one() / mobility)
     }
 
@@ -270,28 +274,32 @@ impl<const N: usize> ImpactLaw<N> {
     }
 
     /// `H(q, s) = L(q + s N_e,row(q)ᵀ)`: its s-derivative at s = 0 is z_row (see the module doc).
-    fn shifted_impulse_mass<T: Scalar>(&self, q: &SVector<T, N>, s: T, row: usize, reference: &OMatrix<f64, Dyn, Const<N>>) -> Result<T, String> {
+    fn shifted_impulse_mass<T: Scalar>(&self, q: &SVector<T, N>, s: T, row: usize, reference: &SMatrix<f64, N, N>) -> Result<T, String> {
         let jac = arm::jacobian(&self.model, q);
-        let rows = null_space_rows(&jac, reference).ok_or_else(|| self.kinematic_singularity(&q.map(|x| x.re())))?;
+        let rows = null_space_rows_padded(&jac, reference, redundancy(N)).ok_or_else(|| self.kinematic_singularity(&q.map(|x| x.re())))?;
         let shifted = q + rows.row(row).transpose() * s;
         self.impulse_mass(&shifted).ok_or_else(|| self.singular_objective(&q.map(|x| x.re())))
     }
 
-    /// The null rows to continue from: the state's, or a deterministic start.
-    fn reference(&self, state: &ImpactState<N>, q: &SVector<f64, N>) -> Result<OMatrix<f64, Dyn, Const<N>>, String> {
+    /// The null rows to continue from (rows 0..r): the state's, or a deterministic start.
+    fn reference(&self, state: &ImpactState<N>, q: &SVector<f64, N>) -> Result<SMatrix<f64, N, N>, String> {
         match &state.null_rows {
             Some(rows) => Ok(extract(rows)),
-            None => initial_null_space_rows(&arm::jacobian(&self.model, q)).ok_or_else(|| self.kinematic_singularity(q)),
+            None => {
+                let start = initial_null_space_rows(&arm::jacobian(&self.model, q)).ok_or_else(|| self.kinematic_singularity(q))?;
+                Ok(SMatrix::from_fn(|i, k| if i < start.nrows() { start[(i, k)] } else { 0.0 }))
+            }
         }
     }
 
     /// y, J_a and J̇_a at (q, q̇), with N_e continued from `state`.
     pub fn augmented(&self, state: &ImpactState<N>, q: &SVector<f64, N>, dq: &SVector<f64, N>) -> Result<Augmented<N>, String> {
         let reference = self.reference(state, q)?;
-        let jac = arm::jacobian(&self.model, q);
-        let rows = null_space_rows(&jac, &reference).ok_or_else(|| self.kinematic_singularity(q))?;
-        let tip = arm::tip(&self.model, q);
-        let jac_rate = arm::jacobian_rate(&self.model, q, dq);
+        let pose = Pose::new(q);
+        let jac = pose.jacobian(&self.model);
+        let rows = null_space_rows_padded(&jac, &reference, redundancy(N)).ok_or_else(|| self.kinematic_singularity(q))?;
+        let tip = pose.tip(&self.model);
+        let jac_rate = pose.jacobian_rate(&self.model, dq);
 
         let mut y = SVector::<f64, N>::zeros();
         let mut jac_aug = SMatrix::<f64, N, N>::zeros();
@@ -367,8 +375,9 @@ impl<const N: usize> ImpactLaw<N> {
         })?;
 
         let model = &self.model;
-        let d = arm::mass_matrix(model, q);
-        let nonlinear = arm::bias_forces(model, q, dq) + arm::gravity_forces(model, q) + arm::friction(model, dq);
+        let terms = Pose::new(q).dynamics_terms(model, dq);
+        let d = terms.mass;
+        let nonlinear = terms.bias + terms.gravity + arm::friction(model, dq);
         let rho = self.gains.rho;
         let inertia = inverse.transpose() * d * inverse * rho;
         let stiffness = self.effective_stiffness();
@@ -379,7 +388,8 @@ impl<const N: usize> ImpactLaw<N> {
         let error = lift(&xd[0]) - aug.y;
         let rate_error = lift(&xd[1]) - dy;
         let feedforward = lift(&xd[2]) - jac_a_rate * dq;
-        let jac = arm::jacobian(model, q);
+        // J: the first two rows of J_a.
+        let jac = SMatrix::<f64, 2, N>::from_fn(|i, k| jac_a[(i, k)]);
         let tau = jac_a.transpose() * (damping_matrix * rate_error + SMatrix::from_diagonal(&stiffness) * error) / rho
             + nonlinear
             + d * inverse * feedforward

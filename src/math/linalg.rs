@@ -294,11 +294,77 @@ pub fn null_space_rows<T: Scalar, const M: usize, const N: usize>(
     jac: &SMatrix<T, M, N>,
     reference: &OMatrix<f64, Dyn, Const<N>>,
 ) -> Option<OMatrix<T, Dyn, Const<N>>> {
+    let rank = reference.nrows();
+    if rank > N {
+        return None;
+    }
+    let padded = SMatrix::<f64, N, N>::from_fn(|i, k| if i < rank { reference[(i, k)] } else { 0.0 });
+    let rows = null_space_rows_padded(jac, &padded, rank)?;
+    Some(OMatrix::<T, Dyn, Const<N>>::from_fn(rank, |i, k| rows[(i, k)]))
+}
+
+/// [`null_space_rows`] in fixed-size, allocation-free form: the reference and the result in rows
+/// `0..rank` of N×N matrices (the other rows zero). The same operations in the same order as
+/// nalgebra's products, Cholesky factorisation and triangular solve on the rank×rank Gram
+/// matrix, so the rows are the same as [`null_space_rows`]'.
+pub fn null_space_rows_padded<T: Scalar, const M: usize, const N: usize>(
+    jac: &SMatrix<T, M, N>,
+    reference: &SMatrix<f64, N, N>,
+    rank: usize,
+) -> Option<SMatrix<T, N, N>> {
+    let rank = rank.min(N);
     let pinv = pseudo_inverse(jac)?;
-    let projected = reference.map(c::<T>) * null_space_projector(jac, &pinv);
-    let gram = &projected * projected.transpose();
-    let lower = gram.cholesky()?.unpack();
-    lower.solve_lower_triangular(&projected)
+    let projector = null_space_projector(jac, &pinv);
+    // R N, row by row: Σ_k r_ik N_kj, accumulated from k = 0.
+    let mut rows = SMatrix::<T, N, N>::zeros();
+    for i in 0..rank {
+        for j in 0..N {
+            let mut sum = c::<T>(reference[(i, 0)]) * projector[(0, j)];
+            for k in 1..N {
+                sum = c::<T>(reference[(i, k)]) * projector[(k, j)] + sum;
+            }
+            rows[(i, j)] = sum;
+        }
+    }
+    // The Gram matrix R N Rᵀ and its Cholesky factor L, in place (lower triangle).
+    let mut lower = SMatrix::<T, N, N>::zeros();
+    for j in 0..rank {
+        for i in 0..rank {
+            let mut sum = rows[(i, 0)] * rows[(j, 0)];
+            for k in 1..N {
+                sum = rows[(i, k)] * rows[(j, k)] + sum;
+            }
+            lower[(i, j)] = sum;
+        }
+    }
+    for j in 0..rank {
+        for k in 0..j {
+            let factor = -lower[(j, k)];
+            for i in j..rank {
+                lower[(i, j)] = factor * lower[(i, k)] + lower[(i, j)];
+            }
+        }
+        let diag = lower[(j, j)];
+        if diag.is_zero() {
+            return None;
+        }
+        let denom = diag.try_sqrt()?;
+        lower[(j, j)] = denom;
+        for i in j + 1..rank {
+            lower[(i, j)] /= denom;
+        }
+    }
+    // L⁻¹ (R N), column by column (forward substitution).
+    for column in 0..N {
+        for i in 0..rank {
+            let coeff = rows[(i, column)] / lower[(i, i)];
+            rows[(i, column)] = coeff;
+            for k in i + 1..rank {
+                rows[(k, column)] = -coeff * lower[(k, i)] + rows[(k, column)];
+            }
+        }
+    }
+    Some(rows)
 }
 
 /// An orthonormal basis (rows) of the null space of an M×N Jacobian: the eigenvectors of the
@@ -342,7 +408,7 @@ pub fn symmetric_sqrt<const N: usize>(m: &SMatrix<f64, N, N>) -> SMatrix<f64, N,
 mod tests {
     use super::*;
     use nalgebra::Matrix2x3;
-    use num_dual::Dual64;
+    use num_dual::{Dual2_64, Dual64};
 
     fn sample() -> Matrix2x3<f64> {
         Matrix2x3::new(-0.3, 0.8, 1.1, 1.7, -0.2, 0.4)
@@ -402,6 +468,42 @@ mod tests {
         let (outside, ho) = damping.inverse(&scale(boundary * (1.0 + 1e-9))).unwrap();
         assert!(hi < 0.1 && ho >= 0.1);
         assert!((inside - outside).norm() < 1e-6 * outside.norm(), "{inside} vs {outside}");
+    }
+
+    /// The fixed-size rows are those of the plain nalgebra formulation `L⁻¹ R N` (products,
+    /// Cholesky and triangular solve on dynamic matrices), to the bit, on f64 and on jets,
+    /// for r = 1, 2, 3.
+    #[test]
+    fn padded_null_space_rows_are_the_nalgebra_ones() {
+        fn nalgebra_rows<T: Scalar, const N: usize>(jac: &SMatrix<T, 2, N>, reference: &OMatrix<f64, Dyn, Const<N>>) -> OMatrix<T, Dyn, Const<N>> {
+            let pinv = jac.transpose() * (jac * jac.transpose()).try_inverse().unwrap();
+            let projected = reference.map(c::<T>) * (SMatrix::<T, N, N>::identity() - pinv * jac);
+            let gram = &projected * projected.transpose();
+            gram.cholesky().unwrap().unpack().solve_lower_triangular(&projected).unwrap()
+        }
+        fn check<const N: usize>(jac: SMatrix<f64, 2, N>) {
+            let reference = initial_null_space_rows(&jac).unwrap().map(|x| x + 0.05);
+            let padded = SMatrix::<f64, N, N>::from_fn(|i, k| if i < N - 2 { reference[(i, k)] } else { 0.0 });
+            let rows = null_space_rows_padded(&jac, &padded, N - 2).unwrap();
+            let expected = nalgebra_rows(&jac, &reference);
+            for i in 0..N {
+                for k in 0..N {
+                    let want = if i < N - 2 { expected[(i, k)] } else { 0.0 };
+                    assert_eq!(rows[(i, k)].to_bits(), want.to_bits(), "N = {N}, entry ({i}, {k})");
+                }
+            }
+            let jet = jac.map(|x| Dual2_64::new(x, 0.3 * x - 0.1, 0.7 - x * x));
+            let (rows, expected) = (null_space_rows_padded(&jet, &padded, N - 2).unwrap(), nalgebra_rows(&jet, &reference));
+            for i in 0..N - 2 {
+                for k in 0..N {
+                    let (a, b) = (rows[(i, k)], expected[(i, k)]);
+                    assert!(a.re == b.re && a.v1 == b.v1 && a.v2 == b.v2, "N = {N}, jet entry ({i}, {k}): {a} vs {b}");
+                }
+            }
+        }
+        check(sample());
+        check(SMatrix::<f64, 2, 4>::new(0.3, -1.2, 0.8, 0.1, 1.1, 0.4, -0.6, 0.9));
+        check(SMatrix::<f64, 2, 5>::new(0.3, -1.2, 0.8, 0.1, 0.5, 1.1, 0.4, -0.6, 0.9, -0.2));
     }
 
     #[test]

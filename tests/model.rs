@@ -6,7 +6,7 @@ use flexarm::solver::{Dopri5, SolverOptions, State};
 use flexarm::units::plant::{self, Plant, PlantLayout};
 use flexarm::units::{Causality, Kind, Unit, UnitError, Values};
 use nalgebra::{DMatrix, DVector, SMatrix, SVector, Vector2};
-use num_dual::{Dual64, DualNum, HyperDual64};
+use num_dual::{Dual2_64, Dual64, DualNum, HyperDual64};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::f64::consts::PI;
@@ -479,6 +479,65 @@ fn fast_kernel_matches_the_dense_model() {
         ));
     }
     println!("largest relative difference, O(N) kernel against the dense model: {worst:.3e}");
+}
+
+/// The recursive D, C, G (`Pose::recursive_terms`, the controllers' jet kernel) against the dense
+/// model's (`Pose::dynamics_terms`), 20 random arms and states per pattern, gravity in most: on
+/// f64 and on second-order jets (q, q̇, q̈ random; every part of every entry), each entry within
+/// 1e-12 of the largest of its kind and part. Returns the largest relative difference.
+fn check_recursive_terms<const N: usize>(rng: &mut Random, pattern: &dyn Fn(usize, usize) -> bool) -> f64 {
+    let mut worst = 0.0f64;
+    for trial in 0..20 {
+        let elastic = std::array::from_fn(|i| pattern(trial, i));
+        let arm = random_arm::<N>(rng, elastic, trial % 4 != 0);
+        let state = random_state(rng, &arm);
+        let (ddq, d3q) = (rng.vector::<N>(-3.0, 3.0), rng.vector::<N>(-5.0, 5.0));
+        let q = SVector::<Dual2_64, N>::from_fn(|i, _| Dual2_64::new(state.q[i], state.dq[i], ddq[i]));
+        let dq = SVector::<Dual2_64, N>::from_fn(|i, _| Dual2_64::new(state.dq[i], ddq[i], d3q[i]));
+        let (pose, pose_jet) = (arm::Pose::new(&state.q), arm::Pose::new(&q));
+        let (dense, fast) = (pose.dynamics_terms(&arm, &state.dq), pose.recursive_terms(&arm, &state.dq));
+        let (dense_jet, fast_jet) = (pose_jet.dynamics_terms(&arm, &dq), pose_jet.recursive_terms(&arm, &dq));
+        let mut compare = |what: &str, a: &[f64], b: &[f64]| {
+            let scale = a.iter().fold(0.0f64, |m, x| m.max(x.abs())).max(1e-300);
+            let error = a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs())) / scale;
+            assert!(error <= 1e-12, "N = {N}, elastic {elastic:?}, gravity {:?}: {what} differs by {error:.3e} (relative)", arm.gravity);
+            if scale > 1e-300 {
+                worst = worst.max(error);
+            }
+        };
+        compare("D", dense.mass.as_slice(), fast.mass.as_slice());
+        compare("C", dense.bias.as_slice(), fast.bias.as_slice());
+        compare("G", dense.gravity.as_slice(), fast.gravity.as_slice());
+        type Part = fn(&Dual2_64) -> f64;
+        for (name, part) in [("value", (|x| x.re) as Part), ("rate", |x| x.v1), ("second rate", |x| x.v2)] {
+            let parts = |m: &[Dual2_64]| m.iter().map(part).collect::<Vec<f64>>();
+            compare(&format!("D ({name})"), &parts(dense_jet.mass.as_slice()), &parts(fast_jet.mass.as_slice()));
+            compare(&format!("C ({name})"), &parts(dense_jet.bias.as_slice()), &parts(fast_jet.bias.as_slice()));
+            compare(&format!("G ({name})"), &parts(dense_jet.gravity.as_slice()), &parts(fast_jet.gravity.as_slice()));
+        }
+    }
+    worst
+}
+
+macro_rules! check_recursive_terms_for {
+    ($rng:expr, $pattern:expr, $($n:literal),*) => {{
+        let mut worst = 0.0f64;
+        $(worst = worst.max(check_recursive_terms::<$n>($rng, $pattern));)*
+        worst
+    }};
+}
+
+#[test]
+fn recursive_terms_match_the_dense_model() {
+    let mut rng = Random(23);
+    let all_elastic = |_: usize, _: usize| true;
+    let all_rigid = |_: usize, _: usize| false;
+    let mixed = |trial: usize, i: usize| (trial * 7 + i * 3) % 5 < 2;
+    let mut worst = 0.0f64;
+    for pattern in [&all_elastic as &dyn Fn(usize, usize) -> bool, &all_rigid, &mixed] {
+        worst = worst.max(check_recursive_terms_for!(&mut rng, pattern, 2, 3, 4, 5, 6, 7, 8, 9, 10));
+    }
+    println!("largest relative difference, recursive D, C, G against the dense model: {worst:.3e}");
 }
 
 // ---------------------------------------------------------------------------------------------

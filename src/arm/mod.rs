@@ -8,6 +8,7 @@ pub mod kinematics;
 pub mod dynamics;
 pub mod contact;
 pub mod fast;
+pub mod recursive;
 
 pub use contact::{Contact, Surface};
 pub use dynamics::*;

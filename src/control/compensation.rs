@@ -412,7 +412,7 @@ impl<const N: usize> CompensationLaw<N> {
     /// J, its (damped) inverse, the null-space basis P, A = [D21 D22] P, h and α at q.
     fn coupling<T: Scalar>(&self, q: &SVector<T, N>, reference: Option<&SMatrix<f64, N, N>>) -> Result<Coupling<T, N>, LawError> {
         let pose = Pose::new(q);
-        self.coupling_at(&pose, &pose.mass_matrix(&self.model), reference)
+        self.coupling_at(&pose, &pose.recursive_mass_matrix(&self.model), reference)
     }
 
     /// [`Self::coupling`] at the pose of q, whose inertia matrix is `mass`.
@@ -510,7 +510,7 @@ impl<const N: usize> CompensationLaw<N> {
         reference: &SMatrix<f64, N, N>,
     ) -> Result<Resolved<T, N>, LawError> {
         let pose = Pose::new(q);
-        let terms = pose.dynamics_terms(&self.model, dq);
+        let terms = pose.recursive_terms(&self.model, dq);
         let cp = self.coupling_at(&pose, &terms.mass, Some(reference))?;
         let p = &cp.basis.basis;
         let xi_p = match null {
@@ -682,9 +682,10 @@ impl<const N: usize> CompensationLaw<N> {
         let direct = self.options.compensation == Compensation::Direct;
         let predicted = self.options.in_step == InStep::Predicted;
         let reference = state.basis_reference;
-        // The model's accelerations at every stage, by the O(N) kernel (the same model as the
-        // dense one of the law's jets, to rounding).
-        let model_accel = |s: &ArmState<f64, N>| arm::fast::accelerations(&self.model, s, tau, &Vector2::zeros());
+        // The model's accelerations at every stage: D, C, G by the recursions of
+        // `arm::recursive` and a Cholesky solve (at small N cheaper than the O(N) kernel
+        // `arm::fast`; the same model as the dense one, to rounding).
+        let model_accel = |s: &ArmState<f64, N>| Pose::new(&s.q).recursive_terms(&self.model, &s.dq).accelerations(&self.model, s, tau, None);
         let held_accel = model_accel(meas).ok_or(LawError::Singular("the model's inertia matrix is not positive definite"))?;
         let (z, dz) = if direct { (state.xi_p, state.dxi_p) } else { (state.gamma, state.dgamma) };
         let columns = [meas.q, meas.dq, meas.qm, meas.dqm, z, dz];
@@ -724,7 +725,7 @@ impl<const N: usize> CompensationLaw<N> {
         // Renew the null-space reference at the end of the step if it has gone out of date.
         let (q_end, dq_end) = (y.column(0).into_owned(), y.column(1).into_owned());
         let end_pose = Pose::new(&jet1(&q_end, &dq_end));
-        let end_mass = end_pose.mass_matrix(&self.model);
+        let end_mass = end_pose.recursive_mass_matrix(&self.model);
         let old = self.coupling_at::<Dual64>(&end_pose, &end_mass, Some(&reference))?.basis;
         if old.conditioning < self.options.rebase_below {
             let renewed_reference = old.basis.map(|x| x.re);

@@ -169,7 +169,7 @@ impl<const N: usize> HybridLaw<N> {
         if self.mode == Mode::Hybrid {
             accel += (dq_ld - dq) * c::<T>(self.gains.kappa_v) + (q_ld - q) * c::<T>(self.gains.kappa_p);
         }
-        let terms = pose.dynamics_terms(&self.model, dq);
+        let terms = pose.recursive_terms(&self.model, dq);
         let rhs = terms.mass * accel + terms.bias + terms.gravity;
         Some((SVector::from_fn(|i, _| rhs[i] / c::<T>(self.model.stiffness[i]) + q[i]), manipulability))
     }
@@ -183,7 +183,7 @@ impl<const N: usize> HybridLaw<N> {
     /// [`Self::link_acceleration`] at the pose of q.
     fn link_acceleration_at<T: Scalar>(&self, pose: &Pose<T, N>, q: &SVector<T, N>, dq: &SVector<T, N>, qm: &SVector<T, N>, dqm: &SVector<T, N>) -> Option<SVector<T, N>> {
         let state = ArmState { q: *q, dq: *dq, qm: *qm, dqm: *dqm };
-        pose.accelerations(&self.model, &state, &SVector::zeros(), None).map(|(ddq, _)| ddq)
+        pose.recursive_terms(&self.model, dq).accelerations(&self.model, &state, &SVector::zeros(), None).map(|(ddq, _)| ddq)
     }
 
     /// The whole law at one instant: measured state, controller state (q_ld, q̇_ld) and the

@@ -237,7 +237,7 @@ impl<const N: usize> ImpactLaw<N> {
     pub fn impulse_mass<T: Scalar>(&self, q: &SVector<T, N>) -> Option<T> {
         let pose = Pose::new(q);
         let v = pose.jacobian(&self.model).transpose() * self.unit_normal::<T>();
-        let mobility = v.dot(&pose.mass_matrix(&self.model).cholesky()?.solve(&v));
+        let mobility = v.dot(&pose.recursive_mass_matrix(&self.model).cholesky()?.solve(&v));
         (mobility.re() > 0.0).then(|| T::one() / mobility)
     }
 
@@ -375,7 +375,7 @@ impl<const N: usize> ImpactLaw<N> {
         })?;
 
         let model = &self.model;
-        let terms = Pose::new(q).dynamics_terms(model, dq);
+        let terms = Pose::new(q).recursive_terms(model, dq);
         let d = terms.mass;
         let nonlinear = terms.bias + terms.gravity + arm::friction(model, dq);
         let rho = self.gains.rho;

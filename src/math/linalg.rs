@@ -386,22 +386,111 @@ pub fn initial_null_space_rows<const M: usize, const N: usize>(jac: &SMatrix<f64
     }))
 }
 
-/// The smallest and largest singular values of a matrix.
+/// The smallest and largest singular values of a matrix (of its min(M, N) singular values).
+/// One-sided Jacobi (Hestenes) on the columns: fixed size and allocation-free, and accurate to
+/// rounding relative to each singular value, small ones included.
 pub fn singular_value_range<const M: usize, const N: usize>(m: &SMatrix<f64, M, N>) -> (f64, f64) {
-    // Dynamic size: nalgebra's SVD has no impl for generic `Const` dimensions.
-    let values = nalgebra::DMatrix::from_column_slice(M, N, m.as_slice()).singular_values();
-    (values.min(), values.max())
+    let mut a = *m;
+    for _sweep in 0..60 {
+        let mut rotated = false;
+        for p in 0..N {
+            for q in p + 1..N {
+                let (alpha, beta) = (a.column(p).norm_squared(), a.column(q).norm_squared());
+                let gamma = a.column(p).dot(&a.column(q));
+                if gamma == 0.0 || gamma.abs() <= f64::EPSILON * (alpha * beta).sqrt() {
+                    continue;
+                }
+                rotated = true;
+                let (cos, sin) = jacobi_rotation(alpha, beta, gamma);
+                for r in 0..M {
+                    let (x, y) = (a[(r, p)], a[(r, q)]);
+                    a[(r, p)] = cos * x - sin * y;
+                    a[(r, q)] = sin * x + cos * y;
+                }
+            }
+        }
+        if !rotated {
+            break;
+        }
+    }
+    // The column norms are the singular values (N of them; beyond min(M, N) they are zero).
+    let mut values: [f64; N] = std::array::from_fn(|j| a.column(j).norm());
+    values.sort_by(|x, y| y.total_cmp(x));
+    let count = M.min(N);
+    if count == 0 {
+        return (0.0, 0.0);
+    }
+    (values[count - 1], values[0])
+}
+
+/// The rotation (cos, sin) that zeroes the off-diagonal entry `gamma` of the symmetric 2×2
+/// matrix [[alpha, gamma], [gamma, beta]] (applied as x' = c x − s y, y' = s x + c y).
+#[inline]
+fn jacobi_rotation(alpha: f64, beta: f64, gamma: f64) -> (f64, f64) {
+    let zeta = (beta - alpha) / (2.0 * gamma);
+    // t = sgn(ζ)/(|ζ| + √(1 + ζ²)), the smaller root; 1/(2ζ) where ζ² would overflow.
+    let t = if zeta.abs() > 1e150 { 0.5 / zeta } else { zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt()) };
+    let cos = 1.0 / (1.0 + t * t).sqrt();
+    (cos, cos * t)
+}
+
+/// Eigenvalues and orthonormal eigenvectors (columns) of a symmetric matrix by cyclic Jacobi
+/// rotations, fixed size and allocation-free.
+pub fn symmetric_eigen<const N: usize>(m: &SMatrix<f64, N, N>) -> (SVector<f64, N>, SMatrix<f64, N, N>) {
+    let mut a = (m + m.transpose()) * 0.5;
+    let mut vectors = SMatrix::<f64, N, N>::identity();
+    for _sweep in 0..60 {
+        let mut rotated = false;
+        for p in 0..N {
+            for q in p + 1..N {
+                let gamma = a[(p, q)];
+                if gamma == 0.0 || gamma.abs() <= f64::EPSILON * 0.5 * (a[(p, p)].abs() * a[(q, q)].abs()).sqrt() {
+                    continue;
+                }
+                rotated = true;
+                let (cos, sin) = jacobi_rotation(a[(p, p)], a[(q, q)], gamma);
+                // A ← Gᵀ A G and V ← V G with G the rotation in the (p, q) plane.
+                for k in 0..N {
+                    let (x, y) = (a[(k, p)], a[(k, q)]);
+                    a[(k, p)] = cos * x - sin * y;
+                    a[(k, q)] = sin * x + cos * y;
+                }
+                for k in 0..N {
+                    let (x, y) = (a[(p, k)], a[(q, k)]);
+                    a[(p, k)] = cos * x - sin * y;
+                    a[(q, k)] = sin * x + cos * y;
+                }
+                a[(p, q)] = 0.0;
+                a[(q, p)] = 0.0;
+                for k in 0..N {
+                    let (x, y) = (vectors[(k, p)], vectors[(k, q)]);
+                    vectors[(k, p)] = cos * x - sin * y;
+                    vectors[(k, q)] = sin * x + cos * y;
+                }
+            }
+        }
+        if !rotated {
+            break;
+        }
+    }
+    (SVector::from_fn(|i, _| a[(i, i)]), vectors)
 }
 
 /// The symmetric positive semi-definite square root of a symmetric matrix (negative eigenvalues,
 /// from round-off, are taken as 0).
 pub fn symmetric_sqrt<const N: usize>(m: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
-    let symmetric = (m + m.transpose()) * 0.5;
-    // Dynamic size: nalgebra's eigen-decomposition has no impl for a generic `Const<N>`.
-    let eigen = nalgebra::DMatrix::from_column_slice(N, N, symmetric.as_slice()).symmetric_eigen();
-    let root = eigen.eigenvalues.map(|l| l.max(0.0).sqrt());
-    let product = &eigen.eigenvectors * nalgebra::DMatrix::from_diagonal(&root) * eigen.eigenvectors.transpose();
-    SMatrix::from_column_slice(product.as_slice())
+    let (values, vectors) = symmetric_eigen(m);
+    let root = values.map(|l| l.max(0.0).sqrt());
+    // V diag(√λ) Vᵀ, each entry once for both halves so that the result is exactly symmetric.
+    let mut result = SMatrix::<f64, N, N>::zeros();
+    for i in 0..N {
+        for k in i..N {
+            let entry: f64 = (0..N).map(|j| vectors[(i, j)] * root[j] * vectors[(k, j)]).sum();
+            result[(i, k)] = entry;
+            result[(k, i)] = entry;
+        }
+    }
+    result
 }
 
 #[cfg(test)]
@@ -530,6 +619,48 @@ mod tests {
         // A nearby Jacobian: the continued basis stays close to the reference.
         let moved = null_space_rows(&(j5 + SMatrix::<f64, 2, 5>::repeat(1e-4)), &rows).unwrap();
         assert!((&moved - &rows).norm() < 1e-3);
+    }
+
+    /// The fixed-size Jacobi SVD range and eigen-decomposition against nalgebra's (dynamic-size)
+    /// SVD and symmetric eigen-decomposition, on pseudo-random matrices of several shapes, some
+    /// nearly singular.
+    #[test]
+    fn jacobi_decompositions_match_nalgebra() {
+        let mut seed = 7u64;
+        let mut next = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        fn check_svd<const M: usize, const N: usize>(m: SMatrix<f64, M, N>) {
+            let values = nalgebra::DMatrix::from_column_slice(M, N, m.as_slice()).singular_values();
+            let (low, high) = singular_value_range(&m);
+            assert!((high - values.max()).abs() <= 1e-14 * values.max(), "{M}×{N}: σ_max {high} vs {}", values.max());
+            assert!((low - values.min()).abs() <= 1e-14 * values.max(), "{M}×{N}: σ_min {low} vs {}", values.min());
+        }
+        for trial in 0..20 {
+            let mut a = SMatrix::<f64, 3, 3>::from_fn(|_, _| next());
+            if trial % 4 == 0 {
+                // Nearly singular: the third column almost a combination of the others.
+                let combination = a.column(0) * 0.3 - a.column(1) * 1.7;
+                a.set_column(2, &(combination + nalgebra::Vector3::new(1e-9, -2e-9, 5e-10)));
+            }
+            check_svd(a);
+            check_svd(SMatrix::<f64, 4, 4>::from_fn(|_, _| next()));
+            check_svd(SMatrix::<f64, 2, 5>::from_fn(|_, _| next()));
+            check_svd(SMatrix::<f64, 5, 2>::from_fn(|_, _| next()));
+            let b = SMatrix::<f64, 4, 4>::from_fn(|_, _| next());
+            let symmetric = if trial % 3 == 0 { b.column(0) * b.column(0).transpose() } else { b + b.transpose() };
+            let (values, vectors) = symmetric_eigen(&symmetric);
+            assert!((vectors.transpose() * vectors - SMatrix::<f64, 4, 4>::identity()).amax() < 1e-14);
+            assert!((vectors * SMatrix::from_diagonal(&values) * vectors.transpose() - symmetric).amax() < 1e-14 * symmetric.amax().max(1.0));
+            let mut ours: Vec<f64> = values.iter().copied().collect();
+            let mut reference: Vec<f64> = nalgebra::DMatrix::from_column_slice(4, 4, symmetric.as_slice()).symmetric_eigen().eigenvalues.iter().copied().collect();
+            ours.sort_by(f64::total_cmp);
+            reference.sort_by(f64::total_cmp);
+            for (x, y) in ours.iter().zip(&reference) {
+                assert!((x - y).abs() <= 1e-14 * symmetric.amax(), "eigenvalues {ours:?} vs {reference:?}");
+            }
+        }
     }
 
     #[test]

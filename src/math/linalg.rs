@@ -304,27 +304,22 @@ pub fn null_space_rows<T: Scalar, const M: usize, const N: usize>(
 }
 
 /// [`null_space_rows`] in fixed-size, allocation-free form: the reference and the result in rows
-/// `0..rank` of N×N matrices (the other rows zero). The same operations in the same order as
-/// nalgebra's products, Cholesky factorisation and triangular solve on the rank×rank Gram
-/// matrix, so the rows are the same as [`null_space_rows`]'.
+/// `0..rank` of N×N matrices (the other rows zero). R N is formed as `R − (R Jᵀ)(J Jᵀ)⁻¹ J`,
+/// which needs neither J⁺ nor the N×N projector; the Gram matrix is factored and solved on its
+/// rank×rank block (the same operations as nalgebra's Cholesky and triangular solve).
 pub fn null_space_rows_padded<T: Scalar, const M: usize, const N: usize>(
     jac: &SMatrix<T, M, N>,
     reference: &SMatrix<f64, N, N>,
     rank: usize,
 ) -> Option<SMatrix<T, N, N>> {
     let rank = rank.min(N);
-    let pinv = pseudo_inverse(jac)?;
-    let projector = null_space_projector(jac, &pinv);
-    // R N, row by row: Σ_k r_ik N_kj, accumulated from k = 0.
+    let jt = jac.transpose();
+    let inverse = (jac * jt).try_inverse()?;
     let mut rows = SMatrix::<T, N, N>::zeros();
     for i in 0..rank {
-        for j in 0..N {
-            let mut sum = c::<T>(reference[(i, 0)]) * projector[(0, j)];
-            for k in 1..N {
-                sum = c::<T>(reference[(i, k)]) * projector[(k, j)] + sum;
-            }
-            rows[(i, j)] = sum;
-        }
+        let row = SMatrix::<T, 1, N>::from_fn(|_, k| c::<T>(reference[(i, k)]));
+        let projected = row - row * jt * inverse * jac;
+        rows.set_row(i, &projected);
     }
     // The Gram matrix R N Rᵀ and its Cholesky factor L, in place (lower triangle).
     let mut lower = SMatrix::<T, N, N>::zeros();
@@ -559,11 +554,11 @@ mod tests {
         assert!((inside - outside).norm() < 1e-6 * outside.norm(), "{inside} vs {outside}");
     }
 
-    /// The fixed-size rows are those of the plain nalgebra formulation `L⁻¹ R N` (products,
-    /// Cholesky and triangular solve on dynamic matrices), to the bit, on f64 and on jets,
-    /// for r = 1, 2, 3.
+    /// The fixed-size rows agree with the plain nalgebra formulation `L⁻¹ R N` (N = I − J⁺J;
+    /// products, Cholesky and triangular solve on dynamic matrices), on f64 and on jets, for
+    /// r = 1, 2, 3.
     #[test]
-    fn padded_null_space_rows_are_the_nalgebra_ones() {
+    fn padded_null_space_rows_match_the_nalgebra_ones() {
         fn nalgebra_rows<T: Scalar, const N: usize>(jac: &SMatrix<T, 2, N>, reference: &OMatrix<f64, Dyn, Const<N>>) -> OMatrix<T, Dyn, Const<N>> {
             let pinv = jac.transpose() * (jac * jac.transpose()).try_inverse().unwrap();
             let projected = reference.map(c::<T>) * (SMatrix::<T, N, N>::identity() - pinv * jac);
@@ -578,7 +573,7 @@ mod tests {
             for i in 0..N {
                 for k in 0..N {
                     let want = if i < N - 2 { expected[(i, k)] } else { 0.0 };
-                    assert_eq!(rows[(i, k)].to_bits(), want.to_bits(), "N = {N}, entry ({i}, {k})");
+                    assert!((rows[(i, k)] - want).abs() <= 1e-14, "N = {N}, entry ({i}, {k}): {} vs {want}", rows[(i, k)]);
                 }
             }
             let jet = jac.map(|x| Dual2_64::new(x, 0.3 * x - 0.1, 0.7 - x * x));
@@ -586,7 +581,8 @@ mod tests {
             for i in 0..N - 2 {
                 for k in 0..N {
                     let (a, b) = (rows[(i, k)], expected[(i, k)]);
-                    assert!(a.re == b.re && a.v1 == b.v1 && a.v2 == b.v2, "N = {N}, jet entry ({i}, {k}): {a} vs {b}");
+                    let close = (a.re - b.re).abs() <= 1e-14 && (a.v1 - b.v1).abs() <= 1e-13 && (a.v2 - b.v2).abs() <= 1e-12;
+                    assert!(close, "N = {N}, jet entry ({i}, {k}): {a} vs {b}");
                 }
             }
         }

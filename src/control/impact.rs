@@ -563,12 +563,13 @@ mod tests {
             previous = Some(row);
             state.null_rows = Some(aug.null_rows);
         }
-        // The law is the same with the other sign (K diagonal, z_d = 0).
+        // The law is the same with the other sign (K diagonal, z_d = 0), to rounding: the rows
+        // continued from the flipped ones are their negatives to a few ulps.
         let xd = [Vector2::new(1.2, 0.9), Vector2::new(0.1, -0.2), Vector2::new(0.0, 0.3)];
         let a = law.command(&ImpactState::default(), &q0, &dq, &Vector2::zeros(), &xd).unwrap();
         let flipped = ImpactState { null_rows: a.state.null_rows.map(|m| -m) };
         let b = law.command(&flipped, &q0, &dq, &Vector2::zeros(), &xd).unwrap();
-        assert!((a.y[2] + b.y[2]).abs() < 1e-15 && (a.tau - b.tau).amax() < 1e-9 * a.tau.amax());
+        assert!((a.y[2] + b.y[2]).abs() <= 8.0 * f64::EPSILON * a.y[2].abs() && (a.tau - b.tau).amax() < 1e-9 * a.tau.amax());
     }
 
     #[test]

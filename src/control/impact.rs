@@ -273,12 +273,16 @@ impl<const N: usize> ImpactLaw<N> {
         )
     }
 
-    /// `H(q, s) = L(q + s N_e,row(q)ᵀ)`: its s-derivative at s = 0 is z_row (see the module doc).
-    fn shifted_impulse_mass<T: Scalar>(&self, q: &SVector<T, N>, s: T, row: usize, reference: &SMatrix<f64, N, N>) -> Result<T, String> {
+    /// N_e(q) continued from `reference` (rows 0..r).
+    fn null_rows<T: Scalar>(&self, q: &SVector<T, N>, reference: &SMatrix<f64, N, N>) -> Result<SMatrix<T, N, N>, String> {
         let jac = arm::jacobian(&self.model, q);
-        let rows = null_space_rows_padded(&jac, reference, redundancy(N)).ok_or_else(|| self.kinematic_singularity(&q.map(|x| x.re())))?;
-        let shifted = q + rows.row(row).transpose() * s;
-        self.impulse_mass(&shifted).ok_or_else(|| self.singular_objective(&q.map(|x| x.re())))
+        null_space_rows_padded(&jac, reference, redundancy(N)).ok_or_else(|| self.kinematic_singularity(&q.map(|x| x.re())))
+    }
+
+    /// `L(q + s v)`; with v = N_e,row(q)ᵀ this is `H(q, s)`, whose s-derivative at s = 0 is z_row
+    /// (see the module doc).
+    fn impulse_mass_along<T: Scalar>(&self, q: &SVector<T, N>, v: &SVector<T, N>, s: T) -> Result<T, String> {
+        self.impulse_mass(&(q + v * s)).ok_or_else(|| self.singular_objective(&q.map(|x| x.re())))
     }
 
     /// The null rows to continue from (rows 0..r): the state's, or a deterministic start.
@@ -310,12 +314,17 @@ impl<const N: usize> ImpactLaw<N> {
             jac_aug_rate.set_row(k, &jac_rate.row(k));
         }
         let s = HyperHyperDual64::new(0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0);
-        for row in 0..redundancy(N) {
-            for i in 0..N {
-                let point = SVector::<HyperHyperDual64, N>::from_fn(|k, _| {
-                    HyperHyperDual64::new(q[k], if k == i { 1.0 } else { 0.0 }, dq[k], 0.0, 0.0, 0.0, 0.0, 0.0)
-                });
-                let h = self.shifted_impulse_mass(&point, s, row, &reference)?;
+        for i in 0..N {
+            // N_e(q) does not depend on s: its derivatives along e_i (ε₁) and q̇ (ε₂) on
+            // hyper-dual numbers, a third of the work of the same on hyper-hyper-duals, then
+            // lifted with zero ε₃ parts; once for all rows.
+            let unit = |k: usize| if k == i { 1.0 } else { 0.0 };
+            let point = SVector::<HyperDual64, N>::from_fn(|k, _| HyperDual64::new(q[k], unit(k), dq[k], 0.0));
+            let rows = self.null_rows(&point, &reference)?;
+            let lifted = rows.map(|x| HyperHyperDual64::new(x.re, x.eps1, x.eps2, 0.0, x.eps1eps2, 0.0, 0.0, 0.0));
+            let point = SVector::<HyperHyperDual64, N>::from_fn(|k, _| HyperHyperDual64::new(q[k], unit(k), dq[k], 0.0, 0.0, 0.0, 0.0, 0.0));
+            for row in 0..redundancy(N) {
+                let h = self.impulse_mass_along(&point, &lifted.row(row).transpose(), s)?;
                 y[2 + row] = h.eps3;
                 jac_aug[(2 + row, i)] = h.eps1eps3;
                 jac_aug_rate[(2 + row, i)] = h.eps1eps2eps3;

@@ -148,13 +148,15 @@ class Simulation:
     """Units (in evaluation order) and connections ('src.var', 'dst.var') between them."""
 
     def __init__(self, models, connections, step: float = 1e-3, start_time: float = 0.0):
+        """start_time: the experiment's start time t_0, given to every unit by fmi2SetupExperiment
+        (the units count their time from it: a motion starts at t_0)."""
         self.models = list(models)
         self.connections = list(connections)
         self.step = float(step)
         self.start_time = float(start_time)
 
     def run(self, t_end: float, record, progress: bool | None = None, label: str = ''):
-        """Runs to t_end; returns {'time': array, '<unit>.<var>': array, ...} sampled at every
+        """Runs from the start time to t_end (absolute); returns {'time': array, '<unit>.<var>': array, ...} sampled at every
         communication point after the inputs were set. ``progress=None`` shows the bar only once
         the run has lasted more than 2 s."""
         h = self.step
@@ -329,15 +331,17 @@ def fmu_path(dist: str, component: dict) -> str:
 
 
 def scenario_simulation(scenario: dict, dist: str, case: str | None = None, step: float | None = None,
-                        jacobi: bool = False, starts: dict | None = None) -> Simulation:
+                        jacobi: bool = False, starts: dict | None = None, start_time: float = 0.0) -> Simulation:
     """The scenario's Simulation on the FMUs in dist (the file's step unless given). starts replaces
-    start_values(scenario, case, jacobi) when given ({component: {variable: value}})."""
+    start_values(scenario, case, jacobi) when given ({component: {variable: value}}). start_time is
+    the experiment's start (fmi2SetupExperiment startTime); the units count time from it, so
+    ``sim.run(start_time + scenario['stop_time'], ...)`` runs the scenario shifted by start_time."""
     starts = start_values(scenario, case, jacobi) if starts is None else starts
     paths = {c['name']: fmu_path(dist, c) for c in scenario['component']}
     variables = {name: {v.name for v in read_model_description(path).modelVariables} for name, path in paths.items()}
     models = [Model(c['name'], paths[c['name']], starts.get(c['name'], {})) for c in scenario['component']]
     return Simulation(models, expand_connections(scenario['connections'], variables),
-                      step=scenario['step'] if step is None else step)
+                      step=scenario['step'] if step is None else step, start_time=start_time)
 
 
 def plot_arm_path(ax, data, q, lengths, snapshot_every):

@@ -5,7 +5,7 @@ floor with k = 1e5 or 1e6 N/m and c = 0.2 s/m. The augmented simplified impedanc
 uses the self-motion to meet the floor with the smallest effective mass, against the conventional impedance
 controller with ρ = 5 and ρ = 10, K fixed or K, B scaled by ρ (thesis figures 4.8–4.26).
 
-    python examples/s4_impact.py [--dist dist] [--out results/s4_impact] [--step 1e-3] [--t-end 2.8]
+    python examples/s4_impact.py [--dist dist] [--out results/s4_impact] [--step 1e-3] [--t-end 2.8] [--start-time 0]
 
 Writes results/s4_impact/{<case>.csv, <case>.png, summary.json} and prints a table.
 """
@@ -59,7 +59,7 @@ def metrics(data, stiffness):
         'rebound_m': float(max(data['plant.tip[2]'][first:].max(), 0.0)),
         'separations': int(len(leaves)),
         'peak_abs_tau_Nm': [float(x) for x in np.abs(tau).max(axis=0)],
-        'first_contact_s': float(data['time'][first]),
+        'first_contact_s': float(data['time'][first] - data['time'][0]),   # since the start
         'approach_speed_mps': approach_speed,
         'L_at_contact_kg': effective_mass,
         # An undamped mass L meeting a spring k at speed v: F = v·sqrt(k·L).
@@ -98,7 +98,9 @@ def plot_case(data, out_dir, case, title, snapshot_every=0.2):
     plt.close(fig)
 
 
-def run(dist, out_dir, step, t_end=None, cases=None, plots=True, csv=True):
+def run(dist, out_dir, step, t_end=None, cases=None, plots=True, csv=True, start_time=0.0):
+    """Runs the cases from the experiment start time start_time for t_end (the scenario's
+    stop_time unless given)."""
     scenario = load_scenario('s4_impact')
     cases = list(scenario['case']) if cases is None else cases
     t_end = scenario['stop_time'] if t_end is None else t_end
@@ -106,7 +108,8 @@ def run(dist, out_dir, step, t_end=None, cases=None, plots=True, csv=True):
     summary = {}
     for case in cases:
         stiffness = scenario['case'][case]['plant']['surface.stiffness']
-        data = scenario_simulation(scenario, dist, case=case, step=step).run(t_end, record_list(), label=f'S4 {case}')
+        sim = scenario_simulation(scenario, dist, case=case, step=step, start_time=start_time)
+        data = sim.run(start_time + t_end, record_list(), label=f'S4 {case}')
         summary[case] = metrics(data, stiffness)
         if csv:
             save_csv(os.path.join(out_dir, f'{case}.csv'), data)
@@ -134,9 +137,10 @@ def main(argv=None):
     p.add_argument('--step', type=float, default=1e-3)
     p.add_argument('--t-end', type=float, default=None)
     p.add_argument('--case', action='append', help='run only these cases (repeatable)')
+    p.add_argument('--start-time', type=float, default=0.0, help='experiment start time t_0 [s] (the motion starts there)')
     p.add_argument('--no-plots', action='store_true')
     a = p.parse_args(argv)
-    summary = run(a.dist, a.out, a.step, a.t_end, a.case, plots=not a.no_plots)
+    summary = run(a.dist, a.out, a.step, a.t_end, a.case, plots=not a.no_plots, start_time=a.start_time)
     print_table(f'S4-impact (h = {a.step:g} s)', summary)
     return summary
 

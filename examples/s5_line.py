@@ -3,7 +3,7 @@
 straight to (1.0, 0.5) with the nonic law over 4 s, hold 2 s; hybrid Cartesian–joint control with
 the thesis' chapter-5 gains and ξ = 0, and the naive baseline (5.5.2).
 
-    python examples/s5_line.py [--dist dist] [--out results/s5_line] [--step 1e-3]
+    python examples/s5_line.py [--dist dist] [--out results/s5_line] [--step 1e-3] [--start-time 0]
 
 Writes results/<scenario>/{<case>.csv, <case>_*.png, summary.json} and prints a table.
 This module also holds the chapter-5 wiring, metrics and plots that s5_ellipse.py reuses.
@@ -125,16 +125,17 @@ def print_table(scenario, summary):
 
 
 def run_scenario(scenario, dist, out_dir, step=None, cases=None, t_end=None, plots=True, progress=None, csv=True,
-                 snapshot_every=0.5):
+                 snapshot_every=0.5, start_time=0.0):
     """Runs the scenario's cases (all, or those named) on the FMUs in dist with the Gauss–Seidel
-    master of _scenario.py; writes CSV, plots and summary.json."""
+    master of _scenario.py; writes CSV, plots and summary.json. t_end is the duration from the
+    experiment's start time start_time (the scenario's stop_time unless given)."""
     os.makedirs(out_dir, exist_ok=True)
     t_end = scenario['stop_time'] if t_end is None else t_end
     n = joints_of(os.path.join(dist, 'FlexArm.fmu'), 'q')
     summary = {}
     for case in (cases or list(scenario['case'])):
-        sim = scenario_simulation(scenario, dist, case=case, step=step)
-        data = sim.run(t_end, record_list(n), progress=progress, label=f"{scenario['name']} {case}")
+        sim = scenario_simulation(scenario, dist, case=case, step=step, start_time=start_time)
+        data = sim.run(start_time + t_end, record_list(n), progress=progress, label=f"{scenario['name']} {case}")
         summary[case] = metrics(data, n)
         if csv:
             save_csv(os.path.join(out_dir, f'{case}.csv'), data)
@@ -152,10 +153,12 @@ def scenario_main(scenario, argv=None, **options):
     p.add_argument('--dist', default=os.path.join(ROOT, 'dist'))
     p.add_argument('--out', default=os.path.join(ROOT, 'results', slug))
     p.add_argument('--step', type=float, default=scenario['step'], help='communication step h [s]')
-    p.add_argument('--t-end', type=float, default=scenario['stop_time'])
+    p.add_argument('--t-end', type=float, default=scenario['stop_time'], help='duration from the start time [s]')
+    p.add_argument('--start-time', type=float, default=0.0, help='experiment start time t_0 [s] (the motion starts there)')
     p.add_argument('--no-plots', action='store_true')
     a = p.parse_args(argv)
-    summary = run_scenario(scenario, a.dist, a.out, a.step, t_end=a.t_end, plots=not a.no_plots, **options)
+    summary = run_scenario(scenario, a.dist, a.out, a.step, t_end=a.t_end, plots=not a.no_plots,
+                           start_time=a.start_time, **options)
     print_table(f'{name} (h = {a.step:g} s)', summary)
     return summary
 

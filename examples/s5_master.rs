@@ -5,7 +5,7 @@
 //!
 //! ```sh
 //! cargo run --release --example s5_master -- examples/scenarios/s5_line.toml hybrid \
-//!     [--dist dist] [--step 1e-3] [--csv out.csv] [--jacobi]
+//!     [--dist dist] [--step 1e-3] [--start-time 0] [--csv out.csv] [--jacobi]
 //! ```
 #[path = "master/mod.rs"]
 mod master;
@@ -18,20 +18,21 @@ use master::cosim::{Master, Method};
 use master::s5;
 use master::scenario::Scenario;
 
-const USAGE: &str = "usage: s5_master <scenario.toml> <case> [--dist dist] [--step h] [--csv out.csv] [--jacobi]";
+const USAGE: &str = "usage: s5_master <scenario.toml> <case> [--dist dist] [--step h] [--start-time t0] [--csv out.csv] [--jacobi]";
 
 struct Args {
     scenario: PathBuf,
     case: String,
     dist: PathBuf,
     step: Option<f64>,
+    start_time: f64,
     csv: Option<PathBuf>,
     method: Method,
 }
 
 fn parse_args() -> Result<Args, String> {
     let mut positional = Vec::new();
-    let (mut dist, mut step, mut csv, mut method) = (PathBuf::from("dist"), None, None, Method::GaussSeidel);
+    let (mut dist, mut step, mut start_time, mut csv, mut method) = (PathBuf::from("dist"), None, 0.0, None, Method::GaussSeidel);
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
         let mut value = |flag: &str| args.next().ok_or(format!("{flag} needs a value"));
@@ -41,6 +42,10 @@ fn parse_args() -> Result<Args, String> {
                 let text = value("--step")?;
                 step = Some(text.parse::<f64>().map_err(|e| format!("--step {text}: {e}"))?);
             }
+            "--start-time" => {
+                let text = value("--start-time")?;
+                start_time = text.parse::<f64>().map_err(|e| format!("--start-time {text}: {e}"))?;
+            }
             "--csv" => csv = Some(value("--csv")?.into()),
             "--jacobi" => method = Method::Jacobi,
             "-h" | "--help" => return Err(USAGE.into()),
@@ -49,7 +54,7 @@ fn parse_args() -> Result<Args, String> {
         }
     }
     let [scenario, case] = <[String; 2]>::try_from(positional).map_err(|_| USAGE.to_string())?;
-    Ok(Args { scenario: scenario.into(), case, dist, step, csv, method })
+    Ok(Args { scenario: scenario.into(), case, dist, step, start_time, csv, method })
 }
 
 /// Prints the FMUs' warnings and errors (the `fmi` crate forwards the FMI logger to `log`).
@@ -69,7 +74,7 @@ impl log::Log for StderrLog {
 
 fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let scenario = Scenario::from_file(&args.scenario)?;
-    let master = Master::load(&scenario, &args.dist, &args.case, args.method, args.step, None)?;
+    let master = Master::load(&scenario, &args.dist, &args.case, args.method, args.step, None)?.starting_at(args.start_time)?;
     for note in master.notes() {
         println!("note: {note}");
     }

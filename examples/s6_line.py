@@ -3,7 +3,7 @@
 (tip (2, 0)) straight to (0, −1) with the nonic law over 4 s, hold 2 s; the chapter-6 controller that
 resolves the redundancy to cancel the joint torsion, against ξ = 0 with the motor laws 6.4.5 and 6.4.4.
 
-    python examples/s6_line.py [--link3-com 0.5] [--dist dist] [--out results/s6_line] [--step 1e-3]
+    python examples/s6_line.py [--link3-com 0.5] [--dist dist] [--out results/s6_line] [--step 1e-3] [--start-time 0]
 
 --link3-com 0.5 runs S6-line-midmass (link 3's mass at 0.5 m from joint 3, in the plant and in the
 controller's model), the variant where the scheme acts: on the thesis arm A = [D21 D22] P ≡ 0.
@@ -93,7 +93,8 @@ def plot_case(data, n, elastic, lengths, out_dir, case, title, snapshot_every=0.
     plt.close(fig)
 
 
-def run(scenario_name, dist, out_dir, step, plots=True, cases=CASES, csv=True):
+def run(scenario_name, dist, out_dir, step, plots=True, cases=CASES, csv=True, start_time=0.0):
+    """Runs the cases from the experiment start time start_time for the scenario's stop_time."""
     scenario = load_scenario(scenario_name)
     os.makedirs(out_dir, exist_ok=True)
     n = joints_of(os.path.join(dist, 'FlexArm.fmu'), 'q')
@@ -102,8 +103,8 @@ def run(scenario_name, dist, out_dir, step, plots=True, cases=CASES, csv=True):
     lengths = np.array([plant_start.get(f'link[{i}].length', 1.0) for i in range(1, n + 1)])
     summary = {}
     for case in cases:
-        sim = scenario_simulation(scenario, dist, case=case, step=step)
-        data = sim.run(scenario['stop_time'], record_list(n), label=f"{scenario['name']} {case}")
+        sim = scenario_simulation(scenario, dist, case=case, step=step, start_time=start_time)
+        data = sim.run(start_time + scenario['stop_time'], record_list(n), label=f"{scenario['name']} {case}")
         summary[case] = metrics(data, n, elastic)
         if csv:
             save_csv(os.path.join(out_dir, f'{case}.csv'), data)
@@ -129,13 +130,14 @@ def main(argv=None):
     p.add_argument('--dist', default=os.path.join(ROOT, 'dist'))
     p.add_argument('--out', default=None)
     p.add_argument('--step', type=float, default=1e-3)
+    p.add_argument('--start-time', type=float, default=0.0, help='experiment start time t_0 [s] (the motion starts there)')
     p.add_argument('--no-plots', action='store_true')
     a = p.parse_args(argv)
     if a.link3_com not in (1.0, 0.5):
         p.error('--link3-com: the scenario files define 1.0 (s6_line) and 0.5 (s6_line_midmass)')
     slug = 's6_line' if a.link3_com == 1.0 else 's6_line_midmass'
     out = a.out or os.path.join(ROOT, 'results', slug)
-    summary = run(slug, a.dist, out, a.step, plots=not a.no_plots)
+    summary = run(slug, a.dist, out, a.step, plots=not a.no_plots, start_time=a.start_time)
     print_table(f'{slug} (h = {a.step:g} s)', summary)
     return summary
 

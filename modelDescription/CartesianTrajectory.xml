@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="CartesianTrajectory"
-  guid="{c803939c-528e-543a-a84e-ea2a7a3cc285}"
+  guid="{429ba59c-8393-5f19-882a-9d5a6c8b15aa}"
   description="Desired tip path (line, ramped ellipse, circle) with exact 1st-4th time derivatives"
   author="The flexarm developers"
   version="0.1.0"
@@ -70,7 +70,7 @@
     <ScalarVariable name="timing_law" valueReference="1" description="Timing law of the line and of the ellipse&apos;s rate ramps (1 = nonic, 2 = quintic)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
-    <ScalarVariable name="duration" valueReference="2" description="Duration T of the motion; the path holds its end afterwards" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="duration" valueReference="2" description="Duration T of the motion, from the experiment&apos;s start time (fmi2SetupExperiment startTime); the path holds its end afterwards" causality="parameter" variability="fixed" initial="exact">
       <Real unit="s" min="0.0" start="4.0"/>
     </ScalarVariable>
     <ScalarVariable name="line.start[1]" valueReference="3" description="Line: start point, x component" causality="parameter" variability="fixed" initial="exact">
@@ -97,7 +97,7 @@
     <ScalarVariable name="ellipse.semi_axis[2]" valueReference="10" description="Ellipse: semi-axis along, y component" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" start="0.25"/>
     </ScalarVariable>
-    <ScalarVariable name="ellipse.start_angle" valueReference="11" description="Ellipse: angle φ(0) of the start point, x = c + (a cos φ, b sin φ)" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="ellipse.start_angle" valueReference="11" description="Ellipse: angle φ(0) of the start point (at the experiment&apos;s start), x = c + (a cos φ, b sin φ)" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad" displayUnit="deg" start="0.0"/>
     </ScalarVariable>
     <ScalarVariable name="ellipse.clockwise" valueReference="12" description="Ellipse: travel clockwise" causality="parameter" variability="fixed" initial="exact">
@@ -118,7 +118,7 @@
     <ScalarVariable name="circle.radius" valueReference="17" description="Circle: radius" causality="parameter" variability="fixed" initial="exact">
       <Real unit="m" min="0.0" start="0.7071067811865476"/>
     </ScalarVariable>
-    <ScalarVariable name="circle.omega" valueReference="18" description="Circle: angular rate ω; x = c + r(cos(ωt + ψ), −sin(ωt + ψ)), clockwise for ω &gt; 0" causality="parameter" variability="fixed" initial="exact">
+    <ScalarVariable name="circle.omega" valueReference="18" description="Circle: angular rate ω; x = c + r(cos(ωt + ψ), −sin(ωt + ψ)), t from the experiment&apos;s start, clockwise for ω &gt; 0" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad/s" displayUnit="deg/s" start="1.0"/>
     </ScalarVariable>
     <ScalarVariable name="circle.phase" valueReference="19" description="Circle: phase ψ" causality="parameter" variability="fixed" initial="exact">

@@ -73,6 +73,32 @@ fn records_start_at_the_initial_pose_and_follow_the_step() {
     }
 }
 
+// ---------------------------------------------------------------- start times other than 0
+
+#[test]
+fn a_later_start_runs_the_same_loop_bit_for_bit() {
+    // fmi2SetupExperiment(startTime = t_0): the trajectory's motion starts at t_0 and nothing else
+    // depends on time, so every recorded value equals that of the run from 0, under both master
+    // loops (Jacobi: the controllers' one-step prediction too), for all three controllers.
+    let record: Vec<String> = ["traj.xd", "traj.d4xd", "plant.tip", "plant.q", "plant.dq", "plant.tau", "ctrl.tau"].map(String::from).to_vec();
+    for (family, case) in [("s5_line", "hybrid"), ("s6_line_midmass", "compensation"), ("s4_impact", "rho1_k1e5")] {
+        let scenario = Scenario::from_file(&scenario_file(family)).expect("scenario loads");
+        for method in [Method::GaussSeidel, Method::Jacobi] {
+            let master = |t0: f64| Master::load(&scenario, fmu_dir(), case, method, None, Some(1.8)).unwrap().starting_at(t0).unwrap();
+            let from_zero = master(0.0).run(&record).expect("run from 0");
+            for t0 in [100.0, -3.5] {
+                let shifted = master(t0).run(&record).expect("run from t_0");
+                let context = format!("{family} {case} {method:?} t_0 = {t0}");
+                assert_eq!(shifted.columns, from_zero.columns);
+                assert_eq!(shifted.values, from_zero.values, "{context}");
+                assert_eq!(shifted.time[0], t0, "{context}");
+                assert!((shifted.time.last().unwrap() - t0 - 1.8).abs() < 1e-12, "{context}");
+            }
+        }
+    }
+    assert!(Master::load(&s5_line(), fmu_dir(), "hybrid", Method::GaussSeidel, None, None).unwrap().starting_at(f64::NAN).is_err());
+}
+
 // ---------------------------------------------------------------- Jacobi against Gauss-Seidel
 
 /// Over the first second of S5-line hybrid: the torque the plant was given (`plant.tau`, an input

@@ -1,6 +1,6 @@
 //! The master loops. [`Method::GaussSeidel`] repeats `examples/_scenario.py` call for call:
 //!
-//! - initialization: for every unit in order instantiate, setupExperiment(0, t_end + h), set the
+//! - initialization: for every unit in order instantiate, setupExperiment(t_0, t_end + h), set the
 //!   start values one by one, enterInitializationMode; then in order: set the unit's forward
 //!   inputs (sources earlier in the order), exitInitializationMode;
 //! - at each communication point t_k: visit the units in order, each receiving its forward
@@ -87,6 +87,9 @@ pub struct Master {
     links: Vec<Link>,
     method: Method,
     step: f64,
+    /// The experiment's start time t_0 (fmi2SetupExperiment startTime); the run covers
+    /// [t_0, t_0 + stop_time].
+    start_time: f64,
     stop_time: f64,
     notes: Vec<String>,
 }
@@ -160,7 +163,21 @@ impl Master {
             units.push(unit);
         }
         let links = resolve_links(scenario, &units)?;
-        Ok(Self { units, links, method, step, stop_time, notes })
+        Ok(Self { units, links, method, step, start_time: 0.0, stop_time, notes })
+    }
+
+    /// The same experiment started at `start_time` instead of 0: every unit counts its time
+    /// from there, so the run is the one from 0, shifted.
+    pub fn starting_at(mut self, start_time: f64) -> Result<Self> {
+        if !start_time.is_finite() {
+            return invalid(format!("start time {start_time} must be finite"));
+        }
+        self.start_time = start_time;
+        Ok(self)
+    }
+
+    pub fn start_time(&self) -> f64 {
+        self.start_time
     }
 
     /// Messages about overrides that were skipped.
@@ -185,12 +202,13 @@ impl Master {
         (1..).take_while(|i| self.has_variable(unit, &format!("{name}[{i}]"))).count()
     }
 
-    /// Runs from 0 to the stop time and records the Real variables `record` (`unit.var`, a whole
-    /// array `unit.var` standing for `unit.var[1..]`) after the inputs of each point were set.
+    /// Runs from the start time for the stop time's length and records the Real variables
+    /// `record` (`unit.var`, a whole array `unit.var` standing for `unit.var[1..]`) after the
+    /// inputs of each point were set.
     pub fn run(&self, record: &[String]) -> Result<Trajectory> {
         let h = self.step;
-        let start_time = 0.0;
-        let n_steps = ((self.stop_time - start_time) / h).round() as usize;
+        let start_time = self.start_time;
+        let n_steps = (self.stop_time / h).round() as usize;
         let (columns, reads) = self.resolve_records(record)?;
         let mut links = self.links.clone();
         let forward: Vec<Vec<usize>> =
@@ -204,7 +222,9 @@ impl Master {
                 .instantiate_cs(&unit.name, false, false)
                 .map_err(|source| MasterError::Import { path: unit.path.clone(), source })?;
             let name = unit.name.as_str();
-            instance.setup_experiment(None, start_time, Some(self.stop_time + h)).map_err(fmi_error(name, "fmi2SetupExperiment"))?;
+            instance
+                .setup_experiment(None, start_time, Some(start_time + self.stop_time + h))
+                .map_err(fmi_error(name, "fmi2SetupExperiment"))?;
             for value in &unit.start {
                 match *value {
                     StartValue::Real(vr, x) => instance.set_real(&[vr], &[x]).map(drop),

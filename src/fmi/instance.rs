@@ -16,7 +16,7 @@ use crate::units::{Causality, Kind, LogEntry, Unit, UnitError, Values, Variabili
 
 /// Object-safe face of a [`Unit`], so that instances of every unit share one C ABI.
 pub(crate) trait DynUnit: Send {
-    fn initialize(&mut self, values: &mut Values, time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError>;
+    fn initialize(&mut self, values: &mut Values, start_time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError>;
     fn update_outputs(&mut self, values: &mut Values, time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError>;
     fn inputs_set(&mut self, value_references: &[u32]);
     fn parameters_changed(&mut self, values: &Values) -> Result<(), UnitError>;
@@ -28,8 +28,8 @@ pub(crate) trait DynUnit: Send {
 }
 
 impl<U: Unit> DynUnit for U {
-    fn initialize(&mut self, values: &mut Values, time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
-        Unit::initialize(self, values, time, log)
+    fn initialize(&mut self, values: &mut Values, start_time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+        Unit::initialize(self, values, start_time, log)
     }
     fn update_outputs(&mut self, values: &mut Values, time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         Unit::update_outputs(self, values, time, log)
@@ -58,29 +58,42 @@ pub(crate) fn make_unit<U: Unit>() -> Box<dyn DynUnit> {
     Box::new(U::new())
 }
 
-/// Communication time without drift: while every step has the same size the time is
-/// `start + n·h` (one rounding); otherwise a Neumaier-compensated sum of the steps.
+/// Communication time without drift, kept as the start time and the time elapsed since it.
+/// The elapsed time is what the units see ([`Unit`]'s `time`): while every step has the same
+/// size it is `n·h` (one rounding), otherwise a Neumaier-compensated sum of the steps; either
+/// way it is summed from the step sizes alone, so an experiment started at t₀ hands the units
+/// the same numbers, bit for bit, as one started at 0.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub(crate) struct Clock {
     start: f64,
     steps: u64,
     /// The size of every step so far, while they are all equal.
     uniform: Option<f64>,
+    /// The sum of the steps (from 0, not from `start`) and its compensation.
     sum: f64,
     compensation: f64,
 }
 
 impl Clock {
     pub fn new(start: f64) -> Self {
-        Clock { start, steps: 0, uniform: None, sum: start, compensation: 0.0 }
+        Clock { start, steps: 0, uniform: None, sum: 0.0, compensation: 0.0 }
     }
-    pub fn time(&self) -> f64 {
+    /// The experiment's start time (fmi2SetupExperiment).
+    pub fn start(&self) -> f64 {
+        self.start
+    }
+    /// The time since the start.
+    pub fn elapsed(&self) -> f64 {
         match self.uniform {
-            Some(h) if self.steps > 0 => self.start + self.steps as f64 * h,
+            Some(h) if self.steps > 0 => self.steps as f64 * h,
             _ => self.sum + self.compensation,
         }
     }
-    /// The time after a step of `h` from now, without committing it.
+    /// The communication time the master sees.
+    pub fn time(&self) -> f64 {
+        self.start + self.elapsed()
+    }
+    /// The clock after a step of `h` from now, without committing it.
     pub fn advanced(&self, h: f64) -> Clock {
         let mut next = *self;
         let t = next.sum + h;
@@ -159,7 +172,8 @@ impl Snapshot {
 const STATE_MAGIC: &[u8; 8] = b"FLXARMS\0";
 /// Version 2: the body is followed by a checksum, so a damaged state is refused as a whole
 /// instead of decoding into plausible but wrong values. Version 3: which variables the master set.
-const STATE_FORMAT: u32 = 3;
+/// Version 4: the clock sums the time elapsed since the start; the plant keeps the start time.
+const STATE_FORMAT: u32 = 4;
 const CHECKSUM_BYTES: usize = 8;
 
 /// FNV-1a, 64 bit: detects accidental damage (not an authentication code).
@@ -405,12 +419,12 @@ impl Component {
     }
 
     pub fn exit_initialization_mode(&mut self) -> Fmi2Result {
-        let time = self.time();
+        let (start, elapsed) = (self.core.clock.start(), self.core.clock.elapsed());
         let core = &mut self.core;
         let result = core
             .unit
-            .initialize(&mut core.values, time, &mut self.log_buffer)
-            .and_then(|()| core.unit.update_outputs(&mut core.values, time, &mut self.log_buffer));
+            .initialize(&mut core.values, start, &mut self.log_buffer)
+            .and_then(|()| core.unit.update_outputs(&mut core.values, elapsed, &mut self.log_buffer));
         self.flush_unit_log();
         self.init_preview = None;
         match result {
@@ -464,9 +478,9 @@ impl Component {
         if !self.core.dirty || self.core.state != State::StepComplete {
             return Ok(());
         }
-        let time = self.time();
+        let elapsed = self.core.clock.elapsed();
         let core = &mut self.core;
-        let result = core.unit.update_outputs(&mut core.values, time, &mut self.log_buffer);
+        let result = core.unit.update_outputs(&mut core.values, elapsed, &mut self.log_buffer);
         self.flush_unit_log();
         match result {
             Ok(()) => {
@@ -484,12 +498,12 @@ impl Component {
     /// for the current parameters and inputs: initialization run on copies, so nothing changes.
     fn preview_initialization(&mut self, function: &str) -> Fmi2Result<&Values> {
         if self.init_preview.is_none() {
-            let time = self.time();
+            let (start, elapsed) = (self.core.clock.start(), self.core.clock.elapsed());
             let mut unit = self.core.unit.clone_box();
             let mut values = self.core.values.clone();
             let result = unit
-                .initialize(&mut values, time, &mut self.log_buffer)
-                .and_then(|()| unit.update_outputs(&mut values, time, &mut self.log_buffer));
+                .initialize(&mut values, start, &mut self.log_buffer)
+                .and_then(|()| unit.update_outputs(&mut values, elapsed, &mut self.log_buffer));
             self.flush_unit_log();
             if let Err(e) = result {
                 self.error(format!("{function} in Initialization Mode: the outputs cannot be computed: {e}"));
@@ -598,7 +612,9 @@ impl Component {
         }
         // Step on a copy so that a failing (or panicking) unit leaves the last good values.
         self.scratch.0.clone_from(&self.core.values.0);
-        let result = self.core.unit.step(&mut self.scratch, time, h, &mut self.log_buffer);
+        // The units count time from the experiment's start (see Clock).
+        let elapsed = self.core.clock.elapsed();
+        let result = self.core.unit.step(&mut self.scratch, elapsed, h, &mut self.log_buffer);
         self.flush_unit_log();
         let status = match result {
             Ok(()) => {
@@ -804,5 +820,21 @@ mod tests {
         }
         assert!((c.time() - 2000.0).abs() <= 1e-12 * 2000.0, "{}", c.time());
         assert!((naive - 2000.0).abs() > (c.time() - 2000.0).abs());
+    }
+
+    #[test]
+    fn elapsed_time_does_not_depend_on_the_start() {
+        for steps in [[1e-3; 4], [1e-3, 3e-3, 1e-3, 0.1]] {
+            let (mut from_zero, mut from_start) = (Clock::new(0.0), Clock::new(100.0));
+            for h in steps {
+                from_zero = from_zero.advanced(h);
+                from_start = from_start.advanced(h);
+                assert_eq!(from_start.elapsed().to_bits(), from_zero.elapsed().to_bits());
+                assert_eq!(from_zero.time().to_bits(), from_zero.elapsed().to_bits());
+                assert_eq!(from_start.time(), 100.0 + from_zero.elapsed());
+            }
+        }
+        assert_eq!(Clock::new(-3.5).start(), -3.5);
+        assert_eq!(Clock::new(-3.5).time(), -3.5);
     }
 }

@@ -355,7 +355,7 @@ impl<const N: usize> Unit for FlexCompensation<N> {
     fn new() -> Self {
         Self { layout: layout_for::<N>(), law: None, state: None, inputs: DelayState::new(InputDelay::Auto), warned_jacobian: false, warned_undamped: false }
     }
-    fn initialize(&mut self, values: &mut Values, _time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+    fn initialize(&mut self, values: &mut Values, _start_time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         let law = self.read_law(values)?;
         let delay = self.read_delay(values)?;
         let meas = self.measured(values)?;

@@ -394,7 +394,7 @@ impl<const N: usize> Unit for HybridCartesianJoint<N> {
     fn new() -> Self {
         Self::fresh(layout_for::<N>())
     }
-    fn initialize(&mut self, values: &mut Values, _time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+    fn initialize(&mut self, values: &mut Values, _start_time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         let settings = self.read_settings(values)?;
         let (state, _) = self.read_inputs(values)?;
         // A fresh state, keeping the layout (rebuilding the table is not free).

@@ -335,7 +335,7 @@ impl<const N: usize> Unit for ImpactImpedance<N> {
             inputs: DelayState::new(InputDelay::Auto),
         }
     }
-    fn initialize(&mut self, values: &mut Values, _time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+    fn initialize(&mut self, values: &mut Values, _start_time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         let mut next = Self::new();
         next.law = Some(next.read_law(values)?);
         next.inputs = DelayState::new(input_delay::read(values, next.layout.input_delay_steps)?);

@@ -41,6 +41,11 @@ pub struct LogEntry {
 /// Contract with the FMI layer:
 /// - `values` holds every variable indexed by value reference; the layer writes parameters and
 ///   inputs into it, the unit reads them and writes its outputs (and calculated parameters).
+/// - Time: `time` is the time since the experiment's start (fmi2SetupExperiment's startTime),
+///   summed by the FMI layer from the step sizes alone. Every unit is time-invariant, so an
+///   experiment started at t₀ computes bit for bit what one started at 0 does, t₀ later (a
+///   trajectory's motion begins at the start of the experiment). `initialize` runs at time 0 and
+///   is given the absolute `start_time`, for messages that name an absolute time.
 /// - `initialize` runs at fmi2ExitInitializationMode: validate every parameter (an error names
 ///   the variable), set the internal state from the start values, write every output.
 /// - `update_outputs` is called before a getter after an input was set or a step was taken:
@@ -52,7 +57,8 @@ pub struct LogEntry {
 /// - `parameters_changed` runs when the master sets tunable parameters in Step Mode: the unit
 ///   re-reads and validates them; on error the layer restores the previous values.
 /// - A `LogEntry` in category `logStatusWarning` makes the call return fmi2Warning.
-/// - `step` advances from `time` to `time + step_size`, reading the inputs held in `values`.
+/// - `step` advances from `time` to `time + step_size` (both since the start), reading the
+///   inputs held in `values`.
 ///   On error the unit's state and `values` must be as before the call.
 /// - The unit is `Clone` + serde so that FMU states are copies and serialise pointer-free.
 ///   Scratch buffers belong in `#[serde(skip)]` fields.
@@ -62,7 +68,7 @@ pub trait Unit: Clone + Send + Serialize + DeserializeOwned + 'static {
     fn spec_for(joints: usize) -> ModelSpec;
     /// A fresh unit (before initialization) for that table.
     fn new() -> Self;
-    fn initialize(&mut self, values: &mut Values, time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError>;
+    fn initialize(&mut self, values: &mut Values, start_time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError>;
     fn update_outputs(&mut self, _values: &mut Values, _time: f64, _log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         Ok(())
     }

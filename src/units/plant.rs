@@ -351,6 +351,9 @@ pub struct Plant<const N: usize> {
     in_contact: bool,
     solver: Dopri5,
     initialized: bool,
+    /// The experiment's start time: the unit integrates in time since the start (the dynamics
+    /// do not depend on time), and names absolute times in its messages.
+    start_time: f64,
     /// The torques of the last doStep and the state derivative at its end (DOPRI5's last stage):
     /// the next doStep's first stage if the torques are the same bit for bit. A cache of a pure
     /// function of the state, so a restored FMU state simply starts without it.
@@ -552,12 +555,13 @@ impl<const N: usize> Unit for Plant<N> {
             in_contact: false,
             solver: Dopri5::new(SolverOptions::default()),
             initialized: false,
+            start_time: 0.0,
             last_stage: None,
             layout: Layout::default(),
         }
     }
 
-    fn initialize(&mut self, values: &mut Values, _time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+    fn initialize(&mut self, values: &mut Values, start_time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         self.check_table(values)?;
         let (arm, surface, options) = self.read_params(values)?;
         let state = self.read_start(values, &arm)?;
@@ -572,6 +576,7 @@ impl<const N: usize> Unit for Plant<N> {
         self.state = state;
         self.solver = Dopri5::new(options);
         self.initialized = true;
+        self.start_time = start_time;
         self.last_stage = None;
         self.write_outputs(values);
         Ok(())
@@ -581,8 +586,10 @@ impl<const N: usize> Unit for Plant<N> {
         if !self.initialized {
             return Err(UnitError::Error("doStep before initialization".into()));
         }
+        // Messages name the master's (absolute) times.
+        let absolute = |t: f64| self.start_time + t;
         if !(step_size >= 0.0 && step_size.is_finite() && time.is_finite()) {
-            return Err(UnitError::Error(format!("invalid communication step: t = {time}, h = {step_size}")));
+            return Err(UnitError::Error(format!("invalid communication step: t = {}, h = {step_size}", absolute(time))));
         }
         let l = &self.layout.0;
         let mut tau = SVector::<f64, N>::zeros();
@@ -594,7 +601,7 @@ impl<const N: usize> Unit for Plant<N> {
         }
         let (arm, surface) = (&self.arm, self.surface.as_ref());
         let end = time + step_size;
-        let failed = |e: crate::solver::SolverError| UnitError::Discard(format!("the step from t = {time} to {end} failed: {e}"));
+        let failed = |e: crate::solver::SolverError| UnitError::Discard(format!("the step from t = {} to {} failed: {e}", absolute(time), absolute(end)));
         let rhs = |_t: f64, y: &State<N, 4>| state_derivative(arm, surface, y, &tau);
         // Work on copies: a failed step leaves the state, the contact flag and the step-size
         // memory untouched.
@@ -630,14 +637,16 @@ impl<const N: usize> Unit for Plant<N> {
                     events += 1;
                     if events > MAX_EVENTS_PER_STEP {
                         return Err(UnitError::Discard(format!(
-                            "more than {MAX_EVENTS_PER_STEP} contact events between t = {time} and {end} (chattering contact)"
+                            "more than {MAX_EVENTS_PER_STEP} contact events between t = {} and {} (chattering contact)",
+                            absolute(time),
+                            absolute(end)
                         )));
                     }
                     let d = penetration(at, &y);
                     in_contact = if d != 0.0 { d > 0.0 } else { !in_contact };
                     log.push(LogEntry {
                         category: "logEvents",
-                        message: format!("t = {at:.12}: contact {} (penetration {d:.3e} m)", if in_contact { "onset" } else { "separation" }),
+                        message: format!("t = {:.12}: contact {} (penetration {d:.3e} m)", absolute(at), if in_contact { "onset" } else { "separation" }),
                     });
                     // The force law changes its form at the crossing: restart the step control.
                     solver.reset();

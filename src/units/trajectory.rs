@@ -62,18 +62,18 @@ pub fn build(_joints: usize) -> (ModelSpec, Layout) {
     let layout = Layout {
         shape: b.enumeration_parameter("shape", &path_shape(), 1, "Path").vr(),
         timing_law: b.enumeration_parameter("timing_law", &timing_law(), 1, "Timing law of the line and of the ellipse's rate ramps").vr(),
-        duration: b.parameter("duration", Some("s"), 4.0, "Duration T of the motion; the path holds its end afterwards").min(0.0).vr(),
+        duration: b.parameter("duration", Some("s"), 4.0, "Duration T of the motion, from the experiment's start time (fmi2SetupExperiment startTime); the path holds its end afterwards").min(0.0).vr(),
         line_start: xy(&mut b, "line.start", "m", [2.0, 0.0], "Line: start point"),
         line_end: xy(&mut b, "line.end", "m", [1.0, 0.5], "Line: end point"),
         ellipse_center: xy(&mut b, "ellipse.center", "m", [1.6, 0.0], "Ellipse: centre"),
         ellipse_semi_axis: xy(&mut b, "ellipse.semi_axis", "m", [0.4, 0.25], "Ellipse: semi-axis along"),
-        ellipse_start_angle: b.parameter("ellipse.start_angle", Some("rad"), 0.0, "Ellipse: angle φ(0) of the start point, x = c + (a cos φ, b sin φ)").display_unit("deg").vr(),
+        ellipse_start_angle: b.parameter("ellipse.start_angle", Some("rad"), 0.0, "Ellipse: angle φ(0) of the start point (at the experiment's start), x = c + (a cos φ, b sin φ)").display_unit("deg").vr(),
         ellipse_clockwise: b.boolean_parameter("ellipse.clockwise", true, "Ellipse: travel clockwise").vr(),
         ellipse_loops: b.parameter("ellipse.loops", Some("1"), 2.0, "Ellipse: number of turns within the duration").min(0.0).vr(),
         ellipse_ramp: b.parameter("ellipse.ramp", Some("s"), 1.0, "Ellipse: the phase rate ramps up over this time and down over the last (timing law), constant between").min(0.0).vr(),
         circle_center: xy(&mut b, "circle.center", "m", [1.5, 0.5], "Circle (4.7.2): centre"),
         circle_radius: b.parameter("circle.radius", Some("m"), 0.5 * 2f64.sqrt(), "Circle: radius").min(0.0).vr(),
-        circle_omega: b.parameter("circle.omega", Some("rad/s"), 1.0, "Circle: angular rate ω; x = c + r(cos(ωt + ψ), −sin(ωt + ψ)), clockwise for ω > 0").display_unit("deg/s").vr(),
+        circle_omega: b.parameter("circle.omega", Some("rad/s"), 1.0, "Circle: angular rate ω; x = c + r(cos(ωt + ψ), −sin(ωt + ψ)), t from the experiment's start, clockwise for ω > 0").display_unit("deg/s").vr(),
         circle_phase: b.parameter("circle.phase", Some("rad"), -PI / 4.0, "Circle: phase ψ").display_unit("deg").vr(),
         outputs: std::array::from_fn(|d| {
             std::array::from_fn(|k| {
@@ -94,8 +94,10 @@ pub fn build(_joints: usize) -> (ModelSpec, Layout) {
         doc: UnitDoc {
             summary: "Outputs the desired tip path x_d(t) of a planar arm and its first four time derivatives, \
                       computed analytically (no differencing), for the reference scenarios of chapter 5 (S5-line, \
-                      S5-ellipse) and the circle of chapter 4. Before t = 0 the path holds its start, after t = T its end. \
-                      Path time is the FMU's time."
+                      S5-ellipse) and the circle of chapter 4. Path time t is the time since the experiment's start \
+                      (fmi2SetupExperiment startTime t₀): the motion begins at t₀ and ends at t₀ + T, after which \
+                      the path holds its end, whatever t₀ is; an experiment started at t₀ gives the outputs of one \
+                      started at 0, t₀ later."
                 .into(),
             equations: vec![
                 ("nonic".into(), "s(τ) = 126τ⁵ − 420τ⁶ + 540τ⁷ − 315τ⁸ + 70τ⁹, τ = t/T ∈ [0, 1]".into(), "derivatives 1–4 vanish at both ends: x_d is C⁴".into()),
@@ -204,9 +206,10 @@ impl Unit for CartesianTrajectory {
     fn new() -> Self {
         Self { layout: default_layout(), path: None }
     }
-    fn initialize(&mut self, values: &mut Values, time: f64, _log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+    fn initialize(&mut self, values: &mut Values, _start_time: f64, _log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         let path = self.read_path(values)?;
-        self.write(values, &path.sample(time));
+        // Path time is the time since the experiment's start: 0 here.
+        self.write(values, &path.sample(0.0));
         self.path = Some(path);
         Ok(())
     }

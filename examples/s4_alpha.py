@@ -141,7 +141,7 @@ def analyse(points: int = 3001) -> dict:
     return {'curves': result, 'summary': summary}
 
 
-def plot(curves: dict, path: str) -> None:
+def plot(curves: dict, path: str, dpi: float = 120) -> None:
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -168,7 +168,7 @@ def plot(curves: dict, path: str) -> None:
     inset.set_title('|α| ≤ 20°', fontsize=8)
     inset.tick_params(labelsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    fig.savefig(path, dpi=dpi)
     plt.close(fig)
 
 
@@ -176,11 +176,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--out', default=os.path.join(ROOT, 'results', 's4_alpha'))
     parser.add_argument('--points', type=int, default=3001)
+    parser.add_argument('--dpi', type=float, default=120, help='resolution of the PNG figure')
     args = parser.parse_args()
     os.makedirs(args.out, exist_ok=True)
     analysis = analyse(args.points)
     curves, summary = analysis['curves'], analysis['summary']
-    plot(curves, os.path.join(args.out, 's4_alpha.png'))
+    plot(curves, os.path.join(args.out, 's4_alpha.png'), dpi=args.dpi)
     header = 'alpha_deg,L_elbow_up_kg,L_elbow_down_kg'
     table = np.column_stack([curves['alpha_deg'], curves['elbow_up'], curves['elbow_down']])
     np.savetxt(os.path.join(args.out, 's4_alpha.csv'), table, delimiter=',', header=header, comments='')

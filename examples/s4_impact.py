@@ -67,7 +67,7 @@ def metrics(data, stiffness):
     }
 
 
-def plot_case(data, out_dir, case, title, snapshot_every=0.2):
+def plot_case(data, out_dir, case, title, snapshot_every=0.2, dpi=100):
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -94,11 +94,11 @@ def plot_case(data, out_dir, case, title, snapshot_every=0.2):
     label_panels(axes.flat[1:], ['tip position [m]', 'joint angles [deg]', 'torque [N·m]', 'contact force [N]', 'L and contact angle'])
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(os.path.join(out_dir, f'{case}.png'), dpi=100)
+    fig.savefig(os.path.join(out_dir, f'{case}.png'), dpi=dpi)
     plt.close(fig)
 
 
-def run(dist, out_dir, step, t_end=None, cases=None, plots=True, csv=True, start_time=0.0):
+def run(dist, out_dir, step, t_end=None, cases=None, plots=True, csv=True, start_time=0.0, dpi=100):
     """Runs the cases from the experiment start time start_time for t_end (the scenario's
     stop_time unless given)."""
     scenario = load_scenario('s4_impact')
@@ -114,7 +114,7 @@ def run(dist, out_dir, step, t_end=None, cases=None, plots=True, csv=True, start
         if csv:
             save_csv(os.path.join(out_dir, f'{case}.csv'), data)
         if plots:
-            plot_case(data, out_dir, case, f'S4-impact, {case} (h = {step:g} s)')
+            plot_case(data, out_dir, case, f'S4-impact, {case} (h = {step:g} s)', dpi=dpi)
     with open(os.path.join(out_dir, 'summary.json'), 'w') as f:
         json.dump(summary, f, indent=2)
     return summary
@@ -139,8 +139,9 @@ def main(argv=None):
     p.add_argument('--case', action='append', help='run only these cases (repeatable)')
     p.add_argument('--start-time', type=float, default=0.0, help='experiment start time t_0 [s] (the motion starts there)')
     p.add_argument('--no-plots', action='store_true')
+    p.add_argument('--dpi', type=float, default=100, help='resolution of the PNG figures')
     a = p.parse_args(argv)
-    summary = run(a.dist, a.out, a.step, a.t_end, a.case, plots=not a.no_plots, start_time=a.start_time)
+    summary = run(a.dist, a.out, a.step, a.t_end, a.case, plots=not a.no_plots, start_time=a.start_time, dpi=a.dpi)
     print_table(f'S4-impact (h = {a.step:g} s)', summary)
     return summary
 

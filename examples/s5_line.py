@@ -75,7 +75,7 @@ def metrics(data, n):
     }
 
 
-def plot_case(data, n, out_dir, case, title, snapshot_every=0.5, lengths=None):
+def plot_case(data, n, out_dir, case, title, snapshot_every=0.5, lengths=None, dpi=120):
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -88,7 +88,7 @@ def plot_case(data, n, out_dir, case, title, snapshot_every=0.5, lengths=None):
     ax.set_title(f'{title}: tip path and arm every {snapshot_every} s')
     ax.legend()
     fig.tight_layout()
-    fig.savefig(os.path.join(out_dir, f'{case}_path.png'), dpi=120)
+    fig.savefig(os.path.join(out_dir, f'{case}_path.png'), dpi=dpi)
     plt.close(fig)
 
     fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
@@ -109,7 +109,7 @@ def plot_case(data, n, out_dir, case, title, snapshot_every=0.5, lengths=None):
         a.set_xlabel('t [s]')
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(os.path.join(out_dir, f'{case}_errors.png'), dpi=120)
+    fig.savefig(os.path.join(out_dir, f'{case}_errors.png'), dpi=dpi)
     plt.close(fig)
 
 
@@ -125,7 +125,7 @@ def print_table(scenario, summary):
 
 
 def run_scenario(scenario, dist, out_dir, step=None, cases=None, t_end=None, plots=True, progress=None, csv=True,
-                 snapshot_every=0.5, start_time=0.0):
+                 snapshot_every=0.5, start_time=0.0, dpi=120):
     """Runs the scenario's cases (all, or those named) on the FMUs in dist with the Gauss–Seidel
     master of _scenario.py; writes CSV, plots and summary.json. t_end is the duration from the
     experiment's start time start_time (the scenario's stop_time unless given)."""
@@ -140,7 +140,7 @@ def run_scenario(scenario, dist, out_dir, step=None, cases=None, t_end=None, plo
         if csv:
             save_csv(os.path.join(out_dir, f'{case}.csv'), data)
         if plots:
-            plot_case(data, n, out_dir, case, f"{scenario['name']}, {case}", snapshot_every=snapshot_every)
+            plot_case(data, n, out_dir, case, f"{scenario['name']}, {case}", snapshot_every=snapshot_every, dpi=dpi)
     with open(os.path.join(out_dir, 'summary.json'), 'w') as f:
         json.dump(summary, f, indent=2)
     return summary
@@ -156,9 +156,10 @@ def scenario_main(scenario, argv=None, **options):
     p.add_argument('--t-end', type=float, default=scenario['stop_time'], help='duration from the start time [s]')
     p.add_argument('--start-time', type=float, default=0.0, help='experiment start time t_0 [s] (the motion starts there)')
     p.add_argument('--no-plots', action='store_true')
+    p.add_argument('--dpi', type=float, default=120, help='resolution of the PNG figures')
     a = p.parse_args(argv)
     summary = run_scenario(scenario, a.dist, a.out, a.step, t_end=a.t_end, plots=not a.no_plots,
-                           start_time=a.start_time, **options)
+                           start_time=a.start_time, dpi=a.dpi, **options)
     print_table(f'{name} (h = {a.step:g} s)', summary)
     return summary
 

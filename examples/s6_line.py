@@ -63,7 +63,7 @@ def metrics(data, n, elastic):
     }
 
 
-def plot_case(data, n, elastic, lengths, out_dir, case, title, snapshot_every=0.5):
+def plot_case(data, n, elastic, lengths, out_dir, case, title, snapshot_every=0.5, dpi=100):
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -89,11 +89,11 @@ def plot_case(data, n, elastic, lengths, out_dir, case, title, snapshot_every=0.
     label_panels(axes.flat[1:], ['torsion $q_m - q_l$ [deg]', 'torque [N·m]', 'γ [rad]', 'ξ_p', 'damping α, measure h'])
     fig.suptitle(title)
     fig.tight_layout()
-    fig.savefig(os.path.join(out_dir, f'{case}.png'), dpi=100)
+    fig.savefig(os.path.join(out_dir, f'{case}.png'), dpi=dpi)
     plt.close(fig)
 
 
-def run(scenario_name, dist, out_dir, step, plots=True, cases=CASES, csv=True, start_time=0.0):
+def run(scenario_name, dist, out_dir, step, plots=True, cases=CASES, csv=True, start_time=0.0, dpi=100):
     """Runs the cases from the experiment start time start_time for the scenario's stop_time."""
     scenario = load_scenario(scenario_name)
     os.makedirs(out_dir, exist_ok=True)
@@ -109,7 +109,7 @@ def run(scenario_name, dist, out_dir, step, plots=True, cases=CASES, csv=True, s
         if csv:
             save_csv(os.path.join(out_dir, f'{case}.csv'), data)
         if plots:
-            plot_case(data, n, elastic, lengths, out_dir, case, f"{scenario['name']}, {case}")
+            plot_case(data, n, elastic, lengths, out_dir, case, f"{scenario['name']}, {case}", dpi=dpi)
     with open(os.path.join(out_dir, 'summary.json'), 'w') as f:
         json.dump(summary, f, indent=2)
     return summary
@@ -132,12 +132,13 @@ def main(argv=None):
     p.add_argument('--step', type=float, default=1e-3)
     p.add_argument('--start-time', type=float, default=0.0, help='experiment start time t_0 [s] (the motion starts there)')
     p.add_argument('--no-plots', action='store_true')
+    p.add_argument('--dpi', type=float, default=100, help='resolution of the PNG figures')
     a = p.parse_args(argv)
     if a.link3_com not in (1.0, 0.5):
         p.error('--link3-com: the scenario files define 1.0 (s6_line) and 0.5 (s6_line_midmass)')
     slug = 's6_line' if a.link3_com == 1.0 else 's6_line_midmass'
     out = a.out or os.path.join(ROOT, 'results', slug)
-    summary = run(slug, a.dist, out, a.step, plots=not a.no_plots, start_time=a.start_time)
+    summary = run(slug, a.dist, out, a.step, plots=not a.no_plots, start_time=a.start_time, dpi=a.dpi)
     print_table(f'{slug} (h = {a.step:g} s)', summary)
     return summary
 

@@ -115,7 +115,8 @@ def collect_pngs(work: str, out: str, entry: str | None = None) -> list:
 
 
 def run_command(command: list) -> None:
-    print('==', ' '.join(os.path.relpath(c, ROOT) if os.path.isabs(c) else c for c in command), flush=True)
+    shown = [os.path.relpath(c, ROOT) if os.path.isabs(c) and c.startswith(ROOT + os.sep) else c for c in command]
+    print('==', ' '.join(shown), flush=True)
     subprocess.run(command, cwd=ROOT, check=True)
 
 

@@ -100,3 +100,16 @@ def test_study_plots_run_the_sweep_tool_or_wait_for_results(tmp_path, capsys):
     assert gallery.study_plots(study, str(tmp_path)) is None
     assert "s5_mismatch: no " in capsys.readouterr().out
     assert os.listdir(tmp_path) == []
+
+
+def test_the_readme_shows_committed_figures_within_their_size_limits():
+    import re
+    with open(os.path.join(ROOT, "README.md"), encoding="utf-8") as f:
+        shown = set(re.findall(r"examples/figures/[\w.-]+\.(?:png|gif)", f.read()))
+    assert f"examples/figures/{gallery.ANIMATION}.gif" in shown
+    for entry in gallery.SCENARIO_FIGURES:
+        assert any(name.startswith(f"examples/figures/{entry.name}") for name in shown), entry.name
+    for name in shown:
+        path = os.path.join(ROOT, name)
+        assert os.path.exists(path), name
+        assert os.path.getsize(path) < gallery.SIZE_LIMITS[os.path.splitext(name)[1]], name

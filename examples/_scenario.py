@@ -24,6 +24,14 @@ Usage, from a scenario file (examples/scenarios/<slug>.toml, format in examples/
     sim = scenario_simulation(scenario, 'dist', case='hybrid')
     data = sim.run(t_end=scenario['stop_time'], record=['plant.q[1]', 'ctrl.tau[1]'])   # dict name -> np.ndarray
 
+Many runs of the same units (a sweep) load the FMUs once and reset them between runs::
+
+    with Units(sim.models) as units:
+        for case in ('hybrid', 'naive'):
+            data = scenario_simulation(scenario, 'dist', case=case).run(6.0, record, units=units)
+
+``master='jacobi'`` runs a Jacobi master instead (see Simulation).
+
 or wired by hand::
 
     sim = Simulation([Model('traj', 'dist/CartesianTrajectory.fmu', {'shape': 1}), ...],
@@ -34,14 +42,17 @@ from __future__ import annotations
 import ctypes
 import os
 import shutil
-import sys
-import time as _time
 import tomllib
+from ctypes import byref
 from dataclasses import dataclass, field
 
 import numpy as np
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import (FMU2Slave, calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                       fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free)
+from fmpy.logging import addLoggerProxy
+from tqdm import tqdm
 
 
 @dataclass
@@ -52,18 +63,54 @@ class Model:
     start: dict = field(default_factory=dict)
 
 
+STATUS_LABELS = ('ok', 'warning', 'discard', 'error', 'fatal', 'pending')
+
+
+class RunFailed(RuntimeError):
+    """An FMI call of one unit failed (or warned, where warnings stop the run): which unit, which
+    call, the status label ('discard', 'error', …), the time and the unit's log messages."""
+
+    def __init__(self, unit: str, call: str, status: str, time: float, log=()):
+        self.unit, self.call, self.status, self.time = unit, call, status, time
+        self.log = [message for _, _, message in log]
+        detail = f": {self.log[-1]}" if self.log else ''
+        super().__init__(f"{unit}: {call} at t = {time:g} returned {status}{detail}")
+
+
 class _Instance:
-    def __init__(self, model: Model):
+    """One FMU: model description read, archive extracted (or given as unzip_dir, then kept), shared
+    library opened. Its log messages are kept in .log as (status, category, message) and, with echo,
+    printed as fmpy's default logger does."""
+
+    def __init__(self, model: Model, unzip_dir: str | None = None, echo: bool = True):
         self.name = model.name
         self.md = read_model_description(model.path)
-        self.dir = extract(model.path)
+        self.owns_dir = unzip_dir is None
+        self.dir = extract(model.path) if unzip_dir is None else unzip_dir
         self.vars = {v.name: v for v in self.md.modelVariables}
+        self.log = []
+        self.echo = echo
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=model.name)
+        # ctypes callbacks must outlive the instance; the proxy formats the variadic message in C.
+        self._logger = fmi2CallbackLoggerTYPE(self._logged)
+        self.callbacks = fmi2CallbackFunctions()
+        self.callbacks.logger = self._logger
+        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(byref(self.callbacks))
+        self.instantiated = False
         self.start = dict(model.start)
         for key in self.start:
             if key not in self.vars:
                 raise KeyError(f"{self.name}: no variable named {key!r} in {model.path}")
+
+    def _logged(self, _environment, _instance, status, category, message):
+        text = message.decode('utf-8', 'replace')
+        self.log.append((status, category.decode('utf-8', 'replace') if category else '', text))
+        if self.echo:
+            label = STATUS_LABELS[status].upper() if 0 <= status < len(STATUS_LABELS) else str(status)
+            print(f"[{label}] {text}")
 
     def var(self, name: str):
         try:
@@ -71,9 +118,19 @@ class _Instance:
         except KeyError:
             raise KeyError(f"{self.name}: no variable named {name!r}") from None
 
-    def apply_start(self):
-        for key, value in self.start.items():
-            v = self.vars[key]
+    def begin(self):
+        """A fresh instance for a new run: instantiated the first time, then fmi2Reset (back to
+        Instantiated with every start value of the model description)."""
+        self.log.clear()
+        if self.instantiated:
+            self.fmu.reset()
+        else:
+            self.fmu.instantiate(callbacks=self.callbacks)
+            self.instantiated = True
+
+    def apply_start(self, start: dict | None = None):
+        for key, value in (self.start if start is None else start).items():
+            v = self.var(key)
             if v.type == 'Real':
                 self.fmu.setReal([v.valueReference], [float(value)])
             elif v.type in ('Integer', 'Enumeration'):
@@ -84,11 +141,51 @@ class _Instance:
                 raise TypeError(f"{self.name}.{key}: unsupported type {v.type}")
 
     def close(self):
+        """Frees the instance (allowed in any state) and closes the library."""
         try:
-            self.fmu.terminate()
+            if self.instantiated:
+                self.fmu.freeInstance()
+            else:
+                self.fmu.freeLibrary()
         finally:
-            self.fmu.freeInstance()
-            shutil.rmtree(self.dir, ignore_errors=True)
+            self.instantiated = False
+            if self.owns_dir:
+                shutil.rmtree(self.dir, ignore_errors=True)
+
+
+class Units:
+    """The FMUs of a Simulation loaded once for many runs: each is extracted and its library opened
+    once, instantiated at the first run and reset (fmi2Reset) before each later one, then given that
+    run's start values. unzip_dirs: {unit: directory holding the extracted FMU} to reuse (not
+    deleted on close). Pass to Simulation.run(units=...); the models' paths must match."""
+
+    def __init__(self, models, unzip_dirs: dict | None = None, echo: bool = True):
+        self.paths = {m.name: m.path for m in models}
+        self.instances = {}
+        try:
+            for m in models:
+                self.instances[m.name] = _Instance(Model(m.name, m.path), (unzip_dirs or {}).get(m.name), echo)
+        except BaseException:
+            self.close()
+            raise
+
+    def check(self, models):
+        if {m.name: m.path for m in models} != self.paths:
+            raise ValueError(f"these units were loaded for {self.paths}, not {[(m.name, m.path) for m in models]}")
+
+    def close(self):
+        for inst in self.instances.values():
+            try:
+                inst.close()
+            except Exception:
+                pass
+        self.instances = {}
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
 
 
 class _RealBlock:
@@ -102,7 +199,7 @@ class _RealBlock:
 
     def get(self):
         f = self.inst.fmu
-        status = f.fmi2GetReal(f.component, self.vr, self.n, self.buf)
+        f.fmi2GetReal(f.component, self.vr, self.n, self.buf)
         return self.buf
 
     def set(self, values):
@@ -112,124 +209,165 @@ class _RealBlock:
         f.fmi2SetReal(f.component, self.vr, self.n, self.buf)
 
 
-class Progress:
-    """A plain progress bar on stderr (no tqdm)."""
-
-    def __init__(self, total: float, label: str = '', enabled: bool | None = True, width: int = 40, after: float = 2.0):
-        # enabled=None: appear only once the run has taken longer than `after` seconds.
-        self.total, self.label, self.enabled, self.width, self.after = total, label, enabled, width, after
-        self.t0 = _time.perf_counter()
-        self.last = -1.0
-        self.shown = False
-
-    def update(self, done: float):
-        now = _time.perf_counter()
-        if self.enabled is False or (self.enabled is None and now - self.t0 < self.after):
-            return
-        self.shown = True
-        if now - self.last < 0.2 and done < self.total:
-            return
-        self.last = now
-        frac = min(1.0, done / self.total) if self.total > 0 else 1.0
-        elapsed = now - self.t0
-        eta = elapsed * (1 - frac) / frac if frac > 0 else float('nan')
-        bar = '#' * int(frac * self.width)
-        sys.stderr.write(f"\r{self.label} [{bar:<{self.width}}] {100 * frac:5.1f}% {elapsed:6.1f}s elapsed, {eta:6.1f}s left")
-        sys.stderr.flush()
-
-    def close(self):
-        if self.shown:
-            self.update(self.total)
-            sys.stderr.write('\n')
-            sys.stderr.flush()
+MASTERS = ('gauss-seidel', 'jacobi')
 
 
 class Simulation:
-    """Units (in evaluation order) and connections ('src.var', 'dst.var') between them."""
+    """Units (in evaluation order) and connections ('src.var', 'dst.var') between them.
 
-    def __init__(self, models, connections, step: float = 1e-3, start_time: float = 0.0):
+    master='gauss-seidel': the loop of the module docstring (the torque of t_k drives [t_k, t_k + h]).
+    master='jacobi': initialized the same way; then at each point every input is set from the
+    outputs read after the previous step (after initialization at t_0), the records are read and
+    every unit steps: an output that depends on its unit's inputs (the torque) arrives one step
+    late. The Rust master's --jacobi makes the same calls (examples/master/cosim.rs)."""
+
+    def __init__(self, models, connections, step: float = 1e-3, start_time: float = 0.0, master: str = 'gauss-seidel'):
+        if master not in MASTERS:
+            raise ValueError(f"master {master!r}: one of {', '.join(MASTERS)}")
         self.models = list(models)
         self.connections = list(connections)
         self.step = float(step)
         self.start_time = float(start_time)
+        self.master = master
 
-    def run(self, t_end: float, record, progress: bool | None = None, label: str = ''):
+    def run(self, t_end: float, record, progress: bool | None = None, label: str = '', units: Units | None = None,
+            stop_on_warning: bool = True):
         """Runs to t_end; returns {'time': array, '<unit>.<var>': array, ...} sampled at every
         communication point after the inputs were set. ``progress=None`` shows the bar only once
-        the run has lasted more than 2 s."""
+        the run has lasted more than 2 s. units: FMUs loaded before (reset here, kept loaded);
+        by default they are loaded for this run and freed after it. A failing FMI call raises
+        RunFailed; so does a doStep warning unless stop_on_warning is False."""
+        if units is None:
+            with Units(self.models) as own:
+                return self._run(own, t_end, record, progress, label, stop_on_warning)
+        units.check(self.models)
+        return self._run(units, t_end, record, progress, label, stop_on_warning)
+
+    def _run(self, units: Units, t_end, record, progress, label, stop_on_warning):
         h = self.step
         n_steps = int(round((t_end - self.start_time) / h))
-        insts = [_Instance(m) for m in self.models]
+        insts = [units.instances[m.name] for m in self.models]
         index = {inst.name: k for k, inst in enumerate(insts)}
         by_name = {inst.name: inst for inst in insts}
-        try:
-            # Connections grouped by (source, destination) pair into blocks.
-            groups = {}
-            for src, dst in self.connections:
-                su, sv = src.split('.', 1)
-                du, dv = dst.split('.', 1)
-                if su not in by_name or du not in by_name:
-                    raise KeyError(f"connection {src} -> {dst}: unknown unit")
-                groups.setdefault((su, du), ([], []))
-                groups[(su, du)][0].append(sv)
-                groups[(su, du)][1].append(dv)
-            links = [(index[s], index[d], _RealBlock(by_name[s], sv), _RealBlock(by_name[d], dv))
-                     for (s, d), (sv, dv) in groups.items()]
-            forward = {k: [l for l in links if l[1] == k and l[0] < k] for k in range(len(insts))}
-            feedback = [l for l in links if l[0] >= l[1]]
-            rec_blocks = {}
-            rec_order = []
-            for r in record:
-                u, v = r.split('.', 1)
-                rec_blocks.setdefault(u, []).append(v)
-                rec_order.append(r)
-            rec = [(u, _RealBlock(by_name[u], vs)) for u, vs in rec_blocks.items()]
-            columns = [f"{u}.{v}" for u, vs in rec_blocks.items() for v in vs]
-            data = np.empty((n_steps + 1, len(columns)))
+        for m in self.models:
+            for key in m.start:
+                by_name[m.name].var(key)
+        # Connections grouped by (source, destination) pair into blocks.
+        groups = {}
+        for src, dst in self.connections:
+            su, sv = src.split('.', 1)
+            du, dv = dst.split('.', 1)
+            if su not in by_name or du not in by_name:
+                raise KeyError(f"connection {src} -> {dst}: unknown unit")
+            groups.setdefault((su, du), ([], []))
+            groups[(su, du)][0].append(sv)
+            groups[(su, du)][1].append(dv)
+        links = [(index[s], index[d], _RealBlock(by_name[s], sv), _RealBlock(by_name[d], dv))
+                 for (s, d), (sv, dv) in groups.items()]
+        forward = {k: [l for l in links if l[1] == k and l[0] < k] for k in range(len(insts))}
+        feedback = [l for l in links if l[0] >= l[1]]
+        jacobi = self.master == 'jacobi'
+        rec_blocks = {}
+        rec_order = []
+        for r in record:
+            u, v = r.split('.', 1)
+            rec_blocks.setdefault(u, []).append(v)
+            rec_order.append(r)
+        rec = [(u, _RealBlock(by_name[u], vs)) for u, vs in rec_blocks.items()]
+        columns = [f"{u}.{v}" for u, vs in rec_blocks.items() for v in vs]
+        data = np.empty((n_steps + 1, len(columns)))
 
-            for inst in insts:
-                inst.fmu.instantiate()
+        inst, call, t = insts[0], 'fmi2Instantiate', self.start_time
+        try:
+            for m, inst in zip(self.models, insts):
+                call = 'fmi2Instantiate' if not inst.instantiated else 'fmi2Reset'
+                inst.begin()
+                call = 'fmi2SetupExperiment'
                 inst.fmu.setupExperiment(startTime=self.start_time, stopTime=t_end + h)
-                inst.apply_start()
+                call = 'setting the start values'
+                inst.apply_start(m.start)
+                call = 'fmi2EnterInitializationMode'
                 inst.fmu.enterInitializationMode()
             for k, inst in enumerate(insts):
+                call = 'setting its inputs in Initialization Mode'
                 for _, _, src, dst in forward[k]:
                     dst.set(src.get())
+                call = 'fmi2ExitInitializationMode'
                 inst.fmu.exitInitializationMode()
+            if jacobi:
+                for _, _, src, _ in links:
+                    inst = src.inst
+                    src.get()
 
-            bar = Progress(t_end - self.start_time, label or 'simulating', enabled=progress)
-            t = self.start_time
-            for i in range(n_steps + 1):
-                t = self.start_time + i * h
-                for k in range(len(insts)):
-                    for _, _, src, dst in forward[k]:
-                        dst.set(src.get())
-                for _, _, src, dst in feedback:
-                    dst.set(src.get())
-                col = 0
-                for _, block in rec:
-                    values = block.get()
-                    data[i, col:col + block.n] = values[:block.n]
-                    col += block.n
-                if i == n_steps:
-                    break
-                for inst in insts:
-                    status = inst.fmu.fmi2DoStep(inst.fmu.component, t, h, 1)
-                    if status != 0:
-                        raise RuntimeError(f"{inst.name}: fmi2DoStep({t}, {h}) returned status {status}")
-                if i % 64 == 0:
-                    bar.update(t - self.start_time)
-            bar.close()
-        finally:
+            with _progress_bar(t_end - self.start_time, label or 'simulating', progress) as bar:
+                for i in range(n_steps + 1):
+                    t = self.start_time + i * h
+                    call = 'exchanging values'
+                    if jacobi:
+                        for _, _, src, dst in links:
+                            inst = dst.inst
+                            dst.set(src.buf)
+                    else:
+                        for k in range(len(insts)):
+                            for _, _, src, dst in forward[k]:
+                                inst = dst.inst
+                                dst.set(src.get())
+                        for _, _, src, dst in feedback:
+                            inst = dst.inst
+                            dst.set(src.get())
+                    col = 0
+                    call = 'fmi2GetReal (records)'
+                    for _, block in rec:
+                        inst = block.inst
+                        values = block.get()
+                        data[i, col:col + block.n] = values[:block.n]
+                        col += block.n
+                    if i == n_steps:
+                        break
+                    call = f'fmi2DoStep({t:g}, {h:g})'
+                    for inst in insts:
+                        status = inst.fmu.fmi2DoStep(inst.fmu.component, t, h, 1)
+                        if status != 0 and stop_on_warning:
+                            raise RunFailed(inst.name, call, STATUS_LABELS[status], t, inst.log)
+                    if jacobi:
+                        call = 'fmi2GetReal (outputs)'
+                        for _, _, src, _ in links:
+                            inst = src.inst
+                            src.get()
+                    if i % 64 == 0:
+                        bar.update(t - self.start_time)
             for inst in insts:
-                try:
-                    inst.close()
-                except Exception:
-                    pass
+                call = 'fmi2Terminate'
+                inst.fmu.terminate()
+        except FMICallException as e:
+            label_ = STATUS_LABELS[e.status] if 0 <= e.status < len(STATUS_LABELS) else str(e.status)
+            raise RunFailed(inst.name, call, label_, t, inst.log) from e
         out = {'time': self.start_time + h * np.arange(n_steps + 1)}
         for j, name in enumerate(columns):
             out[name] = data[:, j]
         return {k: out[k] for k in ['time'] + rec_order}
+
+
+class _progress_bar:
+    """tqdm over simulated time; progress=None: shown only once the run has lasted 2 s."""
+
+    def __init__(self, total: float, label: str, progress: bool | None):
+        self.bar = tqdm(total=total, desc=label, unit='s', disable=progress is False,
+                        delay=2.0 if progress is None else 0.0, leave=True,
+                        bar_format='{desc}: {percentage:5.1f}%|{bar:40}| {n:.2f}/{total:.2f} s simulated [{elapsed}<{remaining}]')
+        self.done = 0.0
+
+    def update(self, done: float):
+        self.bar.update(done - self.done)
+        self.done = done
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, *exc):
+        if exc_type is None:
+            self.update(self.bar.total)
+        self.bar.close()
 
 
 def save_csv(path, data: dict):
@@ -329,15 +467,19 @@ def fmu_path(dist: str, component: dict) -> str:
 
 
 def scenario_simulation(scenario: dict, dist: str, case: str | None = None, step: float | None = None,
-                        jacobi: bool = False, starts: dict | None = None) -> Simulation:
+                        jacobi: bool = False, starts: dict | None = None, master: str = 'gauss-seidel',
+                        variables: dict | None = None) -> Simulation:
     """The scenario's Simulation on the FMUs in dist (the file's step unless given). starts replaces
-    start_values(scenario, case, jacobi) when given ({component: {variable: value}})."""
+    start_values(scenario, case, jacobi) when given ({component: {variable: value}}). master:
+    'gauss-seidel' or 'jacobi' (the caller decides whether the [jacobi] overrides apply: jacobi=True).
+    variables: {component: set of variable names}, read from the FMUs when not given."""
     starts = start_values(scenario, case, jacobi) if starts is None else starts
     paths = {c['name']: fmu_path(dist, c) for c in scenario['component']}
-    variables = {name: {v.name for v in read_model_description(path).modelVariables} for name, path in paths.items()}
+    if variables is None:
+        variables = {name: {v.name for v in read_model_description(path).modelVariables} for name, path in paths.items()}
     models = [Model(c['name'], paths[c['name']], starts.get(c['name'], {})) for c in scenario['component']]
     return Simulation(models, expand_connections(scenario['connections'], variables),
-                      step=scenario['step'] if step is None else step)
+                      step=scenario['step'] if step is None else step, master=master)
 
 
 def plot_arm_path(ax, data, q, lengths, snapshot_every):

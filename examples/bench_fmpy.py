@@ -51,8 +51,8 @@ def main():
     calls = {}
     original_init = _scenario._Instance.__init__
 
-    def timed_init(self, model):
-        original_init(self, model)
+    def timed_init(self, model, *args, **kwargs):
+        original_init(self, model, *args, **kwargs)
         for name in CALLS:
             function = getattr(self.fmu, name)
             key = (self.name, name)

@@ -14,7 +14,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "examples"))
 
 import s5_line  # noqa: E402
-from _scenario import Model, Simulation, save_csv  # noqa: E402
+from _scenario import Model, Simulation, load_scenario, save_csv, scenario_simulation  # noqa: E402
 
 SCENARIOS = ROOT / "examples" / "scenarios"
 
@@ -43,11 +43,12 @@ def fmpy_simulation(path, case, dist):
     return Simulation(models, connections, step=spec["step"]), spec["stop_time"]
 
 
-def rust_csv(dist, tmp_path, scenario, case):
+def rust_csv(dist, tmp_path, scenario, case, jacobi=False):
     subprocess.run(["cargo", "build", "--release", "-q", "--example", "s5_master"], cwd=ROOT, check=True)
     out = tmp_path / "rust.csv"
     run = subprocess.run([str(ROOT / "target" / "release" / "examples" / "s5_master"), str(scenario), case,
-                          "--dist", str(dist), "--csv", str(out)], cwd=ROOT, check=True, capture_output=True, text=True)
+                          "--dist", str(dist), "--csv", str(out)] + (["--jacobi"] if jacobi else []),
+                         cwd=ROOT, check=True, capture_output=True, text=True)
     print(run.stdout)
     return out
 
@@ -77,3 +78,15 @@ def test_rust_master_equals_fmpy_master(dist, tmp_path, family, case):
     for line in (lines[1], lines[len(lines) // 2], lines[-1]):
         assert all(re.fullmatch(r"-?\d\.\d{12}e[+-]\d{2,3}", f) for f in line.split(",")), line
 
+
+
+def test_rust_jacobi_master_equals_fmpy_jacobi_master(dist, tmp_path):
+    """_scenario.Simulation(master='jacobi') with the [jacobi] overrides makes the calls of the Rust
+    master's --jacobi: the CSVs are the same file."""
+    scenario = SCENARIOS / "s5_line.toml"
+    csv = rust_csv(dist, tmp_path, scenario, "hybrid", jacobi=True)
+    spec = load_scenario(str(scenario))
+    data = scenario_simulation(spec, str(dist), case="hybrid", jacobi=True, master="jacobi").run(
+        spec["stop_time"], s5_line.record_list(3), progress=False)
+    save_csv(tmp_path / "fmpy.csv", data)
+    assert csv.read_text() == (tmp_path / "fmpy.csv").read_text()

@@ -40,15 +40,18 @@ or wired by hand::
 from __future__ import annotations
 
 import ctypes
+import itertools
 import os
 import shutil
 import tomllib
+import weakref
 from ctypes import byref
 from dataclasses import dataclass, field
 
 import numpy as np
 from fmpy import extract, read_model_description
 from fmpy.fmi1 import FMICallException
+from fmpy.fmi1 import printLogMessage as fmpy_print_log_message
 from fmpy.fmi2 import (FMU2Slave, calloc, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
                        fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, free)
 from fmpy.logging import addLoggerProxy
@@ -77,12 +80,28 @@ class RunFailed(RuntimeError):
         super().__init__(f"{unit}: {call} at t = {time:g} returned {status}{detail}")
 
 
+def _route_log(environment, instance_name, status, category, message):
+    """The one logger callback of the process. fmpy's proxy (which formats the variadic message in
+    C) keeps a single Python logger for the whole process, the last one registered; each of our
+    instances passes its own componentEnvironment, by which the message finds its instance."""
+    target = _LOG_TARGETS.get(environment or 0)
+    if target is None:
+        fmpy_print_log_message(environment, instance_name, status, category, message)
+    else:
+        target._logged(status, category, message)
+
+
+_LOG_TARGETS: weakref.WeakValueDictionary = weakref.WeakValueDictionary()
+_LOG_CALLBACK = fmi2CallbackLoggerTYPE(_route_log)
+_environment_ids = itertools.count(1)
+
+
 class _Instance:
     """One FMU: model description read, archive extracted (or given as unzip_dir, then kept), shared
     library opened. Its log messages are kept in .log as (status, category, message) and, with echo,
     printed as fmpy's default logger does."""
 
-    def __init__(self, model: Model, unzip_dir: str | None = None, echo: bool = True):
+    def __init__(self, model: Model, unzip_dir: str | None = None, echo: bool = True, log_categories=()):
         self.name = model.name
         self.md = read_model_description(model.path)
         self.owns_dir = unzip_dir is None
@@ -90,23 +109,24 @@ class _Instance:
         self.vars = {v.name: v for v in self.md.modelVariables}
         self.log = []
         self.echo = echo
+        declared = {c.name for c in self.md.logCategories}
+        self.log_categories = [c for c in log_categories if c in declared]
         self.fmu = FMU2Slave(guid=self.md.guid, unzipDirectory=self.dir,
                              modelIdentifier=self.md.coSimulation.modelIdentifier, instanceName=model.name)
-        # ctypes callbacks must outlive the instance; the proxy formats the variadic message in C.
-        self._logger = fmi2CallbackLoggerTYPE(self._logged)
+        self.environment = next(_environment_ids)
+        _LOG_TARGETS[self.environment] = self
         self.callbacks = fmi2CallbackFunctions()
-        self.callbacks.logger = self._logger
         self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(byref(self.callbacks))
+        self.callbacks.componentEnvironment = self.environment
         self.instantiated = False
         self.start = dict(model.start)
         for key in self.start:
             if key not in self.vars:
                 raise KeyError(f"{self.name}: no variable named {key!r} in {model.path}")
 
-    def _logged(self, _environment, _instance, status, category, message):
-        text = message.decode('utf-8', 'replace')
+    def _logged(self, status, category, message):
+        text = message.decode('utf-8', 'replace') if message else ''
         self.log.append((status, category.decode('utf-8', 'replace') if category else '', text))
         if self.echo:
             label = STATUS_LABELS[status].upper() if 0 <= status < len(STATUS_LABELS) else str(status)
@@ -122,11 +142,17 @@ class _Instance:
         """A fresh instance for a new run: instantiated the first time, then fmi2Reset (back to
         Instantiated with every start value of the model description)."""
         self.log.clear()
+        # (Re)install the router as the proxy's logger: other code may have registered its own since.
+        self.callbacks.logger = _LOG_CALLBACK
+        addLoggerProxy(byref(self.callbacks))
         if self.instantiated:
             self.fmu.reset()
         else:
             self.fmu.instantiate(callbacks=self.callbacks)
             self.instantiated = True
+        if self.log_categories:
+            # FMI 2.0 leaves it to the FMU whether fmi2Reset keeps these: set them every time.
+            self.fmu.setDebugLogging(True, self.log_categories)
 
     def apply_start(self, start: dict | None = None):
         for key, value in (self.start if start is None else start).items():
@@ -157,14 +183,16 @@ class Units:
     """The FMUs of a Simulation loaded once for many runs: each is extracted and its library opened
     once, instantiated at the first run and reset (fmi2Reset) before each later one, then given that
     run's start values. unzip_dirs: {unit: directory holding the extracted FMU} to reuse (not
-    deleted on close). Pass to Simulation.run(units=...); the models' paths must match."""
+    deleted on close). log_categories: the FMUs' log categories to enable (those each declares),
+    e.g. ('logStatusWarning',). Pass to Simulation.run(units=...); the models' paths must match."""
 
-    def __init__(self, models, unzip_dirs: dict | None = None, echo: bool = True):
+    def __init__(self, models, unzip_dirs: dict | None = None, echo: bool = True, log_categories=()):
         self.paths = {m.name: m.path for m in models}
         self.instances = {}
         try:
             for m in models:
-                self.instances[m.name] = _Instance(Model(m.name, m.path), (unzip_dirs or {}).get(m.name), echo)
+                self.instances[m.name] = _Instance(Model(m.name, m.path), (unzip_dirs or {}).get(m.name), echo,
+                                                   log_categories)
         except BaseException:
             self.close()
             raise

@@ -16,6 +16,7 @@ import os
 import shutil
 import socket
 import tempfile
+import threading
 import time
 from dataclasses import dataclass
 from typing import Callable
@@ -108,10 +109,12 @@ class FMUStore:
             with open(path, 'wb') as f:
                 f.write(data)
             self.unzipped[name] = extract(path, os.path.join(self.dir, os.path.splitext(name)[0]))
-        self.units = {}        # scenario's (component, fmu) pairs -> (Units, {component: variable names})
+        self.units = {}        # (thread, the scenario's (component, fmu) pairs) -> (Units, {component: variable names})
 
     def units_for(self, scenario: dict):
-        key = tuple((c['name'], c['fmu']) for c in scenario['component'])
+        # Per thread: a worker with several threads runs several studies' runs at once, each on
+        # its own instances.
+        key = (threading.get_ident(),) + tuple((c['name'], c['fmu']) for c in scenario['component'])
         if key not in self.units:
             models = [Model(c['name'], os.path.join(self.dir, f"{c['fmu']}.fmu")) for c in scenario['component']]
             units = Units(models, unzip_dirs={c['name']: self.unzipped[f"{c['fmu']}.fmu"] for c in scenario['component']},

@@ -147,6 +147,14 @@ def read_rows(out: str, fingerprint: str | None = None, what: str = ''):
     return rows.drop_duplicates('run_id', keep='first').sort_values('run_id').reset_index(drop=True)
 
 
+def fingerprints(out: str) -> set:
+    """The study fingerprints recorded in the output's files."""
+    import pyarrow.parquet as pq
+
+    files = ([out] if os.path.exists(out) else []) + sorted(glob.glob(os.path.join(out + '.parts', 'part-*.parquet')))
+    return {json.loads((pq.read_schema(f).metadata or {}).get(b'flexarm.study', b'{}')).get('fingerprint') for f in files}
+
+
 def default_out(study: Study) -> str:
     return os.path.join(ROOT, 'results', 'studies', f'{study.slug}.parquet')
 
@@ -250,11 +258,14 @@ def _axis_values(study, name):
 
 
 def _fmt(x):
+    """An axis value as a tick label: three significant digits, no exponent below 1e5."""
     if isinstance(x, str):
         return x
-    if isinstance(x, float) and (abs(x) >= 1e4 or (x != 0 and abs(x) < 1e-2)):
+    if x != 0 and (abs(x) >= 1e5 or abs(x) < 1e-3):
         return f'{x:.3g}'
-    return f'{x:g}'
+    if abs(x) >= 100:
+        return f'{x:.0f}'
+    return f'{x:.3g}'
 
 
 def _tolerated(values, z, threshold, nominal_index):
@@ -307,7 +318,7 @@ def plot_heatmap(study, rows, spec, out_dir):
         norm = LogNorm(vmin=max(lo, hi * 1e-12), vmax=hi) if log and lo > 0 else Normalize(vmin=lo, vmax=hi)
     else:
         norm = Normalize()
-    fig, axes = plt.subplots(1, len(facets), figsize=(1.2 + 5.2 * len(facets), 4.6), squeeze=False)
+    fig, axes = plt.subplots(1, len(facets), figsize=(1.2 + 5.2 * len(facets), 4.8), squeeze=False, layout='constrained')
     image = None
     lines = []
     for ax, f in zip(axes[0], facets):
@@ -318,13 +329,8 @@ def plot_heatmap(study, rows, spec, out_dir):
         if failed.size:
             ax.scatter(failed[:, 1], failed[:, 0], marker='x', color='red', s=25, label='failed run')
             ax.legend(loc='upper right', fontsize=7)
-        if threshold is not None and np.isfinite(z).sum() >= 4:
-            zz = np.log(z) if log else z
-            level = math.log(threshold) if log else threshold
-            if np.nanmin(zz) < level < np.nanmax(zz):
-                cs = ax.contour(np.arange(len(xs)), np.arange(len(ys)), np.ma.masked_invalid(zz), levels=[level],
-                                colors='white', linewidths=1.5)
-                ax.clabel(cs, fmt={level: f'{_fmt(threshold)}'}, fontsize=8)
+        if threshold is not None:
+            _outline(ax, np.isfinite(z) & (z <= threshold))
         step_x = max(1, len(xs) // 9)
         step_y = max(1, len(ys) // 9)
         ax.set_xticks(range(0, len(xs), step_x), [_fmt(v) for v in xs[::step_x]], rotation=45, fontsize=8)
@@ -336,9 +342,30 @@ def plot_heatmap(study, rows, spec, out_dir):
     fig.colorbar(image, ax=axes[0].tolist(), label=spec.get('value_label', value))
     fig.suptitle(spec.get('title', study.name), fontsize=11)
     path = os.path.join(out_dir, spec.get('file', f'{study.slug}_{value}.png'))
-    fig.savefig(path, dpi=spec.get('dpi', 90), bbox_inches='tight')
+    fig.savefig(path, dpi=spec.get('dpi', 90))
     plt.close(fig)
     return path, lines
+
+
+def _outline(ax, inside):
+    """The border of the cells marked inside (a grid of bools, rows = y), on the cells' edges: the
+    axes are categories, so nothing is drawn between grid values."""
+    rows, cols = inside.shape
+    segments = []
+    for i in range(rows):
+        for j in range(cols):
+            if not inside[i, j]:
+                continue
+            if i == 0 or not inside[i - 1, j]:
+                segments.append([(j - 0.5, i - 0.5), (j + 0.5, i - 0.5)])
+            if i == rows - 1 or not inside[i + 1, j]:
+                segments.append([(j - 0.5, i + 0.5), (j + 0.5, i + 0.5)])
+            if j == 0 or not inside[i, j - 1]:
+                segments.append([(j - 0.5, i - 0.5), (j - 0.5, i + 0.5)])
+            if j == cols - 1 or not inside[i, j + 1]:
+                segments.append([(j + 0.5, i - 0.5), (j + 0.5, i + 0.5)])
+    from matplotlib.collections import LineCollection
+    ax.add_collection(LineCollection(segments, colors='white', linewidths=1.6))
 
 
 def _heatmap_summary(study, spec, f, xs, ys, z):
@@ -377,7 +404,10 @@ def plot_lines(study, rows, spec, out_dir):
     group, facet = spec.get('group'), spec.get('facet')
     groups = _axis_values(study, group) if group else [None]
     facets = _axis_values(study, facet) if facet else [None]
-    fig, axes = plt.subplots(1, len(facets), figsize=(1 + 5.5 * len(facets), 4.4), squeeze=False, sharey=True)
+    from matplotlib.ticker import NullFormatter
+
+    fig, axes = plt.subplots(1, len(facets), figsize=(1 + 5.5 * len(facets), 4.4), squeeze=False, sharey=True,
+                             layout='constrained')
     lines = []
     for ax, f in zip(axes[0], facets):
         for g in groups:
@@ -408,6 +438,9 @@ def plot_lines(study, rows, spec, out_dir):
                 lines.append(f"  failed: {x} = {_fmt(r[x])}: {r['status']}: {r['message'][:160]}")
         if spec.get('logx', True):
             ax.set_xscale('log')
+            ax.xaxis.set_minor_formatter(NullFormatter())
+        xv = sorted(set(rows[x]))
+        ax.set_xticks(xv, [_fmt(v) for v in xv], rotation=45 if len(xv) > 6 else 0, fontsize=8)
         if spec.get('logy', True):
             ax.set_yscale('log')
         ax.set_xlabel(study.axis(x).label)
@@ -418,7 +451,7 @@ def plot_lines(study, rows, spec, out_dir):
             ax.set_title(f'{facet} = {f}', fontsize=10)
     fig.suptitle(spec.get('title', study.name), fontsize=11)
     path = os.path.join(out_dir, spec.get('file', f'{study.slug}_{y}.png'))
-    fig.savefig(path, dpi=spec.get('dpi', 90), bbox_inches='tight')
+    fig.savefig(path, dpi=spec.get('dpi', 90))
     plt.close(fig)
     return path, lines
 
@@ -489,9 +522,11 @@ def plot_main(argv):
     try:
         study = load_study(a.study, a.dist, stop_time=a.stop_time, validate=False)
         results = a.results or default_out(study)
-        rows = read_rows(results, fingerprint=study.fingerprint, what=study.path)
+        rows = read_rows(results)
         if rows is None:
             raise StudyError(f"no results in {results} (run the study first)")
+        if fingerprints(results) != {study.fingerprint}:
+            print(f"warning: {results} was made with other settings or FMUs than {study.path} has now", file=sys.stderr)
         for path, lines in plot_study(study, rows, a.out or os.path.dirname(os.path.abspath(results))):
             print(f"wrote {path}")
             for line in lines:

@@ -1,0 +1,63 @@
+#!/usr/bin/env python3
+"""Speed of examples/sweep.py: the same 64 runs of the s5_mismatch study (S5-line, 6 s at h = 1 ms)
+on a local Dask cluster of 1 worker and of 2 workers; prints both wall times and their ratio (the
+issue's target on a 2-core machine: at least 1.7x), with the load average seen around each.
+
+The time is that of run_study on a cluster already started (the FMUs are sent, written and loaded
+by each worker within it); the cluster's own start is printed apart. Not a test: nothing is asserted.
+
+    python examples/bench_sweep.py [--dist dist] [--runs 64] [--workers 1 2]
+"""
+import argparse
+import logging
+import os
+import sys
+import tempfile
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import sweep  # noqa: E402
+from _study import load_study  # noqa: E402
+
+
+def load() -> str:
+    return ' '.join(open('/proc/loadavg').read().split()[:3])
+
+
+def main():
+    from distributed import Client, LocalCluster
+
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument('--dist', default=os.environ.get('FLEXARM_DIST', os.path.join(sweep.ROOT, 'dist')))
+    p.add_argument('--runs', type=int, default=64)
+    p.add_argument('--workers', type=int, nargs='+', default=[1, 2])
+    a = p.parse_args()
+    study = load_study('s5_mismatch', a.dist)
+    # Every n-th run, so that both cases and the whole grid are in the sample.
+    stride = max(1, len(study.runs) // a.runs)
+    ids = [r['run_id'] for r in study.runs[::stride]][:a.runs]
+    print(f"## {len(ids)} runs of {study.name} ({study.scenario['name']}, {study.runs[0]['stop_time']:g} s at "
+          f"h = {study.runs[0]['step']:g} s); {os.cpu_count()} cores")
+    times = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for n in a.workers:
+            before = load()
+            start = time.perf_counter()
+            with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                              silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+                started = time.perf_counter() - start
+                start = time.perf_counter()
+                rows, _ = sweep.run_study(study, os.path.join(tmp, f'w{n}.parquet'), run_ids=ids, client=client, progress=False)
+                times[n] = time.perf_counter() - start
+            ok = int((rows['status'] == 'ok').sum())
+            per_run = rows['wall_time_s'].median()
+            print(f"{n} worker(s): {times[n]:.2f} s for {len(rows)} runs ({ok} ok; median {per_run:.3f} s per run on a worker); "
+                  f"cluster start {started:.2f} s; load average {before} before, {load()} after")
+    if 1 in times:
+        for n, t in times.items():
+            if n != 1:
+                print(f"speed-up with {n} workers: {times[1] / t:.2f}x")
+
+
+if __name__ == '__main__':
+    main()

@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """Speed of examples/sweep.py: the same 64 runs of the s5_mismatch study (S5-line, 6 s at h = 1 ms)
 on a local Dask cluster of 1 worker and of 2 workers; prints both wall times and their ratio (the
-issue's target on a 2-core machine: at least 1.7x), with the load average seen around each.
+issue's target on a 2-core machine: at least 1.7x), the load average around each, and how many
+cores two processes could get just before and after (the same pure-Python loop in one process and
+in two at once): on a shared machine that, not 2, bounds the speed-up.
 
 The time is that of run_study on a cluster already started (the FMUs are sent, written and loaded
 by each worker within it); the cluster's own start is printed apart. Not a test: nothing is asserted.
@@ -24,6 +26,25 @@ def load() -> str:
     return ' '.join(open('/proc/loadavg').read().split()[:3])
 
 
+def _spin(n: int) -> float:
+    start = time.perf_counter()
+    s = 0
+    for i in range(n):
+        s += i
+    return time.perf_counter() - start
+
+
+def parallelism(n: int = 10_000_000) -> float:
+    """How many cores two processes get at the moment: the same pure-Python loop run alone, then
+    in two processes at once; 2 on an idle 2-core machine, 1 when others leave us one core."""
+    import multiprocessing
+
+    with multiprocessing.get_context('spawn').Pool(2) as pool:
+        alone = pool.apply(_spin, (n,))
+        together = max(pool.map(_spin, [n, n], chunksize=1))
+    return 2 * alone / together
+
+
 def main():
     from distributed import Client, LocalCluster
 
@@ -39,6 +60,8 @@ def main():
     print(f"## {len(ids)} runs of {study.name} ({study.scenario['name']}, {study.runs[0]['stop_time']:g} s at "
           f"h = {study.runs[0]['step']:g} s); {os.cpu_count()} cores")
     times = {}
+    cores = parallelism()
+    print(f"cores available to two processes now (a pure-Python loop in 1 and in 2 processes): {cores:.2f}; load average {load()}")
     with tempfile.TemporaryDirectory() as tmp:
         for n in a.workers:
             before = load()
@@ -57,6 +80,7 @@ def main():
         for n, t in times.items():
             if n != 1:
                 print(f"speed-up with {n} workers: {times[1] / t:.2f}x")
+    print(f"cores available to two processes after: {parallelism():.2f} (before: {cores:.2f})")
 
 
 if __name__ == '__main__':

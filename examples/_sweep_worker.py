@@ -185,10 +185,3 @@ class FMUPlugin(WorkerPlugin):
     def teardown(self, worker):
         if self.store is not None:
             self.store.close(free_instances=False)
-
-
-def run_on_worker(spec: dict, plugin_name: str) -> dict:
-    """A Dask task: the run, on this worker's FMUStore."""
-    from distributed import get_worker
-
-    return get_worker().plugins[plugin_name].store.run(spec)

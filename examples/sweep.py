@@ -11,8 +11,8 @@ both), the metrics and the plots. Every run is the closed loop of examples/_scen
 (Gauss–Seidel, or its Jacobi master). The study is checked before any run starts.
 
 By default a local dask.distributed cluster runs it, one single-threaded worker process per core;
---scheduler uses an existing cluster (the workers need fmpy and NumPy; the FMU files and the two
-worker modules travel to them, so no shared file system is needed); --workers 0 runs in this
+--scheduler uses an existing cluster (the workers need fmpy, NumPy and tqdm; the FMU files and the
+worker modules travel to them in plugins, so no shared file system is needed); --workers 0 runs in this
 process, without Dask. Each worker loads each FMU once and resets the instances between runs.
 
 Results: one Parquet row per run (run_id, the axis values, draw for random axes, the metrics,
@@ -37,13 +37,15 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import _scenario  # noqa: E402
+import _sweep_task  # noqa: E402
 import _sweep_worker  # noqa: E402
 from _study import Study, StudyError, load_study  # noqa: E402
-from _sweep_worker import FMUPlugin, FMUStore, run_on_worker  # noqa: E402
+from _sweep_worker import FMUPlugin, FMUStore  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 FIXED_COLUMNS = ('run_id', 'status', 'message', 'wall_time_s', 'worker')
 FLUSH_ROWS, FLUSH_SECONDS = 16, 5.0
+TASK_FILE = os.path.abspath(_sweep_task.__file__)   # before an upload to a local scheduler reloads it from elsewhere
 
 
 # ----------------------------------------------------------------------------------------- results
@@ -211,7 +213,8 @@ def _run_serial(study, pending, consume):
 
 def _run_dask(study, pending, consume, scheduler, workers, client):
     from distributed import Client, LocalCluster, as_completed
-    from distributed.diagnostics.plugin import UploadFile
+    from distributed.diagnostics.plugin import SchedulerUploadFile, UploadFile
+    from distributed.scheduler import KilledWorker
 
     own = []
     if client is None:
@@ -225,20 +228,28 @@ def _run_dask(study, pending, consume, scheduler, workers, client):
         own.insert(0, client)
     futures = []
     try:
-        # The worker code and the FMUs go to every worker, also to workers that join later. Not
-        # client.upload_file: it also loads the files into the scheduler, which is this process
-        # for a local cluster, and would replace our own modules there.
-        for module in (_scenario, _sweep_worker):
-            client.register_plugin(UploadFile(module.__file__), name=f'flexarm-{os.path.basename(module.__file__)}')
+        # The worker code and the FMUs go to every worker, also to workers that join later; the
+        # scheduler, which unpickles the tasks, gets the task's module only. (Not
+        # client.upload_file: it loads every file into the scheduler, which is this process for a
+        # local cluster, and would replace our own modules there.)
+        task_file = TASK_FILE
+        client.register_plugin(SchedulerUploadFile(task_file), name='flexarm-_sweep_task.py')
+        for path in (task_file, _scenario.__file__, _sweep_worker.__file__):
+            client.register_plugin(UploadFile(path), name=f'flexarm-{os.path.basename(path)}')
         name = f'flexarm-fmus-{study.fingerprint[:16]}'
         client.register_plugin(FMUPlugin(study.files, name), name=name)
         keys = [f'{study.slug}-{study.fingerprint[:10]}-run-{spec["run_id"]}-{time.time_ns()}' for spec in pending]
-        futures = client.map(run_on_worker, pending, plugin_name=name, key=keys, retries=1)
+        # Looked up now: for a scheduler in this process, the upload has just reloaded the module.
+        futures = client.map(_sweep_task.run_on_worker, pending, plugin_name=name, key=keys, retries=1)
         by_key = {f.key: spec for f, spec in zip(futures, pending)}
         for future, result in as_completed(futures, with_results=True, raise_errors=False):
             if future.status == 'error':
                 spec = by_key[future.key]
                 exc = result[1] if isinstance(result, tuple) else result
+                if not isinstance(exc, KilledWorker):
+                    # The run itself never raises: this is the cluster failing, for every run alike.
+                    raise StudyError(f"run {spec['run_id']} failed on the cluster: {type(exc).__name__}: {exc}") from exc
+                # Each worker that ran it died: the run's row says so, the study goes on.
                 result = {'run_id': spec['run_id'], **spec['params'], **{m: math.nan for m in study.metrics},
                           'status': 'error', 'message': f'{type(exc).__name__}: {exc}', 'wall_time_s': math.nan,
                           'worker': ''}

@@ -125,6 +125,46 @@ def test_a_worker_killed_mid_sweep_loses_nothing(dist, tmp_path):
         assert np.array_equal(bits(rows, m), bits(serial, m)), m
 
 
+def test_an_existing_cluster_needs_no_shared_files(dist, tmp_path):
+    """--scheduler: a scheduler and a 2-thread worker started elsewhere, whose Python path has neither
+    examples/ nor the FMUs; the worker code and the FMUs reach them through the plugins."""
+    import socket
+    import subprocess
+
+    from distributed import Client
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    address = f"tcp://127.0.0.1:{port}"
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", "FLEXARM_DIST")}
+    logs = open(tmp_path / "cluster.log", "w")
+    scheduler = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+                                  "--port", str(port), "--no-dashboard"], cwd=elsewhere, env=env, stdout=logs, stderr=logs)
+    worker = subprocess.Popen([sys.executable, "-m", "distributed.cli.dask_worker", address, "--nworkers", "1",
+                               "--nthreads", "2", "--no-dashboard", "--local-directory", str(elsewhere)],
+                              cwd=elsewhere, env=env, stdout=logs, stderr=logs)
+    try:
+        with Client(address, timeout=60) as client:
+            client.wait_for_workers(1, timeout=60)
+        study = load_study("s5_mismatch", str(dist), stop_time=0.5)
+        ids = list(range(0, 60, 10))
+        rows, _ = sweep.run_study(study, str(tmp_path / "remote.parquet"), scheduler=address, run_ids=ids, progress=False)
+    finally:
+        for process in (worker, scheduler):
+            process.terminate()
+        for process in (worker, scheduler):
+            process.wait(timeout=30)
+        logs.close()
+    assert (rows["status"] == "ok").all(), rows["message"].tolist()
+    assert rows["worker"].nunique() == 1
+    serial, _ = sweep.run_study(study, str(tmp_path / "serial.parquet"), workers=0, run_ids=ids, progress=False)
+    for m in METRICS:
+        assert np.array_equal(bits(rows, m), bits(serial, m)), m
+
+
 def test_an_unknown_parameter_fails_before_any_run(dist, tmp_path, capsys):
     path = write_study(tmp_path, """\
         scenario = "s5_line"

@@ -306,7 +306,9 @@ def load_study(path: str, dist: str, stop_time: float | None = None, validate: b
     plots = [plots] if isinstance(plots, dict) else list(plots)
     study = Study(path=path, name=raw.get('name', slug), slug=slug, scenario=scenario, dist=dist, axes=axes,
                   metrics=list(metrics), runs=runs, plots=plots, fingerprint='')
-    study.files = {os.path.basename(p): open(p, 'rb').read() for p in sorted(set(paths.values()))}
+    for p in sorted(set(paths.values())):
+        with open(p, 'rb') as f:
+            study.files[os.path.basename(p)] = f.read()
     study.fingerprint = _fingerprint(study)
     if validate:
         validate_starts(study)

@@ -450,8 +450,9 @@ def plot_lines(study, rows, spec, out_dir):
         if spec.get('logx', True):
             ax.set_xscale('log')
             ax.xaxis.set_minor_formatter(NullFormatter())
-        xv = sorted(set(rows[x]))
-        ax.set_xticks(xv, [_fmt(v) for v in xv], rotation=45 if len(xv) > 6 else 0, fontsize=8)
+        if study.axis(x).values is not None:     # a grid axis: a tick at each value
+            xv = sorted(set(rows[x]))
+            ax.set_xticks(xv, [_fmt(v) for v in xv], rotation=45 if len(xv) > 6 else 0, fontsize=8)
         if spec.get('logy', True):
             ax.set_yscale('log')
         ax.set_xlabel(study.axis(x).label)
@@ -479,7 +480,10 @@ def plot_study(study: Study, rows, out_dir: str):
         if kind not in PLOTS:
             raise StudyError(f"{study.path}: plot kind {kind!r}: one of {', '.join(PLOTS)}")
         for key in [k for k in ('x', 'y', 'group', 'facet') if k in spec and not (kind == 'lines' and k == 'y')]:
-            study.axis(spec[key])
+            axis = study.axis(spec[key])
+            if axis.values is None and (kind == 'heatmap' or key in ('group', 'facet')):
+                raise StudyError(f"{study.path}: plot {kind}: {key} = {axis.name!r} is a random axis; "
+                                 f"{'a heat map needs grid axes' if kind == 'heatmap' else 'groups and facets need grid axes'}")
         value = spec.get('value' if kind == 'heatmap' else 'y')
         if value not in study.metrics:
             raise StudyError(f"{study.path}: plot of {value!r}: not one of the study's metrics ({', '.join(study.metrics)})")

@@ -303,3 +303,46 @@ def test_step_size_study_expands_masters_and_overrides(dist):
         assert delay == expected
         assert run["master"] == ("gauss-seidel" if run["params"]["master"] == "gauss-seidel" else "jacobi")
         assert run["step"] == run["params"]["step"]
+
+
+MONTE_CARLO = """\
+    scenario = "s5_line"
+    stop_time = 0.3
+    metrics = ["max_abs_ex_m"]
+    draws = 4
+    seed = {seed}
+    [[axis]]
+    name = "case"
+    values = ["hybrid", "naive"]
+    [[axis]]
+    name = "mass_error"
+    relative = ["ctrl.model.link[*].mass"]
+    normal = [0.0, 0.05]
+    [[axis]]
+    name = "K_pm"
+    set = ["ctrl.K_pm"]
+    loguniform = [50.0, 200.0]
+    [[plot]]
+    kind = "lines"
+    x = "K_pm"
+    y = "max_abs_ex_m"
+    group = "case"
+    """
+
+
+def test_random_draws_are_seeded_and_paired_across_the_grid(dist, tmp_path):
+    one = load_study(write_study(tmp_path, MONTE_CARLO.format(seed=7), "a.toml"), str(dist))
+    same = load_study(write_study(tmp_path, MONTE_CARLO.format(seed=7), "b.toml"), str(dist))
+    other = load_study(write_study(tmp_path, MONTE_CARLO.format(seed=8), "c.toml"), str(dist))
+    assert len(one.runs) == 2 * 4
+    draws = [(r["params"]["draw"], r["params"]["mass_error"], r["params"]["K_pm"]) for r in one.runs]
+    assert draws == [(r["params"]["draw"], r["params"]["mass_error"], r["params"]["K_pm"]) for r in same.runs]
+    assert draws != [(r["params"]["draw"], r["params"]["mass_error"], r["params"]["K_pm"]) for r in other.runs]
+    assert draws[:4] == draws[4:], "hybrid and naive get the same draws"
+    for r in one.runs:
+        assert 50.0 <= r["params"]["K_pm"] <= 200.0 and r["starts"]["ctrl"]["K_pm"] == r["params"]["K_pm"]
+        assert r["starts"]["ctrl"]["model.link[3].mass"] == 10.0 * (1.0 + r["params"]["mass_error"])
+    rows, complete = sweep.run_study(one, str(tmp_path / "mc.parquet"), workers=0, progress=False)
+    assert complete and (rows["status"] == "ok").all() and list(rows["draw"]) == [0, 1, 2, 3] * 2
+    assert sweep.main(["plot", str(tmp_path / "a.toml"), "--dist", str(dist), "--results", str(tmp_path / "mc.parquet"),
+                       "--out", str(tmp_path)]) == 0

@@ -238,6 +238,8 @@ class _RealBlock:
 
 
 MASTERS = ('gauss-seidel', 'jacobi')
+_EXCHANGES = ('setting its inputs in Initialization Mode', 'exchanging values', 'fmi2GetReal (records)',
+              'fmi2GetReal (outputs)')
 
 
 class Simulation:
@@ -323,8 +325,8 @@ class Simulation:
                 call = 'fmi2ExitInitializationMode'
                 inst.fmu.exitInitializationMode()
             if jacobi:
+                call = 'fmi2GetReal (outputs)'
                 for _, _, src, _ in links:
-                    inst = src.inst
                     src.get()
 
             with _progress_bar(t_end - self.start_time, label or 'simulating', progress) as bar:
@@ -333,34 +335,29 @@ class Simulation:
                     call = 'exchanging values'
                     if jacobi:
                         for _, _, src, dst in links:
-                            inst = dst.inst
                             dst.set(src.buf)
                     else:
                         for k in range(len(insts)):
                             for _, _, src, dst in forward[k]:
-                                inst = dst.inst
                                 dst.set(src.get())
                         for _, _, src, dst in feedback:
-                            inst = dst.inst
                             dst.set(src.get())
                     col = 0
                     call = 'fmi2GetReal (records)'
                     for _, block in rec:
-                        inst = block.inst
                         values = block.get()
                         data[i, col:col + block.n] = values[:block.n]
                         col += block.n
                     if i == n_steps:
                         break
-                    call = f'fmi2DoStep({t:g}, {h:g})'
+                    call = 'fmi2DoStep'
                     for inst in insts:
                         status = inst.fmu.fmi2DoStep(inst.fmu.component, t, h, 1)
                         if status != 0 and stop_on_warning:
-                            raise RunFailed(inst.name, call, STATUS_LABELS[status], t, inst.log)
+                            raise RunFailed(inst.name, f'fmi2DoStep({t:g}, {h:g})', STATUS_LABELS[status], t, inst.log)
                     if jacobi:
                         call = 'fmi2GetReal (outputs)'
                         for _, _, src, _ in links:
-                            inst = src.inst
                             src.get()
                     if i % 64 == 0:
                         bar.update(t - self.start_time)
@@ -369,7 +366,11 @@ class Simulation:
                 inst.fmu.terminate()
         except FMICallException as e:
             label_ = STATUS_LABELS[e.status] if 0 <= e.status < len(STATUS_LABELS) else str(e.status)
-            raise RunFailed(inst.name, call, label_, t, inst.log) from e
+            if call in _EXCHANGES:
+                # A get or set between units: the unit that logged the failure is the culprit.
+                inst = next((u for u in insts if any(s >= 2 for s, _, _ in u.log)), inst)
+            raise RunFailed(inst.name, f'fmi2DoStep({t:g}, {h:g})' if call == 'fmi2DoStep' else call, label_, t,
+                            inst.log) from e
         out = {'time': self.start_time + h * np.arange(n_steps + 1)}
         for j, name in enumerate(columns):
             out[name] = data[:, j]

@@ -8,7 +8,7 @@ in two at once): on a shared machine that, not 2, bounds the speed-up.
 The time is that of run_study on a cluster already started (the FMUs are sent, written and loaded
 by each worker within it); the cluster's own start is printed apart. Not a test: nothing is asserted.
 
-    python examples/bench_sweep.py [--dist dist] [--runs 64] [--workers 1 2]
+    python examples/bench_sweep.py [--dist dist] [--runs 64] [--workers 1 2] [--repeat 1]
 """
 import argparse
 import logging
@@ -52,6 +52,7 @@ def main():
     p.add_argument('--dist', default=os.environ.get('FLEXARM_DIST', os.path.join(sweep.ROOT, 'dist')))
     p.add_argument('--runs', type=int, default=64)
     p.add_argument('--workers', type=int, nargs='+', default=[1, 2])
+    p.add_argument('--repeat', type=int, default=1, help='rounds over the worker counts, alternating; the best time of each counts')
     a = p.parse_args()
     study = load_study('s5_mismatch', a.dist)
     # Every n-th run, so that both cases and the whole grid are in the sample.
@@ -63,23 +64,25 @@ def main():
     cores = parallelism()
     print(f"cores available to two processes now (a pure-Python loop in 1 and in 2 processes): {cores:.2f}; load average {load()}")
     with tempfile.TemporaryDirectory() as tmp:
-        for n in a.workers:
+        for n in [n for _ in range(a.repeat) for n in a.workers]:
             before = load()
             start = time.perf_counter()
             with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
                               silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
                 started = time.perf_counter() - start
                 start = time.perf_counter()
-                rows, _ = sweep.run_study(study, os.path.join(tmp, f'w{n}.parquet'), run_ids=ids, client=client, progress=False)
-                times[n] = time.perf_counter() - start
+                rows, _ = sweep.run_study(study, os.path.join(tmp, f'w{n}-{time.time_ns()}.parquet'), run_ids=ids,
+                                          client=client, progress=False)
+                elapsed = time.perf_counter() - start
+                times[n] = min(times.get(n, elapsed), elapsed)
             ok = int((rows['status'] == 'ok').sum())
             per_run = rows['wall_time_s'].median()
-            print(f"{n} worker(s): {times[n]:.2f} s for {len(rows)} runs ({ok} ok; median {per_run:.3f} s per run on a worker); "
+            print(f"{n} worker(s): {elapsed:.2f} s for {len(rows)} runs ({ok} ok; median {per_run:.3f} s per run on a worker); "
                   f"cluster start {started:.2f} s; load average {before} before, {load()} after")
     if 1 in times:
         for n, t in times.items():
             if n != 1:
-                print(f"speed-up with {n} workers: {times[1] / t:.2f}x")
+                print(f"speed-up with {n} workers: {times[1] / t:.2f}x" + (f" (best of {a.repeat} each)" if a.repeat > 1 else ''))
     print(f"cores available to two processes after: {parallelism():.2f} (before: {cores:.2f})")
 
 

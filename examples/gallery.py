@@ -7,10 +7,11 @@ an animation of the arm on S5-ellipse into examples/figures/ (committed; the REA
 
 - SCENARIO_FIGURES: each entry runs one scenario script (examples/s5_line.py, …) into a scratch
   directory and takes the PNGs it drew, as <entry>_<png> (s5_line_hybrid_path.png, …).
-- STUDY_PLOTS: the extension point for the studies of examples/sweep.py. Each entry runs
-  ``python examples/sweep.py plot examples/studies/<name>.toml --results <parquet> --out <dir>``
-  and takes every PNG it draws (names as the sweep tool chooses them); an entry whose results
-  file does not exist yet is skipped with a note (run the study first).
+- STUDY_PLOTS: the studies of examples/sweep.py. Each entry first brings its results up to date
+  (``sweep.py <study> --resume``: nothing to do when they are complete and were made by these
+  FMUs; results of other FMUs or settings are refused, removed and the study is run anew), then
+  runs ``python examples/sweep.py plot examples/studies/<name>.toml --results <parquet> --out <dir>``
+  and takes every PNG it draws (names as the sweep tool chooses them).
 - ANIMATION: S5-ellipse, hybrid: the arm's links, the desired and the actual tip path, as a GIF.
 
 Every PNG is re-encoded as a 256-colour palette image without metadata: matplotlib's line plots
@@ -22,6 +23,7 @@ from __future__ import annotations
 import argparse
 import glob
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -78,11 +80,17 @@ class StudyPlot:
         return [sys.executable, os.path.join(EXAMPLES, 'sweep.py'), 'plot', self.study_file(),
                 '--results', self.results_file(), '--out', work]
 
+    def run_command(self, dist: str, resume: bool) -> list:
+        return [sys.executable, os.path.join(EXAMPLES, 'sweep.py'), self.study_file(), '--dist', dist,
+                '--out', self.results_file(), '--quiet'] + (['--resume'] if resume else [])
 
-# Extension point: one line per study whose plots belong in the gallery, e.g.
-#   StudyPlot('s5_mismatch', 'results/studies/s5_mismatch.parquet'),
-# once examples/sweep.py and examples/studies/<name>.toml exist.
-STUDY_PLOTS: list[StudyPlot] = []
+
+# One line per study whose plots belong in the gallery.
+STUDY_PLOTS: list[StudyPlot] = [
+    StudyPlot('s5_mismatch', 'results/studies/s5_mismatch.parquet'),
+    StudyPlot('s6_gains', 'results/studies/s6_gains.parquet'),
+    StudyPlot('step_size', 'results/studies/step_size.parquet'),
+]
 
 ANIMATION = 's5_ellipse_arm'
 
@@ -126,8 +134,28 @@ def scenario_figures(entry: ScenarioFigures, dist: str, out: str, dpi: float) ->
         return collect_pngs(work, out, entry.name)
 
 
-def study_plots(entry: StudyPlot, out: str) -> list | None:
-    """The study's plots, or None (with a note) while its results do not exist."""
+def update_study(entry: StudyPlot, dist: str) -> None:
+    """Completes the study's results on the FMUs in dist; results that another study, other
+    settings or other FMUs made are removed and the study runs anew."""
+    results = entry.results_file()
+    if os.path.exists(results) or os.path.isdir(results + '.parts'):
+        try:
+            run_command(entry.run_command(dist, resume=True))
+            return
+        except subprocess.CalledProcessError:
+            print(f"note: {entry.name}: the saved results cannot be resumed; running the study anew", flush=True)
+            if os.path.exists(results):
+                os.remove(results)
+            shutil.rmtree(results + '.parts', ignore_errors=True)
+    os.makedirs(os.path.dirname(results), exist_ok=True)
+    run_command(entry.run_command(dist, resume=False))
+
+
+def study_plots(entry: StudyPlot, out: str, dist: str | None = None) -> list | None:
+    """The study's plots (its results brought up to date first when dist is given), or None
+    (with a note) while its results do not exist."""
+    if dist is not None and os.path.exists(entry.study_file()):
+        update_study(entry, dist)
     for path, what in ((entry.study_file(), 'study file'), (entry.results_file(), 'results')):
         if not os.path.exists(path):
             print(f"note: {entry.name}: no {what} {os.path.relpath(path, ROOT)}; its plots are left as they are")
@@ -238,7 +266,7 @@ def main(argv=None) -> list:
         written += animation(dist, a.out)
     for entry in STUDY_PLOTS:
         if entry.name in chosen:
-            written += study_plots(entry, a.out) or []
+            written += study_plots(entry, a.out, a.dist) or []
     print(f'\n{len(written)} files in {os.path.relpath(a.out, ROOT)}:')
     for path in written:
         size, limit = os.path.getsize(path), SIZE_LIMITS.get(os.path.splitext(path)[1], 0)

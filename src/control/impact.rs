@@ -261,6 +261,10 @@ impl<const N: usize> ImpactLaw<N> {
         format!("L = 1/(nᵀ J D⁻¹ Jᵀ n) is undefined at q = {:?}: the tip cannot move along the normal, or D is singular", q.as_slice())
     }
 
+    fn not_finite(&self, what: &str, q: &SVector<f64, N>) -> String {
+        format!("{what} is not finite at q = {:?}: the controller's model (model.*) overflows there", q.as_slice())
+    }
+
     fn kinematic_singularity(&self, q: &SVector<f64, N>) -> String {
         format!(
             "kinematic singularity at q = {:?}: J has lost rank, its null space (the self-motion) is undefined \
@@ -326,12 +330,12 @@ impl<const N: usize> ImpactLaw<N> {
     }
 
     /// `B = 2 K^½ (K^-½ M K^-½)^½ K^½` for the diagonal K: every mode of
-    /// `M ë + B ė + K e = 0` critically damped.
-    pub fn critical_damping(inertia: &SMatrix<f64, N, N>, stiffness: &SVector<f64, N>) -> SMatrix<f64, N, N> {
+    /// `M ë + B ė + K e = 0` critically damped; `None` if M is not finite.
+    pub fn critical_damping(inertia: &SMatrix<f64, N, N>, stiffness: &SVector<f64, N>) -> Option<SMatrix<f64, N, N>> {
         let root = stiffness.map(f64::sqrt);
         let scaled = SMatrix::<f64, N, N>::from_fn(|i, k| inertia[(i, k)] / (root[i] * root[k]));
-        let middle = symmetric_sqrt(&scaled);
-        SMatrix::from_fn(|i, k| 2.0 * root[i] * middle[(i, k)] * root[k])
+        let middle = symmetric_sqrt(&scaled)?;
+        Some(SMatrix::from_fn(|i, k| 2.0 * root[i] * middle[(i, k)] * root[k]))
     }
 
     /// The stiffness in use: K, or ρK with `scale_with_rho`.
@@ -356,7 +360,7 @@ impl<const N: usize> ImpactLaw<N> {
         let aug = self.augmented(state, q, dq)?;
         let (jac_a, jac_a_rate) = (aug.jac, aug.jac_rate);
 
-        let (sigma_min, sigma_max) = singular_value_range(&jac_a);
+        let (sigma_min, sigma_max) = singular_value_range(&jac_a).ok_or_else(|| self.not_finite("the augmented Jacobian J_a", q))?;
         let condition = sigma_max / sigma_min.max(f64::MIN_POSITIVE);
         let alpha = match self.options.damping {
             Damping::Fixed(alpha) => alpha,
@@ -372,7 +376,7 @@ impl<const N: usize> ImpactLaw<N> {
         let rho = self.gains.rho;
         let inertia = inverse.transpose() * d * inverse * rho;
         let stiffness = self.effective_stiffness();
-        let damping_matrix = Self::critical_damping(&inertia, &stiffness);
+        let damping_matrix = Self::critical_damping(&inertia, &stiffness).ok_or_else(|| self.not_finite("the task-space inertia", q))?;
 
         let lift = |v: &Vector2<f64>| SVector::<f64, N>::from_fn(|i, _| if i < 2 { v[i] } else { 0.0 });
         let dy = jac_a * dq;
@@ -576,9 +580,9 @@ mod tests {
         let mb = m.try_inverse().unwrap() * b;
         assert!(rel(&(mb * mb), &(m.try_inverse().unwrap() * k * 4.0)) < 1e-9);
         // The formula as written, 2 M^½ (M^-½ K M^-½)^½ M^½.
-        let root = symmetric_sqrt(&m);
+        let root = symmetric_sqrt(&m).unwrap();
         let inv_root = root.try_inverse().unwrap();
-        let written = root * symmetric_sqrt(&(inv_root * k * inv_root)) * root * 2.0;
+        let written = root * symmetric_sqrt(&(inv_root * k * inv_root)).unwrap() * root * 2.0;
         assert!(rel(&written, &b) < 1e-9);
         // ρ: K fixed gives B ∝ √ρ; K and B scaled give B ∝ ρ.
         for (scale, power) in [(false, 0.5), (true, 1.0)] {

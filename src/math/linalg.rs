@@ -306,8 +306,7 @@ pub fn null_space_rows<T: Scalar, const M: usize, const N: usize>(
 /// A deterministic start for [`null_space_rows`]; `None` if J loses rank.
 pub fn initial_null_space_rows<const M: usize, const N: usize>(jac: &SMatrix<f64, M, N>) -> Option<OMatrix<f64, Dyn, Const<N>>> {
     let pinv = pseudo_inverse(jac)?;
-    // Dynamic size: nalgebra's eigen-decomposition has no impl for a generic `Const<N>`.
-    let eigen = nalgebra::DMatrix::from_column_slice(N, N, null_space_projector(jac, &pinv).as_slice()).symmetric_eigen();
+    let eigen = bounded_symmetric_eigen(&null_space_projector(jac, &pinv))?;
     let mut columns: Vec<usize> = (0..N).filter(|&k| eigen.eigenvalues[k] > 0.5).collect();
     columns.sort_by(|&a, &b| eigen.eigenvalues[b].total_cmp(&eigen.eigenvalues[a]).then(a.cmp(&b)));
     if columns.len() != N - M {
@@ -320,22 +319,39 @@ pub fn initial_null_space_rows<const M: usize, const N: usize>(jac: &SMatrix<f64
     }))
 }
 
-/// The smallest and largest singular values of a matrix.
-pub fn singular_value_range<const M: usize, const N: usize>(m: &SMatrix<f64, M, N>) -> (f64, f64) {
+/// Iterations allowed to nalgebra's QR-type decompositions. Their plain forms iterate until
+/// convergence, which never comes on a NaN or an infinity (a fuzzed input hung there); a
+/// well-scaled N×N matrix, N ≤ 50, needs a few dozen.
+const DECOMPOSITION_ITERATIONS: usize = 10_000;
+
+/// nalgebra's symmetric eigen-decomposition, `None` for a non-finite matrix or no convergence.
+fn bounded_symmetric_eigen<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<nalgebra::SymmetricEigen<f64, Dyn>> {
+    if !m.iter().all(|x| x.is_finite()) {
+        return None;
+    }
+    // Dynamic size: nalgebra's eigen-decomposition has no impl for a generic `Const<N>`.
+    nalgebra::DMatrix::from_column_slice(N, N, m.as_slice()).try_symmetric_eigen(f64::EPSILON, DECOMPOSITION_ITERATIONS)
+}
+
+/// The smallest and largest singular values of a matrix; `None` if an entry is not finite or
+/// the SVD does not converge.
+pub fn singular_value_range<const M: usize, const N: usize>(m: &SMatrix<f64, M, N>) -> Option<(f64, f64)> {
+    if !m.iter().all(|x| x.is_finite()) {
+        return None;
+    }
     // Dynamic size: nalgebra's SVD has no impl for generic `Const` dimensions.
-    let values = nalgebra::DMatrix::from_column_slice(M, N, m.as_slice()).singular_values();
-    (values.min(), values.max())
+    let svd = nalgebra::DMatrix::from_column_slice(M, N, m.as_slice()).try_svd(false, false, f64::EPSILON, DECOMPOSITION_ITERATIONS)?;
+    Some((svd.singular_values.min(), svd.singular_values.max()))
 }
 
 /// The symmetric positive semi-definite square root of a symmetric matrix (negative eigenvalues,
-/// from round-off, are taken as 0).
-pub fn symmetric_sqrt<const N: usize>(m: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
-    let symmetric = (m + m.transpose()) * 0.5;
-    // Dynamic size: nalgebra's eigen-decomposition has no impl for a generic `Const<N>`.
-    let eigen = nalgebra::DMatrix::from_column_slice(N, N, symmetric.as_slice()).symmetric_eigen();
+/// from round-off, are taken as 0); `None` if an entry is not finite or the decomposition does
+/// not converge.
+pub fn symmetric_sqrt<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<SMatrix<f64, N, N>> {
+    let eigen = bounded_symmetric_eigen(&((m + m.transpose()) * 0.5))?;
     let root = eigen.eigenvalues.map(|l| l.max(0.0).sqrt());
     let product = &eigen.eigenvectors * nalgebra::DMatrix::from_diagonal(&root) * eigen.eigenvectors.transpose();
-    SMatrix::from_column_slice(product.as_slice())
+    Some(SMatrix::from_column_slice(product.as_slice()))
 }
 
 #[cfg(test)]
@@ -431,19 +447,37 @@ mod tests {
     }
 
     #[test]
+    fn decompositions_of_non_finite_matrices_fail_instead_of_hanging() {
+        // nalgebra's unbounded iterations never converge on these (found by fuzzing ImpactImpedance).
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let mut a = nalgebra::Matrix3::new(4.0, 1.0, 0.5, 1.0, 3.0, -0.2, 0.5, -0.2, 2.0);
+            a[(1, 2)] = bad;
+            assert!(singular_value_range(&a).is_none());
+            assert!(symmetric_sqrt(&a).is_none());
+            let mut j = SMatrix::<f64, 2, 3>::new(0.3, -1.2, 0.8, 1.1, 0.4, -0.6);
+            j[(0, 1)] = bad;
+            assert!(initial_null_space_rows(&j).is_none());
+        }
+        // Huge but finite entries still decompose.
+        let huge = nalgebra::Matrix3::new(4.0, 1.0, 0.5, 1.0, 3.0, -0.2, 0.5, -0.2, 2.0) * 1e300;
+        let (low, high) = singular_value_range(&huge).unwrap();
+        assert!(low.is_finite() && high.is_finite() && low > 0.0);
+    }
+
+    #[test]
     fn symmetric_square_root() {
         let a = nalgebra::Matrix3::new(4.0, 1.0, 0.5, 1.0, 3.0, -0.2, 0.5, -0.2, 2.0);
-        let (low, high) = singular_value_range(&a);
+        let (low, high) = singular_value_range(&a).unwrap();
         let eigenvalues = a.symmetric_eigen().eigenvalues;
         assert!((low - eigenvalues.min()).abs() < 1e-14 && (high - eigenvalues.max()).abs() < 1e-14);
-        let root = symmetric_sqrt(&a);
+        let root = symmetric_sqrt(&a).unwrap();
         assert!((root * root - a).norm() < 1e-13);
         assert!((root - root.transpose()).norm() < 1e-15);
         assert!(root.symmetric_eigen().eigenvalues.min() > 0.0);
         // Semi-definite: the zero eigenvalue stays.
         let v = nalgebra::Vector3::new(1.0, -2.0, 0.5);
         let singular = v * v.transpose();
-        let error = (symmetric_sqrt(&singular) - singular / v.norm()).norm();
+        let error = (symmetric_sqrt(&singular).unwrap() - singular / v.norm()).norm();
         // Round-off eigenvalues ~1e-16 of the null directions become ~1e-8 under the square root.
         assert!(error < 1e-7, "{error}");
     }

@@ -1712,6 +1712,8 @@ struct SingularRun {
     warnings: usize,
     steps: usize,
     final_tip_x: f64,
+    /// The plant's largest link rate |q̇_i| at the end: the arm at rest, or still moving.
+    final_rate: f64,
     /// The first refused call, if any.
     failure: Option<String>,
 }
@@ -1747,7 +1749,7 @@ fn through_the_singularity(controller: usize, end_x: f64, seconds: f64, ctrl_set
     let tau_in: Vec<u32> = (1..=flexarm::JOINTS).map(|i| vr(PLANT, &format!("tau[{i}]"))).collect();
     let h = 1e-3;
     let steps = (seconds / h).round() as usize;
-    let mut run = SingularRun { max_abs_tau: 0.0, warnings: 0, steps: 0, final_tip_x: f64::NAN, failure: None };
+    let mut run = SingularRun { max_abs_tau: 0.0, warnings: 0, steps: 0, final_tip_x: f64::NAN, final_rate: f64::NAN, failure: None };
     let name = &specs()[controller].model_identifier;
     for k in 0..steps {
         let t = k as f64 * h;
@@ -1778,6 +1780,8 @@ fn through_the_singularity(controller: usize, end_x: f64, seconds: f64, ctrl_set
         run.steps += 1;
     }
     run.final_tip_x = plant.get_real(&[vr(PLANT, "tip[1]")]).unwrap()[0];
+    let rates: Vec<u32> = (1..=flexarm::JOINTS).map(|i| vr(PLANT, &format!("dq[{i}]"))).collect();
+    run.final_rate = plant.get_real(&rates).unwrap().iter().fold(0.0, |m: f64, x| m.max(x.abs()));
     run
 }
 
@@ -1786,6 +1790,9 @@ fn through_the_singularity(controller: usize, end_x: f64, seconds: f64, ctrl_set
 /// while the reference runs away from it).
 const SINGULAR_TAU_LIMIT_REACHABLE: f64 = 1e4;
 const SINGULAR_TAU_LIMIT_UNREACHABLE: f64 = 1e6;
+/// 3 s after the reference stopped the arm is at rest, not whirling round its self-motion loop
+/// (without the self-motion damping the chapter-5 and -6 controllers end at 0.15–7.5 rad/s).
+const SINGULAR_FINAL_RATE_LIMIT: f64 = 0.1;
 
 fn assert_passes_the_singularity(controller: usize, ctrl_settings: &[(&str, f64)]) {
     for (end_x, limit) in [(2.9999, SINGULAR_TAU_LIMIT_REACHABLE), (3.0, SINGULAR_TAU_LIMIT_REACHABLE), (3.2, SINGULAR_TAU_LIMIT_UNREACHABLE)] {
@@ -1797,6 +1804,7 @@ fn assert_passes_the_singularity(controller: usize, ctrl_settings: &[(&str, f64)
         assert!(run.max_abs_tau <= limit, "{name}, line to ({end_x}, 0): |tau| reached {:.3e} N.m", run.max_abs_tau);
         assert!(run.warnings > 0, "{name}, line to ({end_x}, 0): no warning at the singularity");
         assert!(run.final_tip_x > 2.98, "{name}, line to ({end_x}, 0): the tip ended at x = {}", run.final_tip_x);
+        assert!(run.final_rate < SINGULAR_FINAL_RATE_LIMIT, "{name}, line to ({end_x}, 0): the arm still moves at {:.3e} rad/s", run.final_rate);
     }
 }
 
@@ -1805,30 +1813,35 @@ fn impact_impedance_passes_the_stretched_singularity() {
     assert_passes_the_singularity(IMPACT, &[]);
 }
 
-/// With the damped least squares switched on earlier than by default (h < 1 instead of 0.05,
-/// α₀ = 0.1 instead of 0.01).
+/// At the defaults: inside the singular region (h < damping.h0 = 1) the damped least squares
+/// with α₀ = 0.1 and the self-motion damping of 20/s. Before the self-motion damping (issue 10),
+/// at h₀ = 0.05, |τ| grew to 3e23 N·m with no warning and the plant discarded at t = 1.837 s:
+/// the joint rate that unbends the arm stayed as self-motion and the arm whirled through the
+/// stretched pose while h was still above 0.12.
 #[test]
-fn hybrid_with_early_damping_passes_the_stretched_singularity() {
-    assert_passes_the_singularity(HYBRID, &[("damping.h0", 1.0), ("damping.alpha0", 0.1)]);
-}
-
-/// With the damped J⁺ switched on earlier than by default (w < 1 instead of 0.05, α₀ = 0.1
-/// instead of 0.01).
-#[test]
-fn flex_compensation_with_early_damping_passes_the_stretched_singularity() {
-    assert_passes_the_singularity(COMPENSATION, &[("jacobian.w0", 1.0), ("jacobian.alpha0", 0.1)]);
-}
-
-// Known failures at the default thresholds (issue 10, item 4), kept so that they are run by
-// hand and fixed, not forgotten: `cargo test --release --test fmi_robustness -- --ignored default_damping`.
-#[test]
-#[ignore = "issue 10: at damping.h0 = 0.05 |tau| grows to 3e23 N.m without a warning and the plant discards at t = 1.837 s (line to (2.9999, 0))"]
 fn hybrid_with_default_damping_passes_the_stretched_singularity() {
     assert_passes_the_singularity(HYBRID, &[]);
 }
 
+/// The joint-range criterion of S5-ellipse (ξ = −λq, λ = 0.2): a potential for the self-motion,
+/// still without damping of its own.
 #[test]
-#[ignore = "issue 10: at jacobian.w0 = 0.05 |tau| grows to 2e16 N.m without a warning and the controller's integration discards at t = 1.841 s"]
+fn hybrid_with_the_joint_range_criterion_passes_the_stretched_singularity() {
+    assert_passes_the_singularity(HYBRID, &[("criterion", 2.0), ("lambda", 0.2)]);
+}
+
+/// At the defaults: inside the kinematic singular region (w < jacobian.w0 = 0.35) the damped J⁺
+/// and the self-motion damping of 20/s. Before the self-motion damping (issue 10), at
+/// w₀ = 0.05, |τ| grew to 1e19 N·m with no warning and the controller's integration discarded
+/// at t = 1.842 s, for the same reason as in the chapter-5 controller.
+#[test]
 fn flex_compensation_with_default_damping_passes_the_stretched_singularity() {
     assert_passes_the_singularity(COMPENSATION, &[]);
+}
+
+/// With the region entered earlier than by default (w < 1 instead of 0.35, α₀ = 0.1 instead of
+/// 0.01).
+#[test]
+fn flex_compensation_with_early_damping_passes_the_stretched_singularity() {
+    assert_passes_the_singularity(COMPENSATION, &[("jacobian.w0", 1.0), ("jacobian.alpha0", 0.1)]);
 }

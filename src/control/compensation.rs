@@ -94,11 +94,24 @@
 //!
 //! ## Singularities
 //! - J: below the manipulability `w = √det(JJᵀ) < w₀` ([`JacobianDamping`], default
-//!   w₀ = 0.05 m², α₀ = 0.01 m²) J⁺ is replaced by the DLS `Jᵀ(JJᵀ + α_J I)⁻¹` (2.3.11) with
-//!   `α_J = α₀(1 − w²/w₀²)²` and N by `I − J*J`; the command reports it
-//!   ([`CompensationCommand::jacobian_damped`]). This is 2.3.14 made smooth: a polynomial in J
-//!   at the singularity (w itself has an infinite rate there, which the jets would carry into
-//!   q̈_md) and C¹ at w₀. The S6 runs stay far above w₀ (w ≥ 0.38 m² in every S6 test run).
+//!   w₀ = 0.35 m², α₀ = 0.01 m², k_s = 20/s) J⁺ is replaced by the DLS `Jᵀ(JJᵀ + α_J I)⁻¹`
+//!   (2.3.11) with `α_J = α₀(1 − w²/w₀²)²` and N by `I − J*J`, and the resolved acceleration
+//!   gets the self-motion damping `−k_s(1 − w²/w₀²)² (I − J*J) q̇_l`; the command reports it
+//!   ([`CompensationCommand::jacobian_damped`]). The weight is 2.3.14 made smooth: a
+//!   polynomial in J at the singularity (w itself has an infinite rate there, which the jets
+//!   would carry into q̈_md) and C¹ at w₀, so the jets stay exact. S6-line and
+//!   S6-line-midmass stay above w₀ (w ≥ 0.38 m²).
+//!
+//!   Why this region and the self-motion damping: with ξ = 0 (and A ≡ 0 on the S6 arm, so the
+//!   compensation adds none) nothing removes self-motion velocity, and as the arm stretches the
+//!   joint rate that unbends it turns into self-motion. Driven from (2, 0) to (2.9999, 0),
+//!   |N q̇_l| grew to 4 rad/s by t = 1.65 s, the arm swung through the stretched pose and
+//!   whirled round its small self-motion loop, and |τ| reached 1e19 N·m (the controller's
+//!   DOPRI5 then gave up) with w never below 0.12: at w₀ = 0.05 the DLS never acted. Entered
+//!   at w₀ = 0.35 the DLS alone bounds |τ| (4.0e3 N·m) but the arm keeps whirling (0.45 rad/s
+//!   3 s after the reference stopped); with the self-motion damping it comes to rest
+//!   (1.6e-3 rad/s) and |τ| stays below 3.1e3 N·m. A wider region would do better (w₀ = 1,
+//!   α₀ = 0.1: 160 N·m) but would change the S6 runs.
 //! - A: the DLS above.
 //!
 //! The damping of A has a kink at h = h₀ (α continuous, α̇ not) and, through h = ‖A‖ for
@@ -198,12 +211,19 @@ pub struct AutoDamping {
     pub h0: f64,
 }
 
-/// The DLS of J near kinematic singularities: `α_J = α₀(1 − w/w₀)` for w = √det(JJᵀ) < w₀.
+/// Near kinematic singularities, w = √det(JJᵀ) < w₀: the DLS of J with
+/// `α_J = α₀(1 − w²/w₀²)²`, and the self-motion damping `−k_s (1 − w²/w₀²)² (I − J*J) q̇` in
+/// the resolved acceleration (`self_motion` = k_s, 1/s).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct JacobianDamping {
     pub alpha0: f64,
     pub w0: f64,
+    pub self_motion: f64,
 }
+
+/// Default kinematic singular region w < 0.35 m² (S6-line and S6-line-midmass stay above
+/// 0.38 m²), α₀ = 0.01 m², self-motion damping 20/s.
+pub const DEFAULT_JACOBIAN_DAMPING: JacobianDamping = JacobianDamping { alpha0: 0.01, w0: 0.35, self_motion: 20.0 };
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Options {
@@ -227,7 +247,7 @@ impl Default for Options {
             compensation: Compensation::Indirect,
             motor_law: MotorLaw::Compensate,
             damping: AutoDamping { alpha0: 0.25, h0: 0.5 },
-            jacobian_damping: JacobianDamping { alpha0: 0.01, w0: 0.05 },
+            jacobian_damping: DEFAULT_JACOBIAN_DAMPING,
             secondary: Secondary::Zero,
             in_step: InStep::Predicted,
             rebase_below: 0.9,
@@ -326,10 +346,13 @@ enum NullInput<T: Scalar, const N: usize> {
 #[derive(Clone, Copy, Debug)]
 struct Coupling<T: Scalar, const N: usize> {
     jacobian: SMatrix<T, 2, N>,
-    /// J⁺, or its DLS near a singularity.
+    /// J⁺, or its DLS near a singularity, and `I − J⁺J` (`I − J*J`).
     inverse: SMatrix<T, N, 2>,
+    projector: SMatrix<T, N, N>,
     manipulability: T,
     jacobian_damping: T,
+    /// Gain of the self-motion damping: k_s(1 − w²/w₀²)² inside the region, 0 outside.
+    self_motion_damping: T,
     basis: Basis<T, N>,
     coupling: SMatrix<T, N, N>,
     measure: T,
@@ -413,13 +436,15 @@ impl<const N: usize> CompensationLaw<N> {
         let det = (jacobian * jacobian.transpose()).determinant();
         let jd = self.options.jacobian_damping;
         // α_J = α₀(1 − w²/w₀²)², a polynomial in J: √det has an infinite rate at the
-        // singularity, which the jets would carry into q̈_md.
-        let jacobian_damping = if det.re() < jd.w0 * jd.w0 {
+        // singularity, which the jets would carry into q̈_md. The self-motion damping has the
+        // same weight.
+        let region = if det.re() < jd.w0 * jd.w0 {
             let factor = T::one() - det / c::<T>(jd.w0 * jd.w0);
-            factor * factor * c::<T>(jd.alpha0)
+            factor * factor
         } else {
             T::zero()
         };
+        let (jacobian_damping, self_motion_damping) = (region * c::<T>(jd.alpha0), region * c::<T>(jd.self_motion));
         let w = guarded_sqrt(det);
         let inverse = damped_least_squares(&jacobian, jacobian_damping)
             .ok_or(LawError::Singular("J Jᵀ is singular and the Jacobian damping is off (jacobian_damping.alpha0 = 0)"))?;
@@ -456,7 +481,7 @@ impl<const N: usize> CompensationLaw<N> {
             guarded_sqrt(smallest.unwrap_or(T::zero()))
         };
         let damping = automatic_damping(measure, self.options.damping.alpha0, self.options.damping.h0);
-        Ok(Coupling { jacobian, inverse, manipulability: w, jacobian_damping, basis, coupling, measure, damping })
+        Ok(Coupling { jacobian, inverse, projector, manipulability: w, jacobian_damping, self_motion_damping, basis, coupling, measure, damping })
     }
 
     /// The damped least-squares solution x (entries 0..r) of `A x = rhs` (rhs at the elastic
@@ -520,7 +545,10 @@ impl<const N: usize> CompensationLaw<N> {
         let e = xd[0] - arm::tip(&self.model, q);
         let de = xd[1] - cp.jacobian * dq;
         let task = xd[2] + de * c::<T>(g.beta_v) + e * c::<T>(g.beta_p) - arm::tip_bias_acceleration(&self.model, q, dq);
-        let accel = cp.inverse * task + p * xi_p;
+        let mut accel = cp.inverse * task + p * xi_p;
+        if cp.self_motion_damping.re() > 0.0 {
+            accel -= cp.projector * dq * cp.self_motion_damping;
+        }
         let torque = arm::mass_matrix(&self.model, q) * accel + arm::bias_forces(&self.model, q, dq) + arm::gravity_forces(&self.model, q);
         let friction = arm::friction(&self.model, dq);
         let m = &self.model;
@@ -1190,17 +1218,19 @@ mod tests {
     #[test]
     fn coupling_vanishes_with_a_tip_mass_and_follows_sin_q2() {
         // Thesis arm (point masses at the link ends): A ≡ 0, for N = 3 and for N = 5 with the
-        // last joint elastic.
+        // last joint elastic; outside the kinematic singular region, where P spans the null
+        // space of J (inside it, the range of the damped I − J*J).
         let thesis = law_for(&s6_arm(1.0), Compensation::Indirect, MotorLaw::Compensate);
         let five = CompensationLaw::<5>::thesis();
         let mut worst: f64 = 0.0;
+        let w0 = DEFAULT_JACOBIAN_DAMPING.w0;
         for q in configurations::<3>(200) {
-            if let Ok(cp) = thesis.coupling::<f64>(&q, None) {
+            if let Some(cp) = thesis.coupling::<f64>(&q, None).ok().filter(|cp| cp.manipulability >= w0) {
                 worst = worst.max(cp.coupling.amax());
             }
         }
         for q in configurations::<5>(200) {
-            if let Ok(cp) = five.coupling::<f64>(&q, None) {
+            if let Some(cp) = five.coupling::<f64>(&q, None).ok().filter(|cp| cp.manipulability >= w0) {
                 worst = worst.max(cp.coupling.amax());
             }
         }
@@ -1216,7 +1246,8 @@ mod tests {
             let (jx, jy) = (row(f64::sin, -1.0), row(f64::cos, 1.0));
             let cross = [jx[1] * jy[2] - jx[2] * jy[1], jx[2] * jy[0] - jx[0] * jy[2], jx[0] * jy[1] - jx[1] * jy[0]];
             let norm = cross.iter().map(|x| x * x).sum::<f64>().sqrt();
-            if norm < 1e-3 {
+            // ‖J_x × J_y‖ is the manipulability w.
+            if norm < w0 {
                 continue;
             }
             let expected = (0.4 - 10.0 * 0.3 * 0.7_f64).abs() * q[1].sin().abs() / norm;
@@ -1234,7 +1265,7 @@ mod tests {
         // singular (radial) direction: the damped law stays bounded and says so; the
         // undamped one grows without bound.
         let law = law_for(&s6_arm(0.5), Compensation::Indirect, MotorLaw::Compensate);
-        let undamped = CompensationLaw { options: Options { jacobian_damping: JacobianDamping { alpha0: 0.0, w0: 0.05 }, ..law.options }, ..law.clone() };
+        let undamped = CompensationLaw { options: Options { jacobian_damping: JacobianDamping { alpha0: 0.0, self_motion: 0.0, ..DEFAULT_JACOBIAN_DAMPING }, ..law.options }, ..law.clone() };
         let mut state = law.initial_state(&deg([60.0, -120.0, 60.0])).unwrap();
         state.gamma[2] = 0.01;
         let at = |eps: f64| {

@@ -21,15 +21,32 @@
 //! The controller model ignores spring damping and friction (the thesis' model has neither):
 //! with a spring damper, q_l⁽³⁾ would need q̈_m, which depends on τ itself.
 //!
-//! Singular configurations: where the manipulability sqrt(det(JJᵀ)) of the configuration at
-//! hand (q_ld in the generator, q_l in the link level) is below `damping.h0`, J⁺ is replaced by
-//! the damped least-squares inverse with automatic damping (2.3.14), so that the torque stays
-//! bounded (the tip then tracks only approximately); above it the law is exactly the thesis'.
-//! Inside the region α is a constant for the jets, so q̇_md, q̈_md there omit α̇ (see
+//! Singular configurations: where the manipulability h = sqrt(det(JJᵀ)) of the configuration at
+//! hand (q_ld in the generator, q_l in the link level) is below `damping.h0`,
+//! - J⁺ is replaced by the damped least-squares inverse with automatic damping (2.3.14), so that
+//!   the torque stays bounded (the tip then tracks only approximately), and
+//! - the self-motion is damped: ξ gets `−k_s (1 − h/h₀) q̇` (`self_motion_damping` k_s), at
+//!   q̇_ld in the generator and q̇_l in the link level, so that both levels keep agreeing.
+//!
+//! Above h₀ the law is exactly the thesis'. Inside the region α and the damping gain are
+//! constants for the jets, so q̇_md, q̈_md there omit their rates (see
 //! [`AutomaticDamping::inverse`]): the torque stays continuous.
+//!
+//! Why the self-motion damping: the acceleration-level resolution with ξ = 0 (minimum joint
+//! acceleration) or ξ = −λq never removes self-motion velocity, and the null space turns
+//! fastest as the arm stretches, so the joint rate that unbends the arm ends up as self-motion.
+//! Driven from (2, 0) towards the stretched (2.9999, 0), the generator's |N q̇_ld| grew from
+//! 0.003 rad/s at t = 0.6 s to 7.6 rad/s at 1.73 s while the tip slowed down: the arm swung
+//! through the stretched pose to the other elbow and whirled round the small self-motion loop
+//! (its size ∝ √(3 − |x|)). J⁺ and its rates (∝ (|q̇|/σ_min)ᵏ) carry that into q_md and q̈_md,
+//! and |τ| reached 3e23 N·m with h never below 0.12, so a region h < 0.05 was never entered.
+//! Entered at h₀ = 1 the damped inverse alone bounds the torque (1.2e3 N·m) but the arm keeps
+//! whirling (0.15 rad/s 3 s after the reference stopped); the self-motion damping brings it to
+//! rest and |τ| below 200 N·m. The thesis runs stay above h₀ (h ≥ 1.44 on S5-line and
+//! S5-ellipse), where the law is unchanged.
 use crate::arm::{self, ArmParams, ArmState};
 use crate::math::jets::taylor_shift;
-use crate::math::linalg::{AutomaticDamping, null_space_projector};
+use crate::math::linalg::{AutomaticDamping, automatic_damping, null_space_projector};
 use crate::math::{Scalar, c};
 use crate::solver::{RhsError, rk4};
 use nalgebra::{SMatrix, SVector, Vector2};
@@ -77,12 +94,19 @@ pub struct HybridLaw<const N: usize> {
     pub mode: Mode,
     /// Singular region and damping of J⁺, at both levels.
     pub damping: AutomaticDamping,
+    /// k_s (1/s): inside the singular region ξ gets `−k_s (1 − h/h₀) q̇`, at both levels.
+    pub self_motion_damping: f64,
 }
 
-/// Default singular region: manipulability below 0.05 m² (the thesis arm's is 1.94 m² at its
-/// start pose and 0 stretched), damping 0.01 m² at the singular point (J* then amplifies a
-/// task error by at most 1/(2√α) = 5 rad/m).
-pub const DEFAULT_DAMPING: AutomaticDamping = AutomaticDamping { h0: 0.05, alpha0: 0.01 };
+/// Default singular region: manipulability below 1 m² (the thesis arm's is 1.94 m² at its
+/// start pose, at least 1.44 m² on S5-line and S5-ellipse, and 0 stretched), damping 0.1 m² at
+/// the singular point (J* then amplifies a task error by at most 1/(2√α) = 1.6 rad/m: with
+/// 0.01 m², a reference that runs out of reach (to (3.2, 0)) pulls the generator to and fro
+/// across the stretched pose at 9 rad/s and |τ| reaches 1e7 N·m).
+pub const DEFAULT_DAMPING: AutomaticDamping = AutomaticDamping { h0: 1.0, alpha0: 0.1 };
+
+/// Default self-motion damping k_s inside the singular region (1/s).
+pub const DEFAULT_SELF_MOTION_DAMPING: f64 = 20.0;
 
 /// What the law produces at one instant.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -105,7 +129,7 @@ pub struct Command<const N: usize> {
 
 impl<const N: usize> HybridLaw<N> {
     pub fn thesis() -> Self {
-        Self { model: ArmParams::thesis(), gains: Gains::THESIS, criterion: Criterion::MinimumAcceleration, mode: Mode::Hybrid, damping: DEFAULT_DAMPING }
+        Self { model: ArmParams::thesis(), gains: Gains::THESIS, criterion: Criterion::MinimumAcceleration, mode: Mode::Hybrid, damping: DEFAULT_DAMPING, self_motion_damping: DEFAULT_SELF_MOTION_DAMPING }
     }
 
     /// ξ(q).
@@ -118,14 +142,21 @@ impl<const N: usize> HybridLaw<N> {
 
     /// `J⁺(ẍ_d + β_v(ẋ_d − J q̇) + β_p(x_d − Λ(q)) − J̇ q̇) + N ξ(q)`: the resolved acceleration
     /// shared by the generator (at q_ld) and the link level (at q_l). `xd = [x_d, ẋ_d, ẍ_d]`.
-    /// Also returns the manipulability at q; below `damping.h0`, J⁺ was the damped inverse.
+    /// Also returns the manipulability at q; below `damping.h0`, J⁺ was the damped inverse and
+    /// ξ had the self-motion damping.
     pub fn resolved_acceleration<T: Scalar>(&self, q: &SVector<T, N>, dq: &SVector<T, N>, xd: &[Vector2<T>; 3]) -> Option<(SVector<T, N>, f64)> {
         let jac = arm::jacobian(&self.model, q);
         let (pinv, manipulability) = self.damping.inverse(&jac)?;
         let e = xd[0] - arm::tip(&self.model, q);
         let de = xd[1] - jac * dq;
         let task = xd[2] + de * c::<T>(self.gains.beta_v) + e * c::<T>(self.gains.beta_p) - arm::tip_bias_acceleration(&self.model, q, dq);
-        Some((pinv * task + null_space_projector(&jac, &pinv) * self.xi(q), manipulability))
+        let mut xi = self.xi(q);
+        // (1 − h/h₀) inside the region, 0 outside: the weight of 2.3.14 with α₀ = 1.
+        let self_motion = self.self_motion_damping * automatic_damping(manipulability, 1.0, self.damping.h0);
+        if self_motion > 0.0 {
+            xi -= dq * c::<T>(self_motion);
+        }
+        Some((pinv * task + null_space_projector(&jac, &pinv) * xi, manipulability))
     }
 
     /// Generator (5.5.4): q̈_ld.
@@ -616,6 +647,42 @@ pub(crate) mod tests {
         }
     }
 
+    /// The cause of the torques of 1e23 N·m through the stretched pose (issue 10): the generator
+    /// alone (no plant), driven along S5-line's start towards the stretched (2.9999, 0) in 2 s.
+    /// With the self-motion damping off, the joint rate that unbends the arm stays as
+    /// self-motion: |N q̇_ld| grows to several rad/s while the tip comes to rest, and the arm
+    /// whirls round its self-motion loop; with it, the generator comes to rest stretched.
+    #[test]
+    fn self_motion_damping_brings_the_generator_to_rest_when_stretched() {
+        let path = Path::Line { start: Vector2::new(2.0, 0.0), end: Vector2::new(2.9999, 0.0), duration: 2.0, law: TimingLaw::Nonic };
+        let run = |law: &HybridLaw<3>| {
+            let (mut q, mut dq) = (deg([60.0, -120.0, 60.0]), Vector3::zeros());
+            let (mut max_self_motion, mut max_rate): (f64, f64) = (0.0, 0.0);
+            let h = 1e-3;
+            for k in 0..4000 {
+                let Some(next) = integrate_generator(law, &q, &dq, &path.sample(k as f64 * h), h, 4) else { return (f64::INFINITY, f64::INFINITY, dq) };
+                (q, dq) = (next.q_ld, next.dq_ld);
+                let jac = arm::jacobian(&law.model, &q);
+                // The unit null vector of J: the self-motion direction (defined off the stretched pose).
+                if let Some(n) = crate::math::linalg::null_vector_2x3(&jac, None) {
+                    max_self_motion = max_self_motion.max(n.dot(&dq).abs());
+                }
+                max_rate = max_rate.max(dq.amax());
+            }
+            (max_self_motion, max_rate, dq)
+        };
+        let damped = run(&HybridLaw::<3>::thesis());
+        let undamped = run(&HybridLaw { self_motion_damping: 0.0, ..HybridLaw::<3>::thesis() });
+        let exact = run(&HybridLaw { damping: AutomaticDamping { h0: 0.0, ..DEFAULT_DAMPING }, ..HybridLaw::<3>::thesis() });
+        eprintln!("max |self-motion rate| / max |q̇_ld| / final |q̇_ld|: damped {:.3} / {:.3} / {:.2e} rad/s, without self-motion damping {:.3} / {:.3} / {:.2e}, exact law (no region) {:.3} / {:.3}",
+            damped.0, damped.1, damped.2.amax(), undamped.0, undamped.1, undamped.2.amax(), exact.0, exact.1);
+        // 2 s after the reference stopped: at rest with the damping (measured 0.012 rad/s),
+        // still whirling without it (0.40 rad/s); the exact law's generator fails (1/σ).
+        assert!(damped.2.amax() < 0.05, "{damped:?}");
+        assert!(undamped.2.amax() > 0.2, "{undamped:?}");
+        assert!(exact.1 > 5.0, "{exact:?}");
+    }
+
     /// Outside the singular region the law is exactly the undamped one (h₀ = 0 never damps);
     /// inside, where J⁺ does not exist or explodes, the torque is finite and continuous.
     #[test]
@@ -626,13 +693,20 @@ pub(crate) mod tests {
         let damped = law.command(&s, &q_ld, &dq_ld, &xd).unwrap();
         assert!(damped.manipulability > law.damping.h0 && damped.manipulability_ld > law.damping.h0);
         assert_eq!(damped, undamped.command(&s, &q_ld, &dq_ld, &xd).unwrap());
-        // Just outside the region: a configuration of manipulability slightly above h₀ = 0.05,
+        // Just outside the region: a configuration of manipulability slightly above h₀ = 1,
         // folded back from the stretched arm; still the exact law.
         let bent = |q2: f64| ArmState { q: Vector3::new(0.0, q2, 0.0), dq: Vector3::new(0.01, -0.02, 0.0), qm: Vector3::new(0.0, q2, 0.0), dqm: Vector3::zeros() };
-        let outside = bent(0.04);
+        let outside = bent(0.5);
         let c = law.command(&outside, &outside.q, &Vector3::zeros(), &xd).unwrap();
-        assert!(c.manipulability > 0.05 && c.manipulability < 0.1, "{}", c.manipulability);
+        assert!(c.manipulability > 1.0 && c.manipulability < 1.2, "{}", c.manipulability);
         assert_eq!(c, undamped.command(&outside, &outside.q, &Vector3::zeros(), &xd).unwrap());
+        // Inside it, both the DLS and the self-motion damping act.
+        let inside = bent(0.3);
+        let c = law.command(&inside, &inside.q, &inside.dq, &xd).unwrap();
+        let without_self_motion_damping = HybridLaw { self_motion_damping: 0.0, ..law.clone() }.command(&inside, &inside.q, &inside.dq, &xd).unwrap();
+        assert!(c.manipulability < 1.0);
+        assert_ne!(c.tau, undamped.command(&inside, &inside.q, &inside.dq, &xd).unwrap().tau);
+        assert_ne!(c.tau, without_self_motion_damping.tau);
         // Stretched: J⁺ does not exist, the damped law is finite; nearly stretched: J⁺ explodes,
         // the damped torque stays close to the stretched one.
         let stretched = bent(0.0);

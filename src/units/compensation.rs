@@ -35,6 +35,7 @@ pub struct Layout {
     pub h0: u32,
     pub jacobian_alpha0: u32,
     pub jacobian_w0: u32,
+    pub jacobian_self_motion: u32,
     pub secondary: u32,
     pub lambda: u32,
     pub secondary_damping: u32,
@@ -106,7 +107,20 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
     let alpha0 = gain(&mut b, "alpha0", "1", o.damping.alpha0, "Largest damping α₀ of the solve for ξ_p (2.3.14); 0 = plain pseudo-inverse");
     let h0 = gain(&mut b, "h0", "1", o.damping.h0, "The damping acts below this measure h₀ of A (h = sqrt(det(A Aᵀ)), or its smallest singular value for r < s)");
     let jacobian_alpha0 = gain(&mut b, "jacobian.alpha0", "1", o.jacobian_damping.alpha0, "Largest damping of J⁺ near a kinematic singularity");
-    let jacobian_w0 = gain(&mut b, "jacobian.w0", "1", o.jacobian_damping.w0, "J⁺ is damped below this manipulability sqrt(det(J Jᵀ)) [m²]");
+    let jacobian_w0 = gain(
+        &mut b,
+        "jacobian.w0",
+        "1",
+        o.jacobian_damping.w0,
+        "Kinematic singular region: below this manipulability w = sqrt(det(J Jᵀ)) [m²] J⁺ is damped (jacobian.alpha0) and so is the self-motion (jacobian.self_motion). At the defaults the S6 arm driven into its stretched pose keeps |tau| below 1e4 N.m",
+    );
+    let jacobian_self_motion = gain(
+        &mut b,
+        "jacobian.self_motion",
+        "1/s",
+        o.jacobian_damping.self_motion,
+        "Self-motion damping k_s in the kinematic singular region: the resolved acceleration gets −k_s(1 − w²/w₀²)²(I − J*J) q̇ (0: none)",
+    );
     let secondary_vr = b.enumeration_parameter("secondary", &secondary(), 1, "Secondary criterion for r > s").vr();
     let lambda = gain(&mut b, "lambda", "1/s2", 0.0, "Gain λ of the joint-range term of the secondary criterion");
     let secondary_damping = gain(&mut b, "secondary.damping", "1/s", 5.0, "Damping κ of the remaining self-motion in the secondary criterion");
@@ -159,7 +173,7 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
     let torsion = out(&mut b, "torsion", n, "rad", Some("deg"), "Torsion q_m − q_l (0 for a rigid joint) of joint");
 
     let layout = Layout {
-        beta_p, beta_v, k_pm, k_vm, approach: approach_vr, motor_law: motor_law_vr, compensation, alpha0, h0, jacobian_alpha0, jacobian_w0,
+        beta_p, beta_v, k_pm, k_vm, approach: approach_vr, motor_law: motor_law_vr, compensation, alpha0, h0, jacobian_alpha0, jacobian_w0, jacobian_self_motion,
         secondary: secondary_vr, lambda, secondary_damping, input_delay_steps, model, q, dq, qm, dqm, reference, input_groups, tau, e_x, q_md, gamma, xi_p, coupling, damping, measure, torsion,
     };
     let eq = |n: &str, f: &str, e: &str| (n.to_string(), f.to_string(), e.to_string());
@@ -183,8 +197,12 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
                       identically (the elastic joint's inertia row is a combination of J's rows), so the compensation changes \
                       nothing there; it acts when the mass is away from the tip. A is also ∝ sin q₂. See \
                       control::compensation for the proofs and the reading of the OCR's equations. Diagnostics per elastic \
-                      joint are indexed by joint (0 for rigid joints). A near-singular J is damped and reported with \
-                      fmi2Warning, as is α₀ = 0 near A = 0. Master types: {rule} (measurement group q, dq, qm, dqm; \
+                      joint are indexed by joint (0 for rigid joints). Near a kinematic singularity (w = sqrt(det(J Jᵀ)) < \
+                      jacobian.w0) J⁺ becomes the DLS Jᵀ(J Jᵀ + α_J I)⁻¹ with α_J = jacobian.alpha0·(1 − w²/w₀²)² and the \
+                      resolved acceleration gets the self-motion damping −jacobian.self_motion·(1 − w²/w₀²)²(I − J*J) q̇_l: \
+                      with ξ = 0 nothing else removes self-motion velocity, and an arm driven into a stretched pose would \
+                      whirl round it (|τ| reached 1e19 N·m with the former w₀ = 0.05; at the defaults it stays below \
+                      1e4 N·m and the arm comes to rest). This is reported with fmi2Warning, as is α₀ = 0 near A = 0. Master types: {rule} (measurement group q, dq, qm, dqm; \
                       reference group xd … d4xd; the prediction uses substeps of at most 0.25 ms)."
                 .replace("{rule}", input_delay::RULE),
             equations: vec![
@@ -257,7 +275,9 @@ impl<const N: usize> FlexCompensation<N> {
             compensation,
             motor_law,
             damping: AutoDamping { alpha0: finite_nonneg(values, l.alpha0, "alpha0")?, h0: finite_nonneg(values, l.h0, "h0")? },
-            jacobian_damping: JacobianDamping { alpha0: finite_nonneg(values, l.jacobian_alpha0, "jacobian.alpha0")?, w0: finite_nonneg(values, l.jacobian_w0, "jacobian.w0")? },
+            jacobian_damping: JacobianDamping { alpha0: finite_nonneg(values, l.jacobian_alpha0, "jacobian.alpha0")?, w0: finite_nonneg(values, l.jacobian_w0, "jacobian.w0")?,
+                self_motion: finite_nonneg(values, l.jacobian_self_motion, "jacobian.self_motion")?,
+            },
             secondary,
             ..Options::default()
         };

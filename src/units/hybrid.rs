@@ -20,7 +20,7 @@ use super::reference::ReferenceInputs;
 use super::singular::SingularRegion;
 use crate::arm::ArmState;
 use crate::control::delay::{DelayState, InputDelay, predict_arm, taylor_shift};
-use crate::control::hybrid::{Command, Criterion, DEFAULT_DAMPING, Gains, HybridLaw, Mode, integrate_generator};
+use crate::control::hybrid::{Command, Criterion, DEFAULT_DAMPING, DEFAULT_SELF_MOTION_DAMPING, Gains, HybridLaw, Mode, integrate_generator};
 use crate::math::linalg::AutomaticDamping;
 use nalgebra::{SVector, Vector2};
 use serde::{Deserialize, Serialize};
@@ -41,6 +41,7 @@ pub struct Layout {
     pub input_delay_steps: u32,
     pub damping_h0: u32,
     pub damping_alpha0: u32,
+    pub damping_self_motion: u32,
     /// The controller's own copy of the arm (`model.*`).
     pub model: ArmTable,
     pub q: Vec<u32>,
@@ -96,12 +97,27 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
         .vr();
     let input_delay_steps = input_delay::add_parameter(&mut b);
     let damping_h0 = b
-        .parameter("damping.h0", Some("m2"), DEFAULT_DAMPING.h0, "Manipulability h = sqrt(det(J Jᵀ)) below which J⁺ is replaced by damped least squares with automatic damping (2.3.14), in the generator and the link level (0: never)")
+        .parameter(
+            "damping.h0",
+            Some("m2"),
+            DEFAULT_DAMPING.h0,
+            "Singular region: below this manipulability h = sqrt(det(J Jᵀ)) J⁺ is replaced by damped least squares with automatic damping (2.3.14) and the self-motion is damped, in the generator and the link level (0: never). At the defaults the thesis arm driven into its stretched pose keeps |tau| below 1e4 N.m",
+        )
         .min(0.0)
         .variability(tunable)
         .vr();
     let damping_alpha0 = b
         .parameter("damping.alpha0", Some("m2"), DEFAULT_DAMPING.alpha0, "Damping α₀ at a singular configuration: α = α₀(1 − h/h₀) for h < h₀ (2.3.14); must be > 0")
+        .min(0.0)
+        .variability(tunable)
+        .vr();
+    let damping_self_motion = b
+        .parameter(
+            "damping.self_motion",
+            Some("1/s"),
+            DEFAULT_SELF_MOTION_DAMPING,
+            "Self-motion damping k_s in the singular region: ξ gets −k_s(1 − h/h₀) q̇ (0: none). Without it the joint rate that unbends the arm stays as self-motion and the arm whirls round a stretched pose instead of coming to rest",
+        )
         .min(0.0)
         .variability(tunable)
         .vr();
@@ -160,7 +176,7 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
 
     let layout = Layout {
         beta_p, beta_v, kappa_p, kappa_v, k_pm, k_vm, criterion, lambda, mode, max_step,
-        input_delay_steps, damping_h0, damping_alpha0,
+        input_delay_steps, damping_h0, damping_alpha0, damping_self_motion,
         model,
         q, dq, qm, dqm, xd, input_groups, tau, e_x, q_ld, dq_ld, q_md, dq_md, d2q_md,
     };
@@ -178,10 +194,18 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
          Master types: {rule} Input groups: the measurements q, dq, qm, dqm, and the reference xd … d4xd. \
          Singular configurations: where the manipulability h = sqrt(det(J Jᵀ)) at q_ld (generator) or at the \
          measured q_l (link level) is below damping.h0, J⁺ there becomes Jᵀ(J Jᵀ + αI)⁻¹ with \
-         α = damping.alpha0·(1 − h/h0) (2.3.14): the torque stays bounded (no fmi2Error; a master that \
-         feeds all-zero inputs, i.e. a stretched arm and x_d = 0, gets a finite torque), the tip then tracks \
-         only approximately; α is taken as constant in the jets (q̇_md, q̈_md omit α̇), so that the torque is \
-         continuous at the region's edge and through the singularity, where h is not differentiable. The call that first finds a level inside the region logs a warning and returns \
+         α = damping.alpha0·(1 − h/h0) (2.3.14), and ξ gets the self-motion damping \
+         −damping.self_motion·(1 − h/h0)·q̇ (q̇_ld in the generator, q̇_l in the link level): the torque \
+         stays bounded (no fmi2Error; a master that feeds all-zero inputs, i.e. a stretched arm and x_d = 0, \
+         gets a finite torque), the tip then tracks only approximately. Why a region this wide and the \
+         self-motion damping: with ξ = 0 or −λq nothing removes self-motion velocity, the rate that unbends \
+         the arm turns into self-motion as the null space turns, and the arm whirls through the stretched \
+         pose; with h0 = 0.05 the thesis arm driven from (2, 0) to (2.9999, 0) reached |τ| = 3e23 N·m while \
+         h was still above 0.12. Entered at h0 = 1 the damped inverse bounds the torque (1.2e3 N·m) and the \
+         self-motion damping stops the whirl: at the defaults (h0 = 1, alpha0 = 0.1, 20/s) |τ| stays below \
+         200 N·m and the arm comes to rest. α and the damping gain are taken as constant in the jets (q̇_md, q̈_md omit their rates), so \
+         that the torque is continuous at the region's edge and through the singularity, where h is not \
+         differentiable. The call that first finds a level inside the region logs a warning and returns \
          fmi2Warning; the unit remembers per level whether its last evaluation was inside (the link level at \
          every output computation, the generator over the stages of every doStep) and warns again only after \
          an evaluation outside. Above h0 the law is exact. Differences from \
@@ -283,8 +307,9 @@ impl<const N: usize> HybridCartesianJoint<N> {
             h0: finite_nonneg(values, l.damping_h0, "damping.h0")?,
             alpha0: finite_positive(values, l.damping_alpha0, "damping.alpha0")?,
         };
+        let self_motion_damping = finite_nonneg(values, l.damping_self_motion, "damping.self_motion")?;
         let model = l.model.read::<N>(values)?;
-        Ok(Settings { law: HybridLaw { model, gains, criterion, mode, damping }, max_step, delay })
+        Ok(Settings { law: HybridLaw { model, gains, criterion, mode, damping, self_motion_damping }, max_step, delay })
     }
 
     /// The measured state and the reference from the inputs; a non-finite input is an error naming it.
@@ -346,7 +371,7 @@ impl<const N: usize> HybridCartesianJoint<N> {
                 category: "logStatusWarning",
                 message: format!(
                     "the measured links q = {q:?} are near a singular configuration (manipulability {:.3e} < damping.h0 = {h0}): \
-                     damped least squares in 5.5.5, the tip tracks x_d only approximately",
+                     damped least squares and self-motion damping in 5.5.5, the tip tracks x_d only approximately",
                     cmd.manipulability
                 ),
             });
@@ -442,7 +467,7 @@ impl<const N: usize> Unit for HybridCartesianJoint<N> {
                 category: "logStatusWarning",
                 message: format!(
                     "the desired links q_ld = {:?} are near a singular configuration (manipulability {:.3e} < damping.h0 = {h0}): \
-                     damped least squares in the generator 5.5.4",
+                     damped least squares and self-motion damping in the generator 5.5.4",
                     self.q_ld.as_slice(),
                     next.min_manipulability
                 ),

@@ -367,8 +367,7 @@ pub fn null_space_rows_padded<T: Scalar, const M: usize, const N: usize>(
 /// A deterministic start for [`null_space_rows`]; `None` if J loses rank.
 pub fn initial_null_space_rows<const M: usize, const N: usize>(jac: &SMatrix<f64, M, N>) -> Option<OMatrix<f64, Dyn, Const<N>>> {
     let pinv = pseudo_inverse(jac)?;
-    // Dynamic size: nalgebra's eigen-decomposition has no impl for a generic `Const<N>`.
-    let eigen = nalgebra::DMatrix::from_column_slice(N, N, null_space_projector(jac, &pinv).as_slice()).symmetric_eigen();
+    let eigen = bounded_symmetric_eigen(&null_space_projector(jac, &pinv))?;
     let mut columns: Vec<usize> = (0..N).filter(|&k| eigen.eigenvalues[k] > 0.5).collect();
     columns.sort_by(|&a, &b| eigen.eigenvalues[b].total_cmp(&eigen.eigenvalues[a]).then(a.cmp(&b)));
     if columns.len() != N - M {
@@ -381,18 +380,56 @@ pub fn initial_null_space_rows<const M: usize, const N: usize>(jac: &SMatrix<f64
     }))
 }
 
-/// The smallest and largest singular values of a matrix (of its min(M, N) singular values).
-/// One-sided Jacobi (Hestenes) on the columns: fixed size and allocation-free, and accurate to
-/// rounding relative to each singular value, small ones included.
-pub fn singular_value_range<const M: usize, const N: usize>(m: &SMatrix<f64, M, N>) -> (f64, f64) {
-    let mut a = *m;
-    for _sweep in 0..60 {
+/// Iterations allowed to nalgebra's QR-type decompositions. Their plain forms iterate until
+/// convergence, which never comes on a NaN or an infinity (a fuzzed input hung there); a
+/// well-scaled N×N matrix, N ≤ 50, needs a few dozen.
+const DECOMPOSITION_ITERATIONS: usize = 10_000;
+
+/// nalgebra's symmetric eigen-decomposition, `None` for a non-finite matrix or no convergence.
+fn bounded_symmetric_eigen<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<nalgebra::SymmetricEigen<f64, Dyn>> {
+    if !m.iter().all(|x| x.is_finite()) {
+        return None;
+    }
+    // Dynamic size: nalgebra's eigen-decomposition has no impl for a generic `Const<N>`.
+    nalgebra::DMatrix::from_column_slice(N, N, m.as_slice()).try_symmetric_eigen(f64::EPSILON, DECOMPOSITION_ITERATIONS)
+}
+
+/// Jacobi sweeps allowed to the decompositions below. Cyclic Jacobi converges quadratically
+/// (a few sweeps for N ≤ 10); the cap only bounds the work for input that never settles, which
+/// is then an error instead of a hang (a fuzzed NaN J_a once hung nalgebra's SVD).
+const JACOBI_SWEEPS: usize = 60;
+
+/// The largest |entry| of a finite matrix (None if an entry is not finite): the decompositions
+/// work on the matrix divided by it, so that squares of huge entries do not overflow.
+fn finite_scale<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> Option<f64> {
+    m.iter().try_fold(0.0f64, |scale, x| x.is_finite().then(|| scale.max(x.abs())))
+}
+
+/// The smallest and largest singular values of a matrix (of its min(M, N) singular values);
+/// `None` if an entry is not finite or the iteration does not settle. One-sided Jacobi
+/// (Hestenes) on the columns of the taller of m and mᵀ: fixed size and allocation-free, and accurate to rounding relative
+/// to each singular value, small ones included.
+pub fn singular_value_range<const M: usize, const N: usize>(m: &SMatrix<f64, M, N>) -> Option<(f64, f64)> {
+    if M < N {
+        // Orthogonalise the shorter side: N > M columns in M dimensions never all settle.
+        return singular_value_range(&m.transpose());
+    }
+    let scale = finite_scale(m)?;
+    if scale == 0.0 || M.min(N) == 0 {
+        return Some((0.0, 0.0));
+    }
+    let mut a = m / scale;
+    // Columns count as orthogonal within the rounding of their dot product (below it a
+    // rotation no longer lowers the cosine; LAPACK's one-sided Jacobi takes √M ε).
+    let tolerance = 2.0 * M.max(2) as f64 * f64::EPSILON;
+    let mut settled = false;
+    for _sweep in 0..JACOBI_SWEEPS {
         let mut rotated = false;
         for p in 0..N {
             for q in p + 1..N {
                 let (alpha, beta) = (a.column(p).norm_squared(), a.column(q).norm_squared());
                 let gamma = a.column(p).dot(&a.column(q));
-                if gamma == 0.0 || gamma.abs() <= f64::EPSILON * (alpha * beta).sqrt() {
+                if gamma == 0.0 || gamma.abs() <= tolerance * (alpha * beta).sqrt() {
                     continue;
                 }
                 rotated = true;
@@ -405,17 +442,17 @@ pub fn singular_value_range<const M: usize, const N: usize>(m: &SMatrix<f64, M, 
             }
         }
         if !rotated {
+            settled = true;
             break;
         }
     }
-    // The column norms are the singular values (N of them; beyond min(M, N) they are zero).
+    if !settled {
+        return None;
+    }
+    // The column norms are the singular values (M ≥ N).
     let mut values: [f64; N] = std::array::from_fn(|j| a.column(j).norm());
     values.sort_by(|x, y| y.total_cmp(x));
-    let count = M.min(N);
-    if count == 0 {
-        return (0.0, 0.0);
-    }
-    (values[count - 1], values[0])
+    Some((values[N - 1] * scale, values[0] * scale))
 }
 
 /// The rotation (cos, sin) that zeroes the off-diagonal entry `gamma` of the symmetric 2×2
@@ -429,17 +466,26 @@ fn jacobi_rotation(alpha: f64, beta: f64, gamma: f64) -> (f64, f64) {
     (cos, cos * t)
 }
 
-/// Eigenvalues and orthonormal eigenvectors (columns) of a symmetric matrix by cyclic Jacobi
-/// rotations, fixed size and allocation-free.
-pub fn symmetric_eigen<const N: usize>(m: &SMatrix<f64, N, N>) -> (SVector<f64, N>, SMatrix<f64, N, N>) {
-    let mut a = (m + m.transpose()) * 0.5;
+/// Eigenvalues and orthonormal eigenvectors (columns) of a symmetric matrix (its symmetric
+/// part) by cyclic Jacobi rotations, fixed size and allocation-free; `None` if an entry is not
+/// finite or the iteration does not settle.
+pub fn symmetric_eigen<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<(SVector<f64, N>, SMatrix<f64, N, N>)> {
+    let scale = finite_scale(m)?;
     let mut vectors = SMatrix::<f64, N, N>::identity();
-    for _sweep in 0..60 {
+    if scale == 0.0 {
+        return Some((SVector::zeros(), vectors));
+    }
+    let mut a = (m / scale + m.transpose() / scale) * 0.5;
+    // An off-diagonal entry is negligible within the rounding of its diagonal pair or, the
+    // matrix being scaled to entries ≤ 1, of the whole (semi-definite matrices have zero pairs).
+    let tolerance = 2.0 * N.max(2) as f64 * f64::EPSILON;
+    let mut settled = false;
+    for _sweep in 0..JACOBI_SWEEPS {
         let mut rotated = false;
         for p in 0..N {
             for q in p + 1..N {
                 let gamma = a[(p, q)];
-                if gamma == 0.0 || gamma.abs() <= f64::EPSILON * 0.5 * (a[(p, p)].abs() * a[(q, q)].abs()).sqrt() {
+                if gamma.abs() <= tolerance * ((a[(p, p)] * a[(q, q)]).abs().sqrt() + f64::EPSILON) {
                     continue;
                 }
                 rotated = true;
@@ -465,16 +511,18 @@ pub fn symmetric_eigen<const N: usize>(m: &SMatrix<f64, N, N>) -> (SVector<f64, 
             }
         }
         if !rotated {
+            settled = true;
             break;
         }
     }
-    (SVector::from_fn(|i, _| a[(i, i)]), vectors)
+    settled.then(|| (SVector::from_fn(|i, _| a[(i, i)] * scale), vectors))
 }
 
 /// The symmetric positive semi-definite square root of a symmetric matrix (negative eigenvalues,
-/// from round-off, are taken as 0).
-pub fn symmetric_sqrt<const N: usize>(m: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
-    let (values, vectors) = symmetric_eigen(m);
+/// from round-off, are taken as 0); `None` if an entry is not finite or the decomposition does
+/// not settle.
+pub fn symmetric_sqrt<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<SMatrix<f64, N, N>> {
+    let (values, vectors) = symmetric_eigen(m)?;
     let root = values.map(|l| l.max(0.0).sqrt());
     // V diag(√λ) Vᵀ, each entry once for both halves so that the result is exactly symmetric.
     let mut result = SMatrix::<f64, N, N>::zeros();
@@ -485,7 +533,7 @@ pub fn symmetric_sqrt<const N: usize>(m: &SMatrix<f64, N, N>) -> SMatrix<f64, N,
             result[(k, i)] = entry;
         }
     }
-    result
+    Some(result)
 }
 
 #[cfg(test)]
@@ -629,7 +677,7 @@ mod tests {
         };
         fn check_svd<const M: usize, const N: usize>(m: SMatrix<f64, M, N>) {
             let values = nalgebra::DMatrix::from_column_slice(M, N, m.as_slice()).singular_values();
-            let (low, high) = singular_value_range(&m);
+            let (low, high) = singular_value_range(&m).unwrap();
             assert!((high - values.max()).abs() <= 1e-14 * values.max(), "{M}×{N}: σ_max {high} vs {}", values.max());
             assert!((low - values.min()).abs() <= 1e-14 * values.max(), "{M}×{N}: σ_min {low} vs {}", values.min());
         }
@@ -646,7 +694,7 @@ mod tests {
             check_svd(SMatrix::<f64, 5, 2>::from_fn(|_, _| next()));
             let b = SMatrix::<f64, 4, 4>::from_fn(|_, _| next());
             let symmetric = if trial % 3 == 0 { b.column(0) * b.column(0).transpose() } else { b + b.transpose() };
-            let (values, vectors) = symmetric_eigen(&symmetric);
+            let (values, vectors) = symmetric_eigen(&symmetric).unwrap();
             assert!((vectors.transpose() * vectors - SMatrix::<f64, 4, 4>::identity()).amax() < 1e-14);
             assert!((vectors * SMatrix::from_diagonal(&values) * vectors.transpose() - symmetric).amax() < 1e-14 * symmetric.amax().max(1.0));
             let mut ours: Vec<f64> = values.iter().copied().collect();
@@ -660,19 +708,37 @@ mod tests {
     }
 
     #[test]
+    fn decompositions_of_non_finite_matrices_fail_instead_of_hanging() {
+        // nalgebra's unbounded iterations never converge on these (found by fuzzing ImpactImpedance).
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let mut a = nalgebra::Matrix3::new(4.0, 1.0, 0.5, 1.0, 3.0, -0.2, 0.5, -0.2, 2.0);
+            a[(1, 2)] = bad;
+            assert!(singular_value_range(&a).is_none());
+            assert!(symmetric_sqrt(&a).is_none());
+            let mut j = SMatrix::<f64, 2, 3>::new(0.3, -1.2, 0.8, 1.1, 0.4, -0.6);
+            j[(0, 1)] = bad;
+            assert!(initial_null_space_rows(&j).is_none());
+        }
+        // Huge but finite entries still decompose.
+        let huge = nalgebra::Matrix3::new(4.0, 1.0, 0.5, 1.0, 3.0, -0.2, 0.5, -0.2, 2.0) * 1e300;
+        let (low, high) = singular_value_range(&huge).unwrap();
+        assert!(low.is_finite() && high.is_finite() && low > 0.0);
+    }
+
+    #[test]
     fn symmetric_square_root() {
         let a = nalgebra::Matrix3::new(4.0, 1.0, 0.5, 1.0, 3.0, -0.2, 0.5, -0.2, 2.0);
-        let (low, high) = singular_value_range(&a);
+        let (low, high) = singular_value_range(&a).unwrap();
         let eigenvalues = a.symmetric_eigen().eigenvalues;
         assert!((low - eigenvalues.min()).abs() < 1e-14 && (high - eigenvalues.max()).abs() < 1e-14);
-        let root = symmetric_sqrt(&a);
+        let root = symmetric_sqrt(&a).unwrap();
         assert!((root * root - a).norm() < 1e-13);
         assert!((root - root.transpose()).norm() < 1e-15);
         assert!(root.symmetric_eigen().eigenvalues.min() > 0.0);
         // Semi-definite: the zero eigenvalue stays.
         let v = nalgebra::Vector3::new(1.0, -2.0, 0.5);
         let singular = v * v.transpose();
-        let error = (symmetric_sqrt(&singular) - singular / v.norm()).norm();
+        let error = (symmetric_sqrt(&singular).unwrap() - singular / v.norm()).norm();
         // Round-off eigenvalues ~1e-16 of the null directions become ~1e-8 under the square root.
         assert!(error < 1e-7, "{error}");
     }

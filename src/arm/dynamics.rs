@@ -7,6 +7,7 @@
 //! `τ_i − F_f,i(q̇_i)` for a rigid one, whose rotor inertia is added to `D_ii` (thesis 6.3.1).
 //! `D`, `C` and `G` come from the Newton–Euler form Σ m Jᵀ a: `C = Σ m_i J_ciᵀ J̇_ci q̇`.
 use super::{ArmParams, ArmState, kinematics::*};
+use crate::math::linalg::cholesky_solve;
 use crate::math::{Scalar, c, tanh};
 use nalgebra::{SMatrix, SVector, Vector2};
 
@@ -257,7 +258,7 @@ impl<T: Scalar, const N: usize> DynamicsTerms<T, N> {
         if let Some(torque) = tip_torque {
             rhs += torque;
         }
-        self.mass.cholesky().map(|ch| ch.solve(&rhs))
+        cholesky_solve(&self.mass, &rhs)
     }
 }
 

@@ -139,7 +139,7 @@
 //! ([`super::hybrid::extrapolate`]) has nothing to act on here.
 use crate::arm::{self, ArmParams, ArmState, DynamicsTerms, Pose};
 use crate::math::jets::{jet1, jet2};
-use crate::math::linalg::{Basis, automatic_damping, damped_least_squares, projector_basis, symmetric_eigenvalues};
+use crate::math::linalg::{Basis, automatic_damping, cholesky_solve, damped_least_squares, projector_basis, symmetric_eigenvalues};
 use crate::math::{Scalar, c};
 use crate::solver::{Dopri5, RhsError, SolverError, SolverOptions};
 use nalgebra::{SMatrix, SVector, Vector2};
@@ -505,13 +505,13 @@ impl<const N: usize> CompensationLaw<N> {
             for i in 0..N {
                 m[(i, i)] += if elastic[i] { alpha } else { T::one() };
             }
-            Ok(a.transpose() * m.cholesky().ok_or(fail)?.solve(&rhs))
+            Ok(a.transpose() * cholesky_solve(&m, &rhs).ok_or(fail)?)
         } else {
             let mut m = a.transpose() * a;
             for j in 0..N {
                 m[(j, j)] += if j < r { alpha } else { T::one() };
             }
-            Ok(m.cholesky().ok_or(fail)?.solve(&(a.transpose() * rhs)))
+            Ok(cholesky_solve(&m, &(a.transpose() * rhs)).ok_or(fail)?)
         }
     }
 

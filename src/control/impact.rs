@@ -47,7 +47,7 @@
 //! [90, −90, 0]° already satisfies it, and the S4 circle reaches (2, 0) with α ≈ 0, not at the
 //! thesis' 10°–15°, which is near the minimum (L(15°) ≈ 10.35–10.44 kg); see examples/s4_alpha.py.
 use crate::arm::{self, ArmParams, Pose};
-use crate::math::linalg::{automatic_damping, damped_least_squares, initial_null_space_rows, null_space_rows_padded, singular_value_range, symmetric_sqrt};
+use crate::math::linalg::{automatic_damping, cholesky_solve, damped_least_squares, initial_null_space_rows, null_space_rows_padded, singular_value_range, symmetric_sqrt};
 use crate::math::{Scalar, c};
 use nalgebra::{SMatrix, SVector, Vector2};
 use num_dual::{Dual64, HyperDual64, HyperHyperDual64};
@@ -237,7 +237,7 @@ impl<const N: usize> ImpactLaw<N> {
     pub fn impulse_mass<T: Scalar>(&self, q: &SVector<T, N>) -> Option<T> {
         let pose = Pose::new(q);
         let v = pose.jacobian(&self.model).transpose() * self.unit_normal::<T>();
-        let mobility = v.dot(&pose.recursive_mass_matrix(&self.model).cholesky()?.solve(&v));
+        let mobility = v.dot(&cholesky_solve(&pose.recursive_mass_matrix(&self.model), &v)?);
         (mobility.re() > 0.0).then(|| T::one() / mobility)
     }
 

@@ -29,6 +29,53 @@ pub fn pseudo_inverse<T: Scalar, const M: usize, const N: usize>(jac: &SMatrix<T
     (jac * jt).try_inverse().map(|inv| jt * inv)
 }
 
+/// The solution of `A x = b` for a symmetric positive definite A by its Cholesky factor,
+/// fixed size, on any scalar: `None` unless every pivot's real part is > 0 (nalgebra's test).
+/// Written out for the small systems of the laws (inertia matrices, damped least squares),
+/// where nalgebra's general factorisation and solve cost several times the arithmetic.
+pub fn cholesky_solve<T: Scalar, const N: usize>(a: &SMatrix<T, N, N>, b: &SVector<T, N>) -> Option<SVector<T, N>> {
+    // L (lower triangle) and the reciprocals of its diagonal.
+    let mut l = SMatrix::<T, N, N>::zeros();
+    let mut inverse_diagonal = SVector::<T, N>::zeros();
+    for j in 0..N {
+        let mut pivot = a[(j, j)];
+        for k in 0..j {
+            pivot -= l[(j, k)] * l[(j, k)];
+        }
+        if !(pivot.re() > 0.0) {
+            return None;
+        }
+        let root = pivot.sqrt();
+        let inverse = T::one() / root;
+        l[(j, j)] = root;
+        inverse_diagonal[j] = inverse;
+        for i in j + 1..N {
+            let mut sum = a[(i, j)];
+            for k in 0..j {
+                sum -= l[(i, k)] * l[(j, k)];
+            }
+            l[(i, j)] = sum * inverse;
+        }
+    }
+    // L y = b, then Lᵀ x = y.
+    let mut x = *b;
+    for i in 0..N {
+        let mut sum = x[i];
+        for k in 0..i {
+            sum -= l[(i, k)] * x[k];
+        }
+        x[i] = sum * inverse_diagonal[i];
+    }
+    for i in (0..N).rev() {
+        let mut sum = x[i];
+        for k in i + 1..N {
+            sum -= l[(k, i)] * x[k];
+        }
+        x[i] = sum * inverse_diagonal[i];
+    }
+    Some(x)
+}
+
 /// `J⁺_W = W⁻¹Jᵀ(JW⁻¹Jᵀ)⁻¹` for a positive definite weight W (2.3.9).
 pub fn weighted_pseudo_inverse<T: Scalar, const M: usize, const N: usize>(
     jac: &SMatrix<T, M, N>,
@@ -565,6 +612,36 @@ mod tests {
         assert!(manipulability(&j) > 0.0);
         assert_eq!(automatic_damping(0.6f64, 0.25, 0.5), 0.0);
         assert!((automatic_damping(0.25f64, 0.25, 0.5) - 0.125).abs() < 1e-15);
+    }
+
+    /// The written-out Cholesky solve against nalgebra's on random symmetric positive definite
+    /// systems (f64 and jets), and None for an indefinite or non-finite matrix.
+    #[test]
+    fn cholesky_solve_matches_nalgebra() {
+        let mut seed = 3u64;
+        let mut next = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for _ in 0..50 {
+            let g = SMatrix::<f64, 4, 4>::from_fn(|_, _| next());
+            let a = g * g.transpose() + SMatrix::<f64, 4, 4>::identity() * 0.1;
+            let b = SVector::<f64, 4>::from_fn(|_, _| next());
+            let x = cholesky_solve(&a, &b).unwrap();
+            let expected = a.cholesky().unwrap().solve(&b);
+            assert!((x - expected).amax() <= 1e-12 * expected.amax().max(1.0), "{x} vs {expected}");
+            let jet = a.map(|v| Dual2_64::new(v, 0.1 * v, -0.05 * v * v));
+            let rhs = b.map(|v| Dual2_64::new(v, 1.0 - v, 0.3));
+            let (xj, ej) = (cholesky_solve(&jet, &rhs).unwrap(), jet.cholesky().unwrap().solve(&rhs));
+            for i in 0..4 {
+                let scale = ej.iter().fold(1.0f64, |m, v| m.max(v.re.abs()).max(v.v1.abs()).max(v.v2.abs()));
+                assert!((xj[i].re - ej[i].re).abs() <= 1e-12 * scale && (xj[i].v1 - ej[i].v1).abs() <= 1e-12 * scale && (xj[i].v2 - ej[i].v2).abs() <= 1e-11 * scale);
+            }
+        }
+        let indefinite = nalgebra::Matrix2::new(1.0, 2.0, 2.0, 1.0);
+        assert!(cholesky_solve(&indefinite, &nalgebra::Vector2::new(1.0, 0.0)).is_none());
+        let nan = nalgebra::Matrix2::new(f64::NAN, 0.0, 0.0, 1.0);
+        assert!(cholesky_solve(&nan, &nalgebra::Vector2::new(1.0, 0.0)).is_none());
     }
 
     #[test]

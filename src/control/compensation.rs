@@ -752,13 +752,17 @@ impl<const N: usize> CompensationLaw<N> {
         }
         // Renew the null-space reference at the end of the step if it has gone out of date.
         let (q_end, dq_end) = (y.column(0).into_owned(), y.column(1).into_owned());
-        let end_pose = Pose::new(&jet1(&q_end, &dq_end));
-        let end_mass = end_pose.recursive_mass_matrix(&self.model);
-        let old = self.coupling_at::<Dual64>(&end_pose, &end_mass, Some(&reference))?.basis;
-        if old.conditioning < self.options.rebase_below {
-            let renewed_reference = old.basis.map(|x| x.re);
-            let new = self.coupling_at::<Dual64>(&end_pose, &end_mass, Some(&renewed_reference))?.basis;
+        // The check needs the basis only (on f64); its rates only if the direct approach's
+        // states are transformed.
+        let end_pose = Pose::new(&q_end);
+        let current = self.coupling_at(&end_pose, &end_pose.recursive_mass_matrix(&self.model), Some(&reference))?.basis;
+        if current.conditioning < self.options.rebase_below {
+            let renewed_reference = current.basis;
             if direct {
+                let end_pose = Pose::new(&jet1(&q_end, &dq_end));
+                let end_mass = end_pose.recursive_mass_matrix(&self.model);
+                let old = self.coupling_at::<Dual64>(&end_pose, &end_mass, Some(&reference))?.basis;
+                let new = self.coupling_at::<Dual64>(&end_pose, &end_mass, Some(&renewed_reference))?.basis;
                 // Keep ξ = Pξ_p and ξ̇ = Ṗξ_p + Pξ̇_p continuous.
                 let (p_old, dp_old) = (old.basis.map(|x| x.re), old.basis.map(|x| x.eps));
                 let (p_new, dp_new) = (new.basis.map(|x| x.re), new.basis.map(|x| x.eps));

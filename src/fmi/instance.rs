@@ -146,6 +146,40 @@ pub(crate) struct Snapshot {
     pub core: Core,
 }
 
+/// What the getters and setters check for one variable on every call, derived once from the
+/// table (the full [`Variable`] is looked up only to report a refused access).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct Access {
+    pub kind: Kind,
+    /// Computed by the unit (outputs, calculated parameters, locals): a read refreshes them.
+    pub computed: bool,
+    /// A parameter (setting it in Step Mode is tuning).
+    pub parameter: bool,
+    /// The states (mask) in which it may be set.
+    pub settable: u16,
+}
+
+impl Access {
+    pub fn of(variable: &Variable) -> Self {
+        Self {
+            kind: variable.kind,
+            computed: matches!(variable.causality, Causality::Output | Causality::CalculatedParameter | Causality::Local),
+            parameter: variable.causality == Causality::Parameter,
+            settable: settable_states(variable),
+        }
+    }
+}
+
+/// The states in which `variable` may be set.
+fn settable_states(variable: &Variable) -> u16 {
+    match (variable.causality, variable.variability) {
+        (_, Variability::Constant) => 0,
+        (Causality::Parameter, Variability::Fixed) => mask::INSTANTIATED | mask::INIT,
+        (Causality::Parameter, _) | (Causality::Input, _) => mask::SET,
+        _ => 0,
+    }
+}
+
 const SNAPSHOT_MAGIC: u64 = 0x666c_6578_7374_6174; // "flexstat"
 
 impl Snapshot {
@@ -518,8 +552,13 @@ impl Component {
     pub fn get<T>(&mut self, function: &str, kind: Kind, vrs: &[u32], out: &mut [T], convert: impl Fn(f64) -> T) -> Fmi2Result {
         let mut any_computed = false;
         for &vr in vrs {
-            let variable = self.variable(function, vr, kind)?;
-            any_computed |= matches!(variable.causality, Causality::Output | Causality::CalculatedParameter | Causality::Local);
+            match self.entry.access.get(vr as usize) {
+                Some(access) if access.kind == kind => any_computed |= access.computed,
+                // Unknown or of another kind: the full lookup reports it.
+                _ => {
+                    self.variable(function, vr, kind)?;
+                }
+            }
         }
         // Parameters and inputs read back as set, whatever the state of the computed values.
         let values = if !any_computed {
@@ -539,13 +578,7 @@ impl Component {
     /// Whether `variable` may be set in the current state.
     fn settable(&self, function: &str, variable: &Variable) -> Fmi2Result {
         let state = self.core.state;
-        let allowed = match (variable.causality, variable.variability) {
-            (_, Variability::Constant) => 0,
-            (Causality::Parameter, Variability::Fixed) => mask::INSTANTIATED | mask::INIT,
-            (Causality::Parameter, _) | (Causality::Input, _) => mask::SET,
-            _ => 0,
-        };
-        if state.allowed(allowed) {
+        if state.allowed(settable_states(variable)) {
             return Ok(());
         }
         let why = match (variable.causality, variable.variability) {
@@ -563,10 +596,18 @@ impl Component {
     /// Writes `values` to `vrs` after checking all of them (all or nothing).
     pub fn set<T: Copy>(&mut self, function: &str, kind: Kind, vrs: &[u32], values: &[T], convert: impl Fn(T) -> f64) -> Fmi2Result {
         let mut tuning = false;
+        let state = self.core.state;
         for &vr in vrs {
-            let variable = self.variable(function, vr, kind)?;
-            self.settable(function, variable)?;
-            tuning |= variable.causality == Causality::Parameter && self.core.state == State::StepComplete;
+            match self.entry.access.get(vr as usize) {
+                Some(access) if access.kind == kind && state.allowed(access.settable) => {
+                    tuning |= access.parameter && state == State::StepComplete;
+                }
+                // Unknown, of another kind or not settable now: the full checks report it.
+                _ => {
+                    let variable = self.variable(function, vr, kind)?;
+                    self.settable(function, variable)?;
+                }
+            }
         }
         if vrs.is_empty() {
             return Ok(());

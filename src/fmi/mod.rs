@@ -26,9 +26,15 @@ pub(crate) type Status = fmi_sys::fmi2::fmi2Status;
 /// The units this library can instantiate: the units layer's one list, for the compiled
 /// joint count.
 fn registered() -> Vec<Entry> {
+    constructors().iter().map(|make| make()).collect()
+}
+
+/// How to build each registered entry (building one costs its table and its GUID's hash, so
+/// [`find_entry`] builds them one at a time until the GUID matches).
+fn constructors() -> Vec<fn() -> Entry> {
     macro_rules! entries {
         ($($unit:ty),* $(,)?) => {
-            vec![$(Entry::of::<$unit>()),*]
+            vec![$(Entry::of::<$unit> as fn() -> Entry),*]
         };
     }
     crate::with_units!(entries, crate::JOINTS)
@@ -41,6 +47,8 @@ pub(crate) struct Entry {
     /// The spec's log category names, ready for the C logger.
     pub categories: Vec<CString>,
     pub make: fn() -> Box<dyn DynUnit>,
+    /// Per value reference, what the getters and setters check on every call.
+    pub access: Vec<instance::Access>,
 }
 
 impl Entry {
@@ -53,6 +61,7 @@ impl Entry {
                 .iter()
                 .map(|(name, _)| CString::new(name.as_str()).unwrap_or_default())
                 .collect(),
+            access: spec.variables.iter().map(instance::Access::of).collect(),
             spec,
             make: instance::make_unit::<U>,
         }
@@ -63,11 +72,15 @@ impl Entry {
 /// global state, so an instance owns everything it uses and unloading the library frees all
 /// of it); `Err` lists the units compiled in.
 pub(crate) fn find_entry(guid: &str) -> Result<Arc<Entry>, Vec<(String, String)>> {
-    let entries = registered();
-    match entries.iter().position(|e| e.guid == guid) {
-        Some(i) => Ok(Arc::new(entries.into_iter().nth(i).expect("found above"))),
-        None => Err(entries.iter().map(|e| (e.spec.model_identifier.clone(), e.guid.clone())).collect()),
+    let mut known = Vec::new();
+    for make in constructors() {
+        let entry = make();
+        if entry.guid == guid {
+            return Ok(Arc::new(entry));
+        }
+        known.push((entry.spec.model_identifier.clone(), entry.guid.clone()));
     }
+    Err(known)
 }
 
 /// GUIDs of the units compiled into this library (for tests and tools).

@@ -10,7 +10,7 @@
 //!
 //! How old an input group is comes from [`InputAge`]: the chosen [`InputDelay`], or, in auto
 //! mode, whether the master set the group since the last step.
-use crate::arm::{self, ArmParams, ArmState};
+use crate::arm::{ArmParams, ArmState, Pose};
 use crate::solver::{RhsError, SolverError, rk4};
 use nalgebra::{SMatrix, SVector, Vector2};
 use serde::{Deserialize, Serialize};
@@ -107,7 +107,8 @@ impl<const N: usize> DelayState<N> {
     }
 }
 
-/// The arm's state `dt` after `state`, by the model's forward dynamics ([`arm::accelerations`])
+/// The arm's state `dt` after `state`, by the model's forward dynamics (those of
+/// [`crate::arm::accelerations`], from [`crate::arm::recursive`]'s D, C, G)
 /// under the motor torques `tau` held over the interval (a master's zero-order hold), in `steps`
 /// RK4 steps. No tip force: the model knows of none.
 pub fn predict_arm<const N: usize>(
@@ -132,9 +133,16 @@ pub fn predict_arm_with_force<const N: usize>(
     // Columns q, q̇, q_m, q̇_m.
     let unpack = |y: &SMatrix<f64, N, 4>| ArmState { q: y.column(0).into_owned(), dq: y.column(1).into_owned(), qm: y.column(2).into_owned(), dqm: y.column(3).into_owned() };
     let mut y = SMatrix::<f64, N, 4>::from_columns(&[state.q, state.dq, state.qm, state.dqm]);
+    let free_tip = *tip_force == Vector2::zeros();
     let rhs = |_t: f64, y: &SMatrix<f64, N, 4>| {
         let s = unpack(y);
-        let (ddq, ddqm) = arm::accelerations(model, &s, tau, tip_force).ok_or(RhsError("the model's inertia matrix is not positive definite"))?;
+        // The model by the recursions of `arm::recursive` (the dense model's, to rounding).
+        let pose = Pose::new(&s.q);
+        let tip_torque = (!free_tip).then(|| pose.jacobian(model).transpose() * tip_force);
+        let (ddq, ddqm) = pose
+            .recursive_terms(model, &s.dq)
+            .accelerations(model, &s, tau, tip_torque.as_ref())
+            .ok_or(RhsError("the model's inertia matrix is not positive definite"))?;
         Ok(SMatrix::<f64, N, 4>::from_columns(&[s.dq, ddq, s.dqm, ddqm]))
     };
     rk4(rhs, 0.0, &mut y, dt, steps)?;
@@ -144,6 +152,7 @@ pub fn predict_arm_with_force<const N: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::arm;
     use nalgebra::Vector3;
 
     #[test]

@@ -130,12 +130,17 @@ impl AutomaticDamping {
     /// everywhere, and its jets are exact outside the region. `None` only if the matrix to
     /// invert is singular (h₀ = 0 or α₀ = 0 at an exact singularity) or not finite.
     pub fn inverse<T: Scalar, const N: usize>(&self, jac: &SMatrix<T, 2, N>) -> Option<(SMatrix<T, N, 2>, f64)> {
-        let h = manipulability(&jac.map(|x| x.re()));
-        if h >= self.h0 {
-            pseudo_inverse(jac).map(|p| (p, h))
-        } else {
-            damped_least_squares(jac, T::from(automatic_damping(h, self.alpha0, self.h0))).map(|p| (p, h))
+        // J Jᵀ once for h and the inverse: its real part is the product of J's real part (the
+        // same operations), so h is `manipulability(J.re)` and the inverses those of
+        // `pseudo_inverse` and `damped_least_squares`.
+        let jt = jac.transpose();
+        let mut jjt = jac * jt;
+        let det = jjt.map(|x| x.re()).determinant();
+        let h = if det > 0.0 { det.sqrt() } else { 0.0 };
+        if h < self.h0 {
+            jjt += SMatrix::<T, 2, 2>::identity() * T::from(automatic_damping(h, self.alpha0, self.h0));
         }
+        jjt.try_inverse().map(|inv| (jt * inv, h))
     }
 }
 

@@ -48,7 +48,7 @@ use crate::arm::{ArmParams, ArmState, Pose};
 use crate::math::jets::taylor_shift;
 use crate::math::linalg::{AutomaticDamping, automatic_damping, null_space_projector};
 use crate::math::{Scalar, c};
-use crate::solver::{RhsError, rk4};
+use crate::solver::{RhsError, rk4_with_first_slope};
 use nalgebra::{SMatrix, SVector, Vector2};
 use num_dual::{Dual2_64, Dual64};
 use serde::{Deserialize, Serialize};
@@ -283,16 +283,33 @@ pub fn integrate_generator<const N: usize>(
     dt: f64,
     substeps: usize,
 ) -> Option<GeneratorStep<N>> {
+    integrate_generator_from(law, q_ld, dq_ld, xd, dt, substeps, None)
+}
+
+/// [`integrate_generator`] given the generator at the start, `(q̈_ld, manipulability)` of
+/// [`HybridLaw::resolved_acceleration`] at (q_ld, q̇_ld, x_d … ẍ_d): the command at the step's
+/// start has just evaluated it (its `ddq_ld`, `manipulability_ld`), so the first RK4 stage
+/// need not.
+pub fn integrate_generator_from<const N: usize>(
+    law: &HybridLaw<N>,
+    q_ld: &SVector<f64, N>,
+    dq_ld: &SVector<f64, N>,
+    xd: &[Vector2<f64>; 5],
+    dt: f64,
+    substeps: usize,
+    start: Option<(SVector<f64, N>, f64)>,
+) -> Option<GeneratorStep<N>> {
     // Columns q_ld, q̇_ld.
     let mut y = SMatrix::<f64, N, 2>::from_columns(&[*q_ld, *dq_ld]);
-    let mut min_manipulability = f64::INFINITY;
+    let mut min_manipulability = start.map_or(f64::INFINITY, |(_, manipulability)| manipulability);
+    let first_slope = start.map(|(accel, _)| SMatrix::<f64, N, 2>::from_columns(&[*dq_ld, accel]));
     let rhs = |t: f64, y: &SMatrix<f64, N, 2>| {
         let (q, v) = (y.column(0).into_owned(), y.column(1).into_owned());
         let (accel, manipulability) = law.resolved_acceleration(&q, &v, &extrapolate(xd, t)).ok_or(RhsError("the generator's J Jᵀ is not invertible"))?;
         min_manipulability = min_manipulability.min(manipulability);
         Ok(SMatrix::<f64, N, 2>::from_columns(&[v, accel]))
     };
-    rk4(rhs, 0.0, &mut y, dt, substeps).ok()?;
+    rk4_with_first_slope(rhs, 0.0, &mut y, dt, substeps, first_slope).ok()?;
     Some(GeneratorStep { q_ld: y.column(0).into_owned(), dq_ld: y.column(1).into_owned(), min_manipulability })
 }
 
@@ -703,6 +720,20 @@ pub(crate) mod tests {
 
     /// Outside the singular region the law is exactly the undamped one (h₀ = 0 never damps);
     /// inside, where J⁺ does not exist or explodes, the torque is finite and continuous.
+    /// Handing the generator its value at the start (what the command at the step's start
+    /// computed) gives the integration without it, to the bit; a wrong start shows.
+    #[test]
+    fn generator_from_its_start_is_the_same_integration() {
+        let law = HybridLaw { criterion: Criterion::JointRange { lambda: 0.2 }, ..HybridLaw::<3>::thesis() };
+        let (_, q_ld, dq_ld, xd) = sample_state();
+        let start = law.resolved_acceleration(&q_ld, &dq_ld, &[xd[0], xd[1], xd[2]]).unwrap();
+        let plain = integrate_generator(&law, &q_ld, &dq_ld, &xd, 1e-3, 4).unwrap();
+        let given = integrate_generator_from(&law, &q_ld, &dq_ld, &xd, 1e-3, 4, Some(start)).unwrap();
+        assert_eq!(plain, given);
+        let wrong = integrate_generator_from(&law, &q_ld, &dq_ld, &xd, 1e-3, 4, Some((start.0 * 1.01, start.1))).unwrap();
+        assert!(wrong.dq_ld != plain.dq_ld);
+    }
+
     #[test]
     fn damping_acts_only_in_the_singular_region() {
         let law = HybridLaw::<3>::thesis();

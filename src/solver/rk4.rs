@@ -6,7 +6,23 @@ use super::dopri5::{RhsError, SolverError, State};
 
 /// Integrates y' = f(t, y) from `start` to `end` in `steps` equal RK4 steps, replacing `y` by
 /// the result. On error `y` is unchanged.
-pub fn rk4<const R: usize, const C: usize, F>(mut rhs: F, start: f64, y: &mut State<R, C>, end: f64, steps: usize) -> Result<(), SolverError>
+pub fn rk4<const R: usize, const C: usize, F>(rhs: F, start: f64, y: &mut State<R, C>, end: f64, steps: usize) -> Result<(), SolverError>
+where
+    F: FnMut(f64, &State<R, C>) -> Result<State<R, C>, RhsError>,
+{
+    rk4_with_first_slope(rhs, start, y, end, steps, None)
+}
+
+/// [`rk4`] with the first stage's slope f(start, y) given (a caller that has just evaluated it
+/// saves one evaluation; it must be exactly that slope for the result to be `rk4`'s).
+pub fn rk4_with_first_slope<const R: usize, const C: usize, F>(
+    mut rhs: F,
+    start: f64,
+    y: &mut State<R, C>,
+    end: f64,
+    steps: usize,
+    first_slope: Option<State<R, C>>,
+) -> Result<(), SolverError>
 where
     F: FnMut(f64, &State<R, C>) -> Result<State<R, C>, RhsError>,
 {
@@ -21,7 +37,10 @@ where
     let mut x = *y;
     for k in 0..steps {
         let t = start + k as f64 * h;
-        let k1 = f(t, &x)?;
+        let k1 = match (k, first_slope) {
+            (0, Some(slope)) => slope,
+            _ => f(t, &x)?,
+        };
         let k2 = f(t + h / 2.0, &(x + k1 * (h / 2.0)))?;
         let k3 = f(t + h / 2.0, &(x + k2 * (h / 2.0)))?;
         let k4 = f(t + h, &(x + k3 * h))?;

@@ -20,7 +20,7 @@ use super::reference::ReferenceInputs;
 use super::singular::SingularRegion;
 use crate::arm::ArmState;
 use crate::control::delay::{DelayState, InputDelay, predict_arm, taylor_shift};
-use crate::control::hybrid::{Command, Criterion, DEFAULT_DAMPING, DEFAULT_SELF_MOTION_DAMPING, Gains, HybridLaw, Mode, integrate_generator};
+use crate::control::hybrid::{Command, Criterion, DEFAULT_DAMPING, DEFAULT_SELF_MOTION_DAMPING, Gains, HybridLaw, Mode, integrate_generator_from};
 use crate::math::linalg::AutomaticDamping;
 use nalgebra::{SVector, Vector2};
 use serde::{Deserialize, Serialize};
@@ -263,6 +263,26 @@ struct Settings<const N: usize> {
     delay: InputDelay,
 }
 
+/// The generator at the state and reference of the last command (its first RK4 stage, if the
+/// step starts from the same values).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct GeneratorStart<const N: usize> {
+    q_ld: SVector<f64, N>,
+    dq_ld: SVector<f64, N>,
+    xd: [Vector2<f64>; 3],
+    ddq_ld: SVector<f64, N>,
+    manipulability: f64,
+}
+
+impl<const N: usize> GeneratorStart<N> {
+    /// `(q̈_ld, manipulability)` if this is the generator at exactly (q_ld, q̇_ld, x_d … ẍ_d).
+    fn at(&self, q_ld: &SVector<f64, N>, dq_ld: &SVector<f64, N>, xd: &[Vector2<f64>; 5]) -> Option<(SVector<f64, N>, f64)> {
+        let same = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
+        let xd_same = (0..3).all(|k| same(self.xd[k].as_slice(), xd[k].as_slice()));
+        (same(self.q_ld.as_slice(), q_ld.as_slice()) && same(self.dq_ld.as_slice(), dq_ld.as_slice()) && xd_same).then_some((self.ddq_ld, self.manipulability))
+    }
+}
+
 /// The controller unit for N joints.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct HybridCartesianJoint<const N: usize> {
@@ -279,6 +299,10 @@ pub struct HybridCartesianJoint<const N: usize> {
     /// Singular-region state of the link level (measured links) and of the generator (q_ld).
     singular_links: SingularRegion,
     singular_generator: SingularRegion,
+    /// Saves the generator's first stage in the step after a command (not part of a saved
+    /// state: without it the step evaluates the stage, to the same value).
+    #[serde(skip)]
+    generator_start: Option<GeneratorStart<N>>,
 }
 
 impl<const N: usize> HybridCartesianJoint<N> {
@@ -343,7 +367,7 @@ impl<const N: usize> HybridCartesianJoint<N> {
     }
 
     /// The law at the current time: inputs that are one step old are predicted first.
-    fn command(&self, values: &Values) -> Result<Command<N>, UnitError> {
+    fn command(&self, values: &Values) -> Result<(Command<N>, GeneratorStart<N>), UnitError> {
         let (mut state, mut xd) = self.read_inputs(values)?;
         let law = self.law()?;
         if let Some(lag) = self.inputs.lag(MEASUREMENTS) {
@@ -353,13 +377,15 @@ impl<const N: usize> HybridCartesianJoint<N> {
         if let Some(lag) = self.inputs.lag(REFERENCE) {
             xd = taylor_shift(&xd, lag);
         }
-        law.command(&state, &self.q_ld, &self.dq_ld, &xd).ok_or_else(|| {
+        let cmd = law.command(&state, &self.q_ld, &self.dq_ld, &xd).ok_or_else(|| {
             UnitError::Error(format!(
                 "the law cannot be evaluated at q = {:?}, q_ld = {:?}: the model's inertia matrix is not positive definite or a value is not finite",
                 state.q.as_slice(),
                 self.q_ld.as_slice()
             ))
-        })
+        })?;
+        let start = GeneratorStart { q_ld: self.q_ld, dq_ld: self.dq_ld, xd: [xd[0], xd[1], xd[2]], ddq_ld: cmd.ddq_ld, manipulability: cmd.manipulability_ld };
+        Ok((cmd, start))
     }
 
     /// Warns when the link level enters the singular region.
@@ -403,6 +429,7 @@ impl<const N: usize> HybridCartesianJoint<N> {
             inputs: DelayState::new(InputDelay::Auto),
             singular_links: SingularRegion::default(),
             singular_generator: SingularRegion::default(),
+            generator_start: None,
         }
     }
 
@@ -428,7 +455,8 @@ impl<const N: usize> Unit for HybridCartesianJoint<N> {
         next.max_step = settings.max_step;
         next.inputs = DelayState::new(settings.delay);
         next.q_ld = state.q;
-        let cmd = next.command(values)?;
+        let (cmd, start) = next.command(values)?;
+        next.generator_start = Some(start);
         next.watch_links(&cmd, values, log);
         next.write(values, &cmd);
         next.inputs.output(&cmd.tau);
@@ -436,7 +464,8 @@ impl<const N: usize> Unit for HybridCartesianJoint<N> {
         Ok(())
     }
     fn update_outputs(&mut self, values: &mut Values, _time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
-        let cmd = self.command(values)?;
+        let (cmd, start) = self.command(values)?;
+        self.generator_start = Some(start);
         self.watch_links(&cmd, values, log);
         self.write(values, &cmd);
         self.inputs.output(&cmd.tau);
@@ -448,6 +477,7 @@ impl<const N: usize> Unit for HybridCartesianJoint<N> {
     fn parameters_changed(&mut self, values: &Values) -> Result<(), UnitError> {
         // Only the tunable gains and damping can have changed; the rest re-reads to the same values.
         self.law = Some(self.read_settings(values)?.law);
+        self.generator_start = None;
         Ok(())
     }
     fn step(&mut self, values: &mut Values, _time: f64, step_size: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
@@ -455,7 +485,8 @@ impl<const N: usize> Unit for HybridCartesianJoint<N> {
         let (_, xd) = self.read_inputs(values)?;
         let law = self.law()?;
         let substeps = self.substeps(step_size)?;
-        let next = integrate_generator(law, &self.q_ld, &self.dq_ld, &xd, step_size, substeps)
+        let start = self.generator_start.and_then(|start| start.at(&self.q_ld, &self.dq_ld, &xd));
+        let next = integrate_generator_from(law, &self.q_ld, &self.dq_ld, &xd, step_size, substeps, start)
             .ok_or_else(|| UnitError::Error(format!("the desired link motion cannot be integrated from q_ld = {:?}", self.q_ld.as_slice())))?;
         if !(next.q_ld.iter().chain(next.dq_ld.iter()).all(|x| x.is_finite())) {
             return Err(UnitError::Error("the desired link motion q_ld became non-finite".into()));

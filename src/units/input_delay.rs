@@ -89,9 +89,15 @@ impl InputGroups {
 
     /// Marks in `age` every group one of `value_references` belongs to.
     pub fn note(&self, age: &mut InputAge, value_references: &[u32]) {
+        // Masters set groups as runs of value references: the group of the previous one first.
+        let mut last: Option<usize> = None;
         for vr in value_references {
+            if last.is_some_and(|group| self.0[group].contains(vr)) {
+                continue;
+            }
             if let Some(group) = self.0.iter().position(|range| range.contains(vr)) {
                 age.note_set(group);
+                last = Some(group);
             }
         }
     }

@@ -44,7 +44,7 @@
 //! whirling (0.15 rad/s 3 s after the reference stopped); the self-motion damping brings it to
 //! rest and |τ| below 200 N·m. The thesis runs stay above h₀ (h ≥ 1.44 on S5-line and
 //! S5-ellipse), where the law is unchanged.
-use crate::arm::{self, ArmParams, ArmState};
+use crate::arm::{ArmParams, ArmState, Pose};
 use crate::math::jets::taylor_shift;
 use crate::math::linalg::{AutomaticDamping, automatic_damping, null_space_projector};
 use crate::math::{Scalar, c};
@@ -145,18 +145,28 @@ impl<const N: usize> HybridLaw<N> {
     /// Also returns the manipulability at q; below `damping.h0`, J⁺ was the damped inverse and
     /// ξ had the self-motion damping.
     pub fn resolved_acceleration<T: Scalar>(&self, q: &SVector<T, N>, dq: &SVector<T, N>, xd: &[Vector2<T>; 3]) -> Option<(SVector<T, N>, f64)> {
-        let jac = arm::jacobian(&self.model, q);
+        self.resolved_acceleration_at(&Pose::new(q), q, dq, xd)
+    }
+
+    /// [`Self::resolved_acceleration`] at the pose of q.
+    fn resolved_acceleration_at<T: Scalar>(&self, pose: &Pose<T, N>, q: &SVector<T, N>, dq: &SVector<T, N>, xd: &[Vector2<T>; 3]) -> Option<(SVector<T, N>, f64)> {
+        let jac = pose.jacobian(&self.model);
         let (pinv, manipulability) = self.damping.inverse(&jac)?;
-        let e = xd[0] - arm::tip(&self.model, q);
+        let e = xd[0] - pose.tip(&self.model);
         let de = xd[1] - jac * dq;
-        let task = xd[2] + de * c::<T>(self.gains.beta_v) + e * c::<T>(self.gains.beta_p) - arm::tip_bias_acceleration(&self.model, q, dq);
-        let mut xi = self.xi(q);
+        let task = xd[2] + de * c::<T>(self.gains.beta_v) + e * c::<T>(self.gains.beta_p) - pose.tip_bias_acceleration(&self.model, dq);
+        let accel = pinv * task;
         // (1 − h/h₀) inside the region, 0 outside: the weight of 2.3.14 with α₀ = 1.
         let self_motion = self.self_motion_damping * automatic_damping(manipulability, 1.0, self.damping.h0);
+        if self.criterion == Criterion::MinimumAcceleration && !(self_motion > 0.0) {
+            // ξ = 0: no projector to build.
+            return Some((accel, manipulability));
+        }
+        let mut xi = self.xi(q);
         if self_motion > 0.0 {
             xi -= dq * c::<T>(self_motion);
         }
-        Some((pinv * task + null_space_projector(&jac, &pinv) * xi, manipulability))
+        Some((accel + null_space_projector(&jac, &pinv) * xi, manipulability))
     }
 
     /// Generator (5.5.4): q̈_ld.
@@ -185,27 +195,34 @@ impl<const N: usize> HybridLaw<N> {
         dq_ld: &SVector<T, N>,
         xd: &[Vector2<T>; 3],
     ) -> Option<(SVector<T, N>, f64)> {
-        let (mut accel, manipulability) = self.resolved_acceleration(q, dq, xd)?;
+        let pose = Pose::new(q);
+        let (mut accel, manipulability) = self.resolved_acceleration_at(&pose, q, dq, xd)?;
         if self.mode == Mode::Hybrid {
             accel += (dq_ld - dq) * c::<T>(self.gains.kappa_v) + (q_ld - q) * c::<T>(self.gains.kappa_p);
         }
-        let d = arm::mass_matrix(&self.model, q);
-        let rhs = d * accel + arm::bias_forces(&self.model, q, dq) + arm::gravity_forces(&self.model, q);
+        let terms = pose.recursive_terms(&self.model, dq);
+        let rhs = terms.mass * accel + terms.bias + terms.gravity;
         Some((SVector::from_fn(|i, _| rhs[i] / c::<T>(self.model.stiffness[i]) + q[i]), manipulability))
     }
 
     /// Model link acceleration (5.7.4) `q̈_l = D⁻¹(K(q_m − q_l) − C − G)` through the arm's
     /// forward dynamics (motor torques and tip force zero: they do not enter the link side).
     pub fn link_acceleration<T: Scalar>(&self, q: &SVector<T, N>, dq: &SVector<T, N>, qm: &SVector<T, N>, dqm: &SVector<T, N>) -> Option<SVector<T, N>> {
+        self.link_acceleration_at(&Pose::new(q), q, dq, qm, dqm)
+    }
+
+    /// [`Self::link_acceleration`] at the pose of q.
+    fn link_acceleration_at<T: Scalar>(&self, pose: &Pose<T, N>, q: &SVector<T, N>, dq: &SVector<T, N>, qm: &SVector<T, N>, dqm: &SVector<T, N>) -> Option<SVector<T, N>> {
         let state = ArmState { q: *q, dq: *dq, qm: *qm, dqm: *dqm };
-        arm::accelerations(&self.model, &state, &SVector::zeros(), &Vector2::zeros()).map(|(ddq, _)| ddq)
+        pose.recursive_terms(&self.model, dq).accelerations(&self.model, &state, &SVector::zeros(), None).map(|(ddq, _)| ddq)
     }
 
     /// The whole law at one instant: measured state, controller state (q_ld, q̇_ld) and the
     /// reference `xd = [x_d, ẋ_d, ẍ_d, x_d⁽³⁾, x_d⁽⁴⁾]`. `None` at a singularity.
     pub fn command(&self, meas: &ArmState<f64, N>, q_ld: &SVector<f64, N>, dq_ld: &SVector<f64, N>, xd: &[Vector2<f64>; 5]) -> Option<Command<N>> {
         // 5.7.4 and 5.7.5: q̈_l on f64, q_l⁽³⁾ on the jet (q_l + q̇_l ε, q̇_l + q̈_l ε, q_m + q̇_m ε).
-        let ddq = self.link_acceleration(&meas.q, &meas.dq, &meas.qm, &meas.dqm)?;
+        let pose = Pose::new(&meas.q);
+        let ddq = self.link_acceleration_at(&pose, &meas.q, &meas.dq, &meas.qm, &meas.dqm)?;
         let j1 = |v: &SVector<f64, N>, r: &SVector<f64, N>| SVector::<Dual64, N>::from_fn(|i, _| Dual64::new(v[i], r[i]));
         let zero = SVector::<f64, N>::zeros();
         let d3q = self.link_acceleration(&j1(&meas.q, &meas.dq), &j1(&meas.dq, &ddq), &j1(&meas.qm, &meas.dqm), &j1(&meas.dqm, &zero))?.map(|x| x.eps);
@@ -233,7 +250,7 @@ impl<const N: usize> HybridLaw<N> {
             self.model.motor_inertia[i] * (d2q_md[i] + g.k_vm * (dq_md[i] - meas.dqm[i]) + g.k_pm * (q_md[i] - meas.qm[i]))
                 + self.model.stiffness[i] * (meas.qm[i] - meas.q[i])
         });
-        let e_x = xd[0] - arm::tip(&self.model, &meas.q);
+        let e_x = xd[0] - pose.tip(&self.model);
         Some(Command { tau, e_x, q_md, dq_md, d2q_md, ddq_ld, ddq_l: ddq, d3q_l: d3q, manipulability, manipulability_ld })
     }
 }
@@ -282,6 +299,7 @@ pub fn integrate_generator<const N: usize>(
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+    use crate::arm;
     use crate::control::trajectory::Path;
     use crate::math::timing::TimingLaw;
     use nalgebra::Vector3;

@@ -29,6 +29,53 @@ pub fn pseudo_inverse<T: Scalar, const M: usize, const N: usize>(jac: &SMatrix<T
     (jac * jt).try_inverse().map(|inv| jt * inv)
 }
 
+/// The solution of `A x = b` for a symmetric positive definite A by its Cholesky factor,
+/// fixed size, on any scalar: `None` unless every pivot's real part is > 0 (nalgebra's test).
+/// Written out for the small systems of the laws (inertia matrices, damped least squares),
+/// where nalgebra's general factorisation and solve cost several times the arithmetic.
+pub fn cholesky_solve<T: Scalar, const N: usize>(a: &SMatrix<T, N, N>, b: &SVector<T, N>) -> Option<SVector<T, N>> {
+    // L (lower triangle) and the reciprocals of its diagonal.
+    let mut l = SMatrix::<T, N, N>::zeros();
+    let mut inverse_diagonal = SVector::<T, N>::zeros();
+    for j in 0..N {
+        let mut pivot = a[(j, j)];
+        for k in 0..j {
+            pivot -= l[(j, k)] * l[(j, k)];
+        }
+        if !(pivot.re() > 0.0) {
+            return None;
+        }
+        let root = pivot.sqrt();
+        let inverse = T::one() / root;
+        l[(j, j)] = root;
+        inverse_diagonal[j] = inverse;
+        for i in j + 1..N {
+            let mut sum = a[(i, j)];
+            for k in 0..j {
+                sum -= l[(i, k)] * l[(j, k)];
+            }
+            l[(i, j)] = sum * inverse;
+        }
+    }
+    // L y = b, then Lᵀ x = y.
+    let mut x = *b;
+    for i in 0..N {
+        let mut sum = x[i];
+        for k in 0..i {
+            sum -= l[(i, k)] * x[k];
+        }
+        x[i] = sum * inverse_diagonal[i];
+    }
+    for i in (0..N).rev() {
+        let mut sum = x[i];
+        for k in i + 1..N {
+            sum -= l[(k, i)] * x[k];
+        }
+        x[i] = sum * inverse_diagonal[i];
+    }
+    Some(x)
+}
+
 /// `J⁺_W = W⁻¹Jᵀ(JW⁻¹Jᵀ)⁻¹` for a positive definite weight W (2.3.9).
 pub fn weighted_pseudo_inverse<T: Scalar, const M: usize, const N: usize>(
     jac: &SMatrix<T, M, N>,
@@ -83,12 +130,17 @@ impl AutomaticDamping {
     /// everywhere, and its jets are exact outside the region. `None` only if the matrix to
     /// invert is singular (h₀ = 0 or α₀ = 0 at an exact singularity) or not finite.
     pub fn inverse<T: Scalar, const N: usize>(&self, jac: &SMatrix<T, 2, N>) -> Option<(SMatrix<T, N, 2>, f64)> {
-        let h = manipulability(&jac.map(|x| x.re()));
-        if h >= self.h0 {
-            pseudo_inverse(jac).map(|p| (p, h))
-        } else {
-            damped_least_squares(jac, T::from(automatic_damping(h, self.alpha0, self.h0))).map(|p| (p, h))
+        // J Jᵀ once for h and the inverse: its real part is the product of J's real part (the
+        // same operations), so h is `manipulability(J.re)` and the inverses those of
+        // `pseudo_inverse` and `damped_least_squares`.
+        let jt = jac.transpose();
+        let mut jjt = jac * jt;
+        let det = jjt.map(|x| x.re()).determinant();
+        let h = if det > 0.0 { det.sqrt() } else { 0.0 };
+        if h < self.h0 {
+            jjt += SMatrix::<T, 2, 2>::identity() * T::from(automatic_damping(h, self.alpha0, self.h0));
         }
+        jjt.try_inverse().map(|inv| (jt * inv, h))
     }
 }
 
@@ -294,11 +346,72 @@ pub fn null_space_rows<T: Scalar, const M: usize, const N: usize>(
     jac: &SMatrix<T, M, N>,
     reference: &OMatrix<f64, Dyn, Const<N>>,
 ) -> Option<OMatrix<T, Dyn, Const<N>>> {
-    let pinv = pseudo_inverse(jac)?;
-    let projected = reference.map(c::<T>) * null_space_projector(jac, &pinv);
-    let gram = &projected * projected.transpose();
-    let lower = gram.cholesky()?.unpack();
-    lower.solve_lower_triangular(&projected)
+    let rank = reference.nrows();
+    if rank > N {
+        return None;
+    }
+    let padded = SMatrix::<f64, N, N>::from_fn(|i, k| if i < rank { reference[(i, k)] } else { 0.0 });
+    let rows = null_space_rows_padded(jac, &padded, rank)?;
+    Some(OMatrix::<T, Dyn, Const<N>>::from_fn(rank, |i, k| rows[(i, k)]))
+}
+
+/// [`null_space_rows`] in fixed-size, allocation-free form: the reference and the result in rows
+/// `0..rank` of N×N matrices (the other rows zero). R N is formed as `R − (R Jᵀ)(J Jᵀ)⁻¹ J`,
+/// which needs neither J⁺ nor the N×N projector; the Gram matrix is factored and solved on its
+/// rank×rank block (the same operations as nalgebra's Cholesky and triangular solve).
+pub fn null_space_rows_padded<T: Scalar, const M: usize, const N: usize>(
+    jac: &SMatrix<T, M, N>,
+    reference: &SMatrix<f64, N, N>,
+    rank: usize,
+) -> Option<SMatrix<T, N, N>> {
+    let rank = rank.min(N);
+    let jt = jac.transpose();
+    let inverse = (jac * jt).try_inverse()?;
+    let mut rows = SMatrix::<T, N, N>::zeros();
+    for i in 0..rank {
+        let row = SMatrix::<T, 1, N>::from_fn(|_, k| c::<T>(reference[(i, k)]));
+        let projected = row - row * jt * inverse * jac;
+        rows.set_row(i, &projected);
+    }
+    // The Gram matrix R N Rᵀ and its Cholesky factor L, in place (lower triangle).
+    let mut lower = SMatrix::<T, N, N>::zeros();
+    for j in 0..rank {
+        for i in 0..rank {
+            let mut sum = rows[(i, 0)] * rows[(j, 0)];
+            for k in 1..N {
+                sum = rows[(i, k)] * rows[(j, k)] + sum;
+            }
+            lower[(i, j)] = sum;
+        }
+    }
+    for j in 0..rank {
+        for k in 0..j {
+            let factor = -lower[(j, k)];
+            for i in j..rank {
+                lower[(i, j)] = factor * lower[(i, k)] + lower[(i, j)];
+            }
+        }
+        let diag = lower[(j, j)];
+        if diag.is_zero() {
+            return None;
+        }
+        let denom = diag.try_sqrt()?;
+        lower[(j, j)] = denom;
+        for i in j + 1..rank {
+            lower[(i, j)] /= denom;
+        }
+    }
+    // L⁻¹ (R N), column by column (forward substitution).
+    for column in 0..N {
+        for i in 0..rank {
+            let coeff = rows[(i, column)] / lower[(i, i)];
+            rows[(i, column)] = coeff;
+            for k in i + 1..rank {
+                rows[(k, column)] = -coeff * lower[(k, i)] + rows[(k, column)];
+            }
+        }
+    }
+    Some(rows)
 }
 
 /// An orthonormal basis (rows) of the null space of an M×N Jacobian: the eigenvectors of the
@@ -333,32 +446,153 @@ fn bounded_symmetric_eigen<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<nal
     nalgebra::DMatrix::from_column_slice(N, N, m.as_slice()).try_symmetric_eigen(f64::EPSILON, DECOMPOSITION_ITERATIONS)
 }
 
-/// The smallest and largest singular values of a matrix; `None` if an entry is not finite or
-/// the SVD does not converge.
+/// Jacobi sweeps allowed to the decompositions below. Cyclic Jacobi converges quadratically
+/// (a few sweeps for N ≤ 10); the cap only bounds the work for input that never settles, which
+/// is then an error instead of a hang (a fuzzed NaN J_a once hung nalgebra's SVD).
+const JACOBI_SWEEPS: usize = 60;
+
+/// The largest |entry| of a finite matrix (None if an entry is not finite): the decompositions
+/// work on the matrix divided by it, so that squares of huge entries do not overflow.
+fn finite_scale<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> Option<f64> {
+    m.iter().try_fold(0.0f64, |scale, x| x.is_finite().then(|| scale.max(x.abs())))
+}
+
+/// The smallest and largest singular values of a matrix (of its min(M, N) singular values);
+/// `None` if an entry is not finite or the iteration does not settle. One-sided Jacobi
+/// (Hestenes) on the columns of the taller of m and mᵀ: fixed size and allocation-free, and accurate to rounding relative
+/// to each singular value, small ones included.
 pub fn singular_value_range<const M: usize, const N: usize>(m: &SMatrix<f64, M, N>) -> Option<(f64, f64)> {
-    if !m.iter().all(|x| x.is_finite()) {
+    if M < N {
+        // Orthogonalise the shorter side: N > M columns in M dimensions never all settle.
+        return singular_value_range(&m.transpose());
+    }
+    let scale = finite_scale(m)?;
+    if scale == 0.0 || M.min(N) == 0 {
+        return Some((0.0, 0.0));
+    }
+    let mut a = m / scale;
+    // Columns count as orthogonal within the rounding of their dot product (below it a
+    // rotation no longer lowers the cosine; LAPACK's one-sided Jacobi takes √M ε).
+    let tolerance = 2.0 * M.max(2) as f64 * f64::EPSILON;
+    let mut settled = false;
+    for _sweep in 0..JACOBI_SWEEPS {
+        let mut rotated = false;
+        for p in 0..N {
+            for q in p + 1..N {
+                let (alpha, beta) = (a.column(p).norm_squared(), a.column(q).norm_squared());
+                let gamma = a.column(p).dot(&a.column(q));
+                if gamma == 0.0 || gamma.abs() <= tolerance * (alpha * beta).sqrt() {
+                    continue;
+                }
+                rotated = true;
+                let (cos, sin) = jacobi_rotation(alpha, beta, gamma);
+                for r in 0..M {
+                    let (x, y) = (a[(r, p)], a[(r, q)]);
+                    a[(r, p)] = cos * x - sin * y;
+                    a[(r, q)] = sin * x + cos * y;
+                }
+            }
+        }
+        if !rotated {
+            settled = true;
+            break;
+        }
+    }
+    if !settled {
         return None;
     }
-    // Dynamic size: nalgebra's SVD has no impl for generic `Const` dimensions.
-    let svd = nalgebra::DMatrix::from_column_slice(M, N, m.as_slice()).try_svd(false, false, f64::EPSILON, DECOMPOSITION_ITERATIONS)?;
-    Some((svd.singular_values.min(), svd.singular_values.max()))
+    // The column norms are the singular values (M ≥ N).
+    let mut values: [f64; N] = std::array::from_fn(|j| a.column(j).norm());
+    values.sort_by(|x, y| y.total_cmp(x));
+    Some((values[N - 1] * scale, values[0] * scale))
+}
+
+/// The rotation (cos, sin) that zeroes the off-diagonal entry `gamma` of the symmetric 2×2
+/// matrix [[alpha, gamma], [gamma, beta]] (applied as x' = c x − s y, y' = s x + c y).
+#[inline]
+fn jacobi_rotation(alpha: f64, beta: f64, gamma: f64) -> (f64, f64) {
+    let zeta = (beta - alpha) / (2.0 * gamma);
+    // t = sgn(ζ)/(|ζ| + √(1 + ζ²)), the smaller root; 1/(2ζ) where ζ² would overflow.
+    let t = if zeta.abs() > 1e150 { 0.5 / zeta } else { zeta.signum() / (zeta.abs() + (1.0 + zeta * zeta).sqrt()) };
+    let cos = 1.0 / (1.0 + t * t).sqrt();
+    (cos, cos * t)
+}
+
+/// Eigenvalues and orthonormal eigenvectors (columns) of a symmetric matrix (its symmetric
+/// part) by cyclic Jacobi rotations, fixed size and allocation-free; `None` if an entry is not
+/// finite or the iteration does not settle.
+pub fn symmetric_eigen<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<(SVector<f64, N>, SMatrix<f64, N, N>)> {
+    let scale = finite_scale(m)?;
+    let mut vectors = SMatrix::<f64, N, N>::identity();
+    if scale == 0.0 {
+        return Some((SVector::zeros(), vectors));
+    }
+    let mut a = (m / scale + m.transpose() / scale) * 0.5;
+    // An off-diagonal entry is negligible within the rounding of its diagonal pair or, the
+    // matrix being scaled to entries ≤ 1, of the whole (semi-definite matrices have zero pairs).
+    let tolerance = 2.0 * N.max(2) as f64 * f64::EPSILON;
+    let mut settled = false;
+    for _sweep in 0..JACOBI_SWEEPS {
+        let mut rotated = false;
+        for p in 0..N {
+            for q in p + 1..N {
+                let gamma = a[(p, q)];
+                if gamma.abs() <= tolerance * ((a[(p, p)] * a[(q, q)]).abs().sqrt() + f64::EPSILON) {
+                    continue;
+                }
+                rotated = true;
+                let (cos, sin) = jacobi_rotation(a[(p, p)], a[(q, q)], gamma);
+                // A ← Gᵀ A G and V ← V G with G the rotation in the (p, q) plane.
+                for k in 0..N {
+                    let (x, y) = (a[(k, p)], a[(k, q)]);
+                    a[(k, p)] = cos * x - sin * y;
+                    a[(k, q)] = sin * x + cos * y;
+                }
+                for k in 0..N {
+                    let (x, y) = (a[(p, k)], a[(q, k)]);
+                    a[(p, k)] = cos * x - sin * y;
+                    a[(q, k)] = sin * x + cos * y;
+                }
+                a[(p, q)] = 0.0;
+                a[(q, p)] = 0.0;
+                for k in 0..N {
+                    let (x, y) = (vectors[(k, p)], vectors[(k, q)]);
+                    vectors[(k, p)] = cos * x - sin * y;
+                    vectors[(k, q)] = sin * x + cos * y;
+                }
+            }
+        }
+        if !rotated {
+            settled = true;
+            break;
+        }
+    }
+    settled.then(|| (SVector::from_fn(|i, _| a[(i, i)] * scale), vectors))
 }
 
 /// The symmetric positive semi-definite square root of a symmetric matrix (negative eigenvalues,
 /// from round-off, are taken as 0); `None` if an entry is not finite or the decomposition does
-/// not converge.
+/// not settle.
 pub fn symmetric_sqrt<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<SMatrix<f64, N, N>> {
-    let eigen = bounded_symmetric_eigen(&((m + m.transpose()) * 0.5))?;
-    let root = eigen.eigenvalues.map(|l| l.max(0.0).sqrt());
-    let product = &eigen.eigenvectors * nalgebra::DMatrix::from_diagonal(&root) * eigen.eigenvectors.transpose();
-    Some(SMatrix::from_column_slice(product.as_slice()))
+    let (values, vectors) = symmetric_eigen(m)?;
+    let root = values.map(|l| l.max(0.0).sqrt());
+    // V diag(√λ) Vᵀ, each entry once for both halves so that the result is exactly symmetric.
+    let mut result = SMatrix::<f64, N, N>::zeros();
+    for i in 0..N {
+        for k in i..N {
+            let entry: f64 = (0..N).map(|j| vectors[(i, j)] * root[j] * vectors[(k, j)]).sum();
+            result[(i, k)] = entry;
+            result[(k, i)] = entry;
+        }
+    }
+    Some(result)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use nalgebra::Matrix2x3;
-    use num_dual::Dual64;
+    use num_dual::{Dual2_64, Dual64};
 
     fn sample() -> Matrix2x3<f64> {
         Matrix2x3::new(-0.3, 0.8, 1.1, 1.7, -0.2, 0.4)
@@ -383,6 +617,36 @@ mod tests {
         assert!(manipulability(&j) > 0.0);
         assert_eq!(automatic_damping(0.6f64, 0.25, 0.5), 0.0);
         assert!((automatic_damping(0.25f64, 0.25, 0.5) - 0.125).abs() < 1e-15);
+    }
+
+    /// The written-out Cholesky solve against nalgebra's on random symmetric positive definite
+    /// systems (f64 and jets), and None for an indefinite or non-finite matrix.
+    #[test]
+    fn cholesky_solve_matches_nalgebra() {
+        let mut seed = 3u64;
+        let mut next = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for _ in 0..50 {
+            let g = SMatrix::<f64, 4, 4>::from_fn(|_, _| next());
+            let a = g * g.transpose() + SMatrix::<f64, 4, 4>::identity() * 0.1;
+            let b = SVector::<f64, 4>::from_fn(|_, _| next());
+            let x = cholesky_solve(&a, &b).unwrap();
+            let expected = a.cholesky().unwrap().solve(&b);
+            assert!((x - expected).amax() <= 1e-12 * expected.amax().max(1.0), "{x} vs {expected}");
+            let jet = a.map(|v| Dual2_64::new(v, 0.1 * v, -0.05 * v * v));
+            let rhs = b.map(|v| Dual2_64::new(v, 1.0 - v, 0.3));
+            let (xj, ej) = (cholesky_solve(&jet, &rhs).unwrap(), jet.cholesky().unwrap().solve(&rhs));
+            for i in 0..4 {
+                let scale = ej.iter().fold(1.0f64, |m, v| m.max(v.re.abs()).max(v.v1.abs()).max(v.v2.abs()));
+                assert!((xj[i].re - ej[i].re).abs() <= 1e-12 * scale && (xj[i].v1 - ej[i].v1).abs() <= 1e-12 * scale && (xj[i].v2 - ej[i].v2).abs() <= 1e-11 * scale);
+            }
+        }
+        let indefinite = nalgebra::Matrix2::new(1.0, 2.0, 2.0, 1.0);
+        assert!(cholesky_solve(&indefinite, &nalgebra::Vector2::new(1.0, 0.0)).is_none());
+        let nan = nalgebra::Matrix2::new(f64::NAN, 0.0, 0.0, 1.0);
+        assert!(cholesky_solve(&nan, &nalgebra::Vector2::new(1.0, 0.0)).is_none());
     }
 
     #[test]
@@ -420,6 +684,43 @@ mod tests {
         assert!((inside - outside).norm() < 1e-6 * outside.norm(), "{inside} vs {outside}");
     }
 
+    /// The fixed-size rows agree with the plain nalgebra formulation `L⁻¹ R N` (N = I − J⁺J;
+    /// products, Cholesky and triangular solve on dynamic matrices), on f64 and on jets, for
+    /// r = 1, 2, 3.
+    #[test]
+    fn padded_null_space_rows_match_the_nalgebra_ones() {
+        fn nalgebra_rows<T: Scalar, const N: usize>(jac: &SMatrix<T, 2, N>, reference: &OMatrix<f64, Dyn, Const<N>>) -> OMatrix<T, Dyn, Const<N>> {
+            let pinv = jac.transpose() * (jac * jac.transpose()).try_inverse().unwrap();
+            let projected = reference.map(c::<T>) * (SMatrix::<T, N, N>::identity() - pinv * jac);
+            let gram = &projected * projected.transpose();
+            gram.cholesky().unwrap().unpack().solve_lower_triangular(&projected).unwrap()
+        }
+        fn check<const N: usize>(jac: SMatrix<f64, 2, N>) {
+            let reference = initial_null_space_rows(&jac).unwrap().map(|x| x + 0.05);
+            let padded = SMatrix::<f64, N, N>::from_fn(|i, k| if i < N - 2 { reference[(i, k)] } else { 0.0 });
+            let rows = null_space_rows_padded(&jac, &padded, N - 2).unwrap();
+            let expected = nalgebra_rows(&jac, &reference);
+            for i in 0..N {
+                for k in 0..N {
+                    let want = if i < N - 2 { expected[(i, k)] } else { 0.0 };
+                    assert!((rows[(i, k)] - want).abs() <= 1e-14, "N = {N}, entry ({i}, {k}): {} vs {want}", rows[(i, k)]);
+                }
+            }
+            let jet = jac.map(|x| Dual2_64::new(x, 0.3 * x - 0.1, 0.7 - x * x));
+            let (rows, expected) = (null_space_rows_padded(&jet, &padded, N - 2).unwrap(), nalgebra_rows(&jet, &reference));
+            for i in 0..N - 2 {
+                for k in 0..N {
+                    let (a, b) = (rows[(i, k)], expected[(i, k)]);
+                    let close = (a.re - b.re).abs() <= 1e-14 && (a.v1 - b.v1).abs() <= 1e-13 && (a.v2 - b.v2).abs() <= 1e-12;
+                    assert!(close, "N = {N}, jet entry ({i}, {k}): {a} vs {b}");
+                }
+            }
+        }
+        check(sample());
+        check(SMatrix::<f64, 2, 4>::new(0.3, -1.2, 0.8, 0.1, 1.1, 0.4, -0.6, 0.9));
+        check(SMatrix::<f64, 2, 5>::new(0.3, -1.2, 0.8, 0.1, 0.5, 1.1, 0.4, -0.6, 0.9, -0.2));
+    }
+
     #[test]
     fn null_space_rows_are_an_orthonormal_continued_basis() {
         // r = 1: the unit null vector of null_vector_2x3, with the reference's sign.
@@ -444,6 +745,48 @@ mod tests {
         // A nearby Jacobian: the continued basis stays close to the reference.
         let moved = null_space_rows(&(j5 + SMatrix::<f64, 2, 5>::repeat(1e-4)), &rows).unwrap();
         assert!((&moved - &rows).norm() < 1e-3);
+    }
+
+    /// The fixed-size Jacobi SVD range and eigen-decomposition against nalgebra's (dynamic-size)
+    /// SVD and symmetric eigen-decomposition, on pseudo-random matrices of several shapes, some
+    /// nearly singular.
+    #[test]
+    fn jacobi_decompositions_match_nalgebra() {
+        let mut seed = 7u64;
+        let mut next = move || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        fn check_svd<const M: usize, const N: usize>(m: SMatrix<f64, M, N>) {
+            let values = nalgebra::DMatrix::from_column_slice(M, N, m.as_slice()).singular_values();
+            let (low, high) = singular_value_range(&m).unwrap();
+            assert!((high - values.max()).abs() <= 1e-14 * values.max(), "{M}×{N}: σ_max {high} vs {}", values.max());
+            assert!((low - values.min()).abs() <= 1e-14 * values.max(), "{M}×{N}: σ_min {low} vs {}", values.min());
+        }
+        for trial in 0..20 {
+            let mut a = SMatrix::<f64, 3, 3>::from_fn(|_, _| next());
+            if trial % 4 == 0 {
+                // Nearly singular: the third column almost a combination of the others.
+                let combination = a.column(0) * 0.3 - a.column(1) * 1.7;
+                a.set_column(2, &(combination + nalgebra::Vector3::new(1e-9, -2e-9, 5e-10)));
+            }
+            check_svd(a);
+            check_svd(SMatrix::<f64, 4, 4>::from_fn(|_, _| next()));
+            check_svd(SMatrix::<f64, 2, 5>::from_fn(|_, _| next()));
+            check_svd(SMatrix::<f64, 5, 2>::from_fn(|_, _| next()));
+            let b = SMatrix::<f64, 4, 4>::from_fn(|_, _| next());
+            let symmetric = if trial % 3 == 0 { b.column(0) * b.column(0).transpose() } else { b + b.transpose() };
+            let (values, vectors) = symmetric_eigen(&symmetric).unwrap();
+            assert!((vectors.transpose() * vectors - SMatrix::<f64, 4, 4>::identity()).amax() < 1e-14);
+            assert!((vectors * SMatrix::from_diagonal(&values) * vectors.transpose() - symmetric).amax() < 1e-14 * symmetric.amax().max(1.0));
+            let mut ours: Vec<f64> = values.iter().copied().collect();
+            let mut reference: Vec<f64> = nalgebra::DMatrix::from_column_slice(4, 4, symmetric.as_slice()).symmetric_eigen().eigenvalues.iter().copied().collect();
+            ours.sort_by(f64::total_cmp);
+            reference.sort_by(f64::total_cmp);
+            for (x, y) in ours.iter().zip(&reference) {
+                assert!((x - y).abs() <= 1e-14 * symmetric.amax(), "eigenvalues {ours:?} vs {reference:?}");
+            }
+        }
     }
 
     #[test]

@@ -7,39 +7,14 @@ use flexarm::units::plant::{self, Plant, PlantLayout};
 use flexarm::units::{Causality, Kind, Unit, UnitError, Values};
 use nalgebra::{DMatrix, DVector, SMatrix, SVector, Vector2};
 use num_dual::{Dual2_64, Dual64, DualNum, HyperDual64};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::f64::consts::PI;
 
 // ---------------------------------------------------------------------------------------------
-// Allocation counting (per thread, so that tests running in parallel do not disturb each other).
+// Allocation counting (the doStep tests).
 
-struct CountingAllocator;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for CountingAllocator {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: CountingAllocator = CountingAllocator;
-
-fn allocations() -> usize {
-    ALLOCATIONS.with(|c| c.get())
-}
+#[path = "common/counting_allocator.rs"]
+mod counting_allocator;
+use counting_allocator::allocations;
 
 // ---------------------------------------------------------------------------------------------
 // Helpers.

@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="HybridCartesianJoint"
-  guid="{03769ad1-dae0-5c28-9683-75153e825e47}"
+  guid="{4524a71f-d1c9-5424-af72-bd91b1c96406}"
   description="Hybrid Cartesian-joint control of a redundant planar arm with all joints elastic (Lin 1993, ch. 5)"
   author="The flexarm developers"
   version="0.1.0"
@@ -114,7 +114,7 @@
       <Integer min="1" max="2" start="1"/>
     </ScalarVariable>
     <ScalarVariable name="generator.max_step" valueReference="9" description="Largest RK4 substep of the controller&apos;s integrations: the desired link motion inside doStep, and the prediction of old inputs" causality="parameter" variability="fixed" initial="exact">
-      <Real unit="s" min="0.0" start="0.00025"/>
+      <Real unit="s" min="0.0" start="0.001"/>
     </ScalarVariable>
     <ScalarVariable name="input_delay_steps" valueReference="10" description="Age of the inputs when outputs are read after doStep; old inputs are predicted to the current time (-1 = auto, 0 = current, 1 = one_step)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="-1" max="1" start="-1"/>

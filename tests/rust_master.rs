@@ -59,6 +59,35 @@ fn s5_line_naive_gauss_seidel_tracks() {
 }
 
 #[test]
+fn one_generator_substep_per_millisecond_is_converged() {
+    // The default generator.max_step (1 ms: one RK4 step of the desired link motion per
+    // communication step) against 16 substeps of 62.5 µs, on S5-line (ξ = 0) and S5-ellipse
+    // (ξ = −λq) hybrid: the README quotes e_x within 9e-12 m (largest |e_x| 2e-6 / 3e-6 m) and
+    // the torque within 1e-9 relative; the plant's own rtol-1e-11 noise is of the same order.
+    let record: Vec<String> = ["ctrl.e_x", "ctrl.tau", "ctrl.q_ld"].map(String::from).to_vec();
+    for family in ["s5_line", "s5_ellipse"] {
+        let default = Scenario::from_file(&scenario_file(family)).expect("scenario loads");
+        let mut fine = default.clone();
+        fine.case.get_mut("hybrid").unwrap().entry("ctrl".into()).or_default().insert("generator.max_step".into(), toml::Value::Float(6.25e-5));
+        let (_, coarse) = run(&default, "hybrid", Method::GaussSeidel, None, &record);
+        let (_, fine) = run(&fine, "hybrid", Method::GaussSeidel, None, &record);
+        let difference = |name: &str| -> (f64, f64) {
+            let (a, b) = (coarse.column(name).unwrap(), fine.column(name).unwrap());
+            let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            (a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max), scale)
+        };
+        for name in ["ctrl.e_x[1]", "ctrl.e_x[2]"] {
+            let (diff, _) = difference(name);
+            assert!(diff > 0.0 && diff <= 9e-11, "{family} {name}: {diff:.3e} m");
+        }
+        for name in ["ctrl.tau[1]", "ctrl.tau[2]", "ctrl.tau[3]", "ctrl.q_ld[1]", "ctrl.q_ld[2]", "ctrl.q_ld[3]"] {
+            let (diff, scale) = difference(name);
+            assert!(diff <= 1e-8 * scale, "{family} {name}: {diff:.3e} of {scale:.3e}");
+        }
+    }
+}
+
+#[test]
 fn records_start_at_the_initial_pose_and_follow_the_step() {
     // S5-line starts at q = [60, -120, 60] deg with the tip at (2, 0); the desired path starts there.
     let record: Vec<String> = ["traj.xd", "plant.tip", "plant.q"].map(String::from).to_vec();

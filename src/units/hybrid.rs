@@ -92,7 +92,7 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
     let lambda = b.parameter("lambda", Some("1/s2"), 0.2, "Gain λ of the joint-range criterion (criterion = 2)").min(0.0).variability(tunable).vr();
     let mode = b.integer_parameter("mode", 1, "mode: 1 = hybrid (5.5.5), 2 = naive (5.5.2, kappa_p = kappa_v = 0)").min(1.0).max(2.0).vr();
     let max_step = b
-        .parameter("generator.max_step", Some("s"), 2.5e-4, "Largest RK4 substep of the controller's integrations: the desired link motion inside doStep, and the prediction of old inputs")
+        .parameter("generator.max_step", Some("s"), DEFAULT_GENERATOR_MAX_STEP, "Largest RK4 substep of the controller's integrations: the desired link motion inside doStep, and the prediction of old inputs")
         .min(0.0)
         .vr();
     let input_delay_steps = input_delay::add_parameter(&mut b);
@@ -255,6 +255,14 @@ fn layout_for<const N: usize>() -> Layout {
 
 /// Most RK4 substeps in one integration (a larger doStep is discarded).
 const MAX_SUBSTEPS: usize = 100_000;
+
+/// Default largest RK4 substep (s): one RK4 step per communication step at h = 1 ms. The
+/// generator is slow against 1 ms: its task-error poles (s² + β_v s + β_p) sit at −12.5 and
+/// −16 /s, the self-motion damping at −20 /s, so |λh| ≤ 0.02 and RK4's error is ~(λh)⁵. On
+/// S5-line and S5-ellipse hybrid, e_x differs from runs at 62.5 µs substeps by at most
+/// 9e-12 m, against a largest |e_x| of 2e-6 m (3e-6 m), and the torque by at most 1e-9
+/// relative (`tests/rust_master.rs::one_generator_substep_per_millisecond_is_converged`).
+pub const DEFAULT_GENERATOR_MAX_STEP: f64 = 1e-3;
 
 /// The parameters, read and validated together.
 struct Settings<const N: usize> {
@@ -423,7 +431,7 @@ impl<const N: usize> HybridCartesianJoint<N> {
         Self {
             layout,
             law: None,
-            max_step: 2.5e-4,
+            max_step: DEFAULT_GENERATOR_MAX_STEP,
             q_ld: SVector::zeros(),
             dq_ld: SVector::zeros(),
             inputs: DelayState::new(InputDelay::Auto),

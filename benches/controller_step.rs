@@ -1,10 +1,25 @@
-//! Cost of one HybridCartesianJoint communication step as the master loop drives it:
-//! update_outputs (τ from the inputs, exact jets) + step (RK4 of q_ld, 4 substeps at h = 1 ms),
-//! for a Gauss–Seidel master (inputs current) and for a Jacobi master with
-//! input_delay_steps = 1 (the measured state is first predicted across the step: RK4 of the
-//! model, 4 substeps). Prints the medians over many repetitions.
+//! Cost of one controller communication step as the master loop drives it: update_outputs
+//! (τ from the inputs, exact jets) + doStep, at h = 1 ms.
+//! - Held inputs: each controller from its default start with the first link moving, the same
+//!   inputs at every step. The law then fights a measured state that never responds, which makes
+//!   FlexCompensation's in-step prediction of the plant violent (5 DOPRI5 steps per 1 ms).
+//! - Along its scenario: the inputs each controller received in its scenario's closed loop
+//!   (S5-line hybrid, S6-line-midmass compensation, S4-impact ρ = 1), recorded through the Rust
+//!   master on the built FMUs (`$FLEXARM_DIST`, default `dist/`) and replayed into the unit, which
+//!   then computes the very torques of that run (checked bit for bit); only the controller's
+//!   calls are timed.
+//! - HybridCartesianJoint for a Gauss–Seidel master (inputs current) and for a Jacobi master with
+//!   input_delay_steps = 1 (the measured state is first predicted across the step by RK4 of the
+//!   model).
+//!
+//! Prints the medians over many repetitions.
+#[path = "../examples/master/mod.rs"]
+#[allow(dead_code)]
+mod master;
+
 use flexarm::units::hybrid::{HybridCartesianJoint, Layout, build};
-use flexarm::units::{Unit, Values};
+use flexarm::units::{Causality, Kind, ModelSpec, Unit, Values};
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 mod common;
 
@@ -87,13 +102,96 @@ fn measure_unit<U: Unit>(spec: flexarm::units::ModelSpec, inputs: Vec<u32>, dela
     median(&mut samples).0
 }
 
+/// The scenario `family`'s `case` in the Rust master on the built FMUs, recording the
+/// controller's Real inputs and its torque at every point: (input value references of `spec`,
+/// one row of inputs per point, one row of torques per point, the controller's start values).
+struct Recorded {
+    inputs: Vec<u32>,
+    rows: Vec<Vec<f64>>,
+    torques: Vec<Vec<f64>>,
+    start: Vec<(u32, f64)>,
+}
+
+fn record(spec: &ModelSpec, family: &str, case: &str, tau: &[u32]) -> Recorded {
+    use master::cosim::{Master, Method};
+    use master::scenario::Scenario;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dist = std::env::var_os("FLEXARM_DIST").map(PathBuf::from).unwrap_or_else(|| root.join("dist"));
+    let scenario = Scenario::from_file(&root.join("examples/scenarios").join(format!("{family}.toml"))).expect("scenario loads");
+    let inputs: Vec<&flexarm::units::Variable> = spec.variables.iter().filter(|v| v.causality == Causality::Input && v.kind == Kind::Real).collect();
+    let names: Vec<String> = inputs.iter().map(|v| format!("ctrl.{}", v.name)).chain(tau.iter().map(|&vr| format!("ctrl.{}", spec.variables[vr as usize].name))).collect();
+    let run = Master::load(&scenario, &dist, case, Method::GaussSeidel, None, None)
+        .unwrap_or_else(|e| panic!("{family} {case}: {e} (build the FMUs into {} first: ./dev bench does)", dist.display()))
+        .run(&names)
+        .expect("closed-loop run");
+    let width = names.len();
+    let rows: Vec<Vec<f64>> = run.values.chunks(width).map(|row| row[..inputs.len()].to_vec()).collect();
+    let torques = run.values.chunks(width).map(|row| row[inputs.len()..].to_vec()).collect();
+    let start = scenario
+        .start_values("ctrl", case)
+        .expect("case")
+        .iter()
+        .map(|(name, value)| {
+            let variable = spec.by_name(name).unwrap_or_else(|| panic!("{name} is not a variable of {}", spec.model_identifier));
+            let number = match value {
+                toml::Value::Float(x) => *x,
+                toml::Value::Integer(i) => *i as f64,
+                toml::Value::Boolean(b) => *b as u8 as f64,
+                other => panic!("{name} = {other}: not a number"),
+            };
+            (variable.value_reference, number)
+        })
+        .collect();
+    Recorded { inputs: inputs.iter().map(|v| v.value_reference).collect(), rows, torques, start }
+}
+
+/// Median (ns) of update_outputs + doStep of a controller fed the inputs of its closed-loop
+/// run, point by point, as a Gauss–Seidel master sets them; also whether it reproduced that
+/// run's torques exactly (it must: same inputs, same state, same code).
+fn replay<U: Unit>(spec: ModelSpec, delay_vr: u32, tau: &[u32], family: &str, case: &str) -> (f64, bool) {
+    let recorded = record(&spec, family, case, tau);
+    let h = 1e-3;
+    let mut samples = Vec::new();
+    let mut identical = true;
+    for _ in 0..3 {
+        let mut values: Values = spec.start_values();
+        for &(vr, x) in &recorded.start {
+            values.set(vr, x);
+        }
+        values.set(delay_vr, 0.0);
+        let set_inputs = |values: &mut Values, row: &[f64]| {
+            for (&vr, &x) in recorded.inputs.iter().zip(row) {
+                values.set(vr, x);
+            }
+        };
+        set_inputs(&mut values, &recorded.rows[0]);
+        let mut unit = U::new();
+        let mut log = Vec::new();
+        unit.initialize(&mut values, 0.0, &mut log).unwrap();
+        for (k, (row, torque)) in recorded.rows.iter().zip(&recorded.torques).enumerate() {
+            let t = k as f64 * h;
+            set_inputs(&mut values, row);
+            let start = Instant::now();
+            unit.inputs_set(&recorded.inputs);
+            unit.update_outputs(&mut values, t, &mut log).unwrap();
+            if k + 1 < recorded.rows.len() {
+                unit.step(&mut values, t, h, &mut log).unwrap();
+            }
+            samples.push(start.elapsed().as_nanos() as f64);
+            identical &= tau.iter().zip(torque).all(|(&vr, &x)| values.get(vr).to_bits() == x.to_bits());
+            log.clear();
+        }
+    }
+    (median(&mut samples).0, identical)
+}
+
 fn all_inputs(groups: &flexarm::units::input_delay::InputGroups) -> Vec<u32> {
     groups.0.iter().flat_map(|range| range.clone()).collect()
 }
 
 fn main() {
     use flexarm::units::{compensation, impact};
-    println!("## Controller update_outputs + doStep, N = 3, h = 1 ms, Gauss-Seidel (load {})", common::load());
+    println!("## Controller update_outputs + doStep, N = 3, h = 1 ms, Gauss-Seidel, held inputs (load {})", common::load());
     println!("| controller | median (µs) | target (µs) |");
     println!("|---|---:|---:|");
     let (spec, l) = build(3);
@@ -105,6 +203,19 @@ fn main() {
     let (spec, l) = impact::build(3);
     let impact = measure_unit::<impact::ImpactImpedance<3>>(spec, all_inputs(&l.input_groups), l.input_delay_steps, l.dq[0], l.tau[0]);
     println!("| ImpactImpedance | {:.2} | 5 |", impact / 1e3);
+    println!();
+    println!("## The same, fed the inputs of each controller's scenario run (load {})", common::load());
+    println!("| controller | scenario | median (µs) | target (µs) | torques of the closed loop reproduced |");
+    println!("|---|---|---:|---:|---|");
+    let (spec, l) = build(3);
+    let (hybrid, same) = replay::<HybridCartesianJoint<3>>(spec, l.input_delay_steps, &l.tau, "s5_line", "hybrid");
+    println!("| HybridCartesianJoint | S5-line hybrid | {:.2} | 1.5 | {} |", hybrid / 1e3, if same { "bit for bit" } else { "NO" });
+    let (spec, l) = compensation::build(3);
+    let (flex, same) = replay::<compensation::FlexCompensation<3>>(spec, l.input_delay_steps, &l.tau, "s6_line_midmass", "compensation");
+    println!("| FlexCompensation | S6-line-midmass compensation | {:.2} | 5 | {} |", flex / 1e3, if same { "bit for bit" } else { "NO" });
+    let (spec, l) = impact::build(3);
+    let (impact, same) = replay::<impact::ImpactImpedance<3>>(spec, l.input_delay_steps, &l.tau, "s4_impact", "rho1_k1e5");
+    println!("| ImpactImpedance | S4-impact ρ = 1, k = 1e5 | {:.2} | 5 | {} |", impact / 1e3, if same { "bit for bit" } else { "NO" });
     println!();
     for (delay, name) in [(0.0, "input_delay_steps = 0, Gauss-Seidel"), (1.0, "input_delay_steps = 1, Jacobi    ")] {
         let ((median, p90), (only, _), sink) = measure(delay);

@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="FlexCompensation"
-  guid="{54071113-0e4a-57d6-a1fe-4a59dbe472c3}"
+  guid="{d270aab1-ec0b-54ed-ae84-f1b5511117ef}"
   description="Redundancy resolution that cancels the torsion of the elastic joints of a planar arm with rigid and elastic joints (Lin 1993, ch. 6)"
   author="The flexarm developers"
   version="0.1.0"
@@ -325,6 +325,12 @@
     </ScalarVariable>
     <ScalarVariable name="torsion[3]" valueReference="80" description="Torsion q_m − q_l (0 for a rigid joint) of joint 3" causality="output" variability="continuous" initial="calculated">
       <Real unit="rad" displayUnit="deg"/>
+    </ScalarVariable>
+    <ScalarVariable name="solver.rtol" valueReference="81" description="Relative tolerance of the DOPRI5 that advances the controller states inside doStep, with the model&apos;s prediction of the plant under the held torque" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.0" start="1e-8"/>
+    </ScalarVariable>
+    <ScalarVariable name="solver.atol" valueReference="82" description="Absolute tolerance of that integration (on angles in rad and rates in rad/s alike)" causality="parameter" variability="fixed" initial="exact">
+      <Real unit="1" min="0.0" start="1e-10"/>
     </ScalarVariable>
   </ModelVariables>
   <ModelStructure>

@@ -88,6 +88,34 @@ fn one_generator_substep_per_millisecond_is_converged() {
 }
 
 #[test]
+fn the_compensation_in_step_tolerance_is_converged() {
+    // FlexCompensation's default solver.rtol/atol (1e-8/1e-10) against 1e-12/1e-14 on
+    // S6-line-midmass: the README quotes τ within 4.5e-11 relative (indirect) and 2.0e-8
+    // (direct), ξ_p within 1.6e-9.
+    let record: Vec<String> = ["ctrl.tau", "ctrl.gamma", "ctrl.xi_p", "plant.q"].map(String::from).to_vec();
+    let scenario = Scenario::from_file(&scenario_file("s6_line_midmass")).expect("scenario loads");
+    for (case, tau_bound, state_bound) in [("compensation", 4.5e-10, 4.5e-10), ("direct", 2e-7, 1.6e-8)] {
+        let mut tight = scenario.clone();
+        let ctrl = tight.case.get_mut(case).unwrap().entry("ctrl".into()).or_default();
+        ctrl.insert("solver.rtol".into(), toml::Value::Float(1e-12));
+        ctrl.insert("solver.atol".into(), toml::Value::Float(1e-14));
+        let (_, default) = run(&scenario, case, Method::GaussSeidel, None, &record);
+        let (_, tight) = run(&tight, case, Method::GaussSeidel, None, &record);
+        let relative = |name: &str| -> f64 {
+            let (a, b) = (default.column(name).unwrap(), tight.column(name).unwrap());
+            let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max) / scale
+        };
+        for i in 1..=3 {
+            let tau = relative(&format!("ctrl.tau[{i}]"));
+            assert!(tau <= tau_bound, "{case} tau[{i}]: {tau:.3e} relative");
+        }
+        let state = if case == "direct" { relative("ctrl.xi_p[1]") } else { relative("ctrl.gamma[3]") };
+        assert!(state <= state_bound, "{case}: controller state {state:.3e} relative");
+    }
+}
+
+#[test]
 fn records_start_at_the_initial_pose_and_follow_the_step() {
     // S5-line starts at q = [60, -120, 60] deg with the tip at (2, 0); the desired path starts there.
     let record: Vec<String> = ["traj.xd", "plant.tip", "plant.q"].map(String::from).to_vec();

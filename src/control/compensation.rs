@@ -225,6 +225,18 @@ pub struct JacobianDamping {
 /// 0.38 m²), α₀ = 0.01 m², self-motion damping 20/s.
 pub const DEFAULT_JACOBIAN_DAMPING: JacobianDamping = JacobianDamping { alpha0: 0.01, w0: 0.35, self_motion: 20.0 };
 
+/// Default tolerances of the in-step integration. Along a closed loop one DOPRI5 step spans the
+/// 1 ms communication step at this tolerance as at 1e-10/1e-12 (S6-line-midmass: the indirect
+/// law and both baselines are bit-identical at either, 4.5e-11 relative in τ from a run at
+/// 1e-12/1e-14; the direct approach 2.0e-8 against 3.9e-10); where the predicted plant moves
+/// violently (inputs held while the law drives the motors hard) it needs 2 steps (13
+/// evaluations) instead of 5 (31).
+/// The states are angles of order 1e-2 rad (γ follows the torsion), so atol = 1e-10 is the
+/// same relative accuracy on them as rtol on the predicted arm
+/// (`tests/rust_master.rs::the_compensation_in_step_tolerance_is_converged`).
+pub const DEFAULT_RTOL: f64 = 1e-8;
+pub const DEFAULT_ATOL: f64 = 1e-10;
+
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Options {
     pub compensation: Compensation,
@@ -237,7 +249,8 @@ pub struct Options {
     /// The null-space reference is renewed after a step when the Gram–Schmidt conditioning
     /// falls below this (in [0, 1); 0.9: after the null space turned by about 25°).
     pub rebase_below: f64,
-    /// Tolerances of the DOPRI5 that advances the controller states.
+    /// Tolerances of the DOPRI5 that advances the controller states (with the prediction of
+    /// the plant, [`InStep::Predicted`]); default [`DEFAULT_RTOL`], [`DEFAULT_ATOL`].
     pub solver: SolverOptions,
 }
 
@@ -251,7 +264,7 @@ impl Default for Options {
             secondary: Secondary::Zero,
             in_step: InStep::Predicted,
             rebase_below: 0.9,
-            solver: SolverOptions { rtol: 1e-10, atol: 1e-12, ..SolverOptions::default() },
+            solver: SolverOptions { rtol: DEFAULT_RTOL, atol: DEFAULT_ATOL, ..SolverOptions::default() },
         }
     }
 }
@@ -411,7 +424,7 @@ impl<const N: usize> CompensationLaw<N> {
         if !(o.rebase_below >= 0.0 && o.rebase_below < 1.0) {
             return Err(format!("rebase_below = {} is invalid: it must be in [0, 1)", o.rebase_below));
         }
-        o.solver.validate().map_err(|e| format!("{e}"))?;
+        o.solver.validate().map_err(|e| format!("the in-step integration (solver.rtol = {}, solver.atol = {}): {e}", o.solver.rtol, o.solver.atol))?;
         if N < 3 {
             return Err(format!("the law needs redundancy: {N} joints for a planar position task leave none"));
         }

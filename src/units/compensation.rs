@@ -19,6 +19,7 @@ use super::{DefaultExperiment, Enumeration, LogEntry, ModelSpec, TableBuilder, U
 use crate::arm::ArmState;
 use crate::control::delay::{DelayState, InputDelay, predict_arm, taylor_shift};
 use crate::control::compensation::{AutoDamping, Compensation, CompensationCommand, CompensationLaw, CompensationState, Gains, JacobianDamping, MotorLaw, Options, Secondary};
+use crate::solver::SolverOptions;
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
@@ -39,6 +40,8 @@ pub struct Layout {
     pub secondary: u32,
     pub lambda: u32,
     pub secondary_damping: u32,
+    pub solver_rtol: u32,
+    pub solver_atol: u32,
     pub input_delay_steps: u32,
     pub model: ArmTable,
     pub q: Vec<u32>,
@@ -171,10 +174,16 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
     let damping = b.output("damping", Some("1"), "Damping α of the solve for ξ_p (2.3.14)").depends_on(&inputs).vr();
     let measure = b.output("measure", Some("1"), "Measure h of A = [D21 D22] P: sqrt(det(A Aᵀ)), or the smallest singular value for r < s").depends_on(&inputs).vr();
     let torsion = out(&mut b, "torsion", n, "rad", Some("deg"), "Torsion q_m − q_l (0 for a rigid joint) of joint");
+    // Added after the rest, so that the earlier value references stay as they were.
+    let solver_rtol = b
+        .parameter("solver.rtol", Some("1"), o.solver.rtol, "Relative tolerance of the DOPRI5 that advances the controller states inside doStep, with the model's prediction of the plant under the held torque")
+        .min(0.0)
+        .vr();
+    let solver_atol = b.parameter("solver.atol", Some("1"), o.solver.atol, "Absolute tolerance of that integration (on angles in rad and rates in rad/s alike)").min(0.0).vr();
 
     let layout = Layout {
         beta_p, beta_v, k_pm, k_vm, approach: approach_vr, motor_law: motor_law_vr, compensation, alpha0, h0, jacobian_alpha0, jacobian_w0, jacobian_self_motion,
-        secondary: secondary_vr, lambda, secondary_damping, input_delay_steps, model, q, dq, qm, dqm, reference, input_groups, tau, e_x, q_md, gamma, xi_p, coupling, damping, measure, torsion,
+        secondary: secondary_vr, lambda, secondary_damping, solver_rtol, solver_atol, input_delay_steps, model, q, dq, qm, dqm, reference, input_groups, tau, e_x, q_md, gamma, xi_p, coupling, damping, measure, torsion,
     };
     let eq = |n: &str, f: &str, e: &str| (n.to_string(), f.to_string(), e.to_string());
     let spec = ModelSpec {
@@ -279,6 +288,7 @@ impl<const N: usize> FlexCompensation<N> {
                 self_motion: finite_nonneg(values, l.jacobian_self_motion, "jacobian.self_motion")?,
             },
             secondary,
+            solver: SolverOptions { rtol: finite_nonneg(values, l.solver_rtol, "solver.rtol")?, atol: finite_nonneg(values, l.solver_atol, "solver.atol")?, ..Options::default().solver },
             ..Options::default()
         };
         let law = CompensationLaw { model, gains, options };
@@ -440,5 +450,13 @@ mod tests {
         let mut bad = spec.start_values();
         bad.set(layout.approach, 7.0);
         assert!(FlexCompensation::<3>::new().initialize(&mut bad, 0.0, &mut log).unwrap_err().to_string().contains("approach"));
+        let mut bad = spec.start_values();
+        bad.set(layout.solver_rtol, -1e-8);
+        assert!(FlexCompensation::<3>::new().initialize(&mut bad, 0.0, &mut log).unwrap_err().to_string().contains("solver.rtol"));
+        let mut bad = spec.start_values();
+        bad.set(layout.solver_rtol, 0.0);
+        bad.set(layout.solver_atol, 0.0);
+        let e = FlexCompensation::<3>::new().initialize(&mut bad, 0.0, &mut log).unwrap_err().to_string();
+        assert!(e.contains("solver.rtol") && e.contains("solver.atol"), "{e}");
     }
 }

@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="FlexCompensation"
-  guid="{d270aab1-ec0b-54ed-ae84-f1b5511117ef}"
+  guid="{5d22465f-c350-53e5-9a1e-9d608ea01f80}"
   description="Redundancy resolution that cancels the torsion of the elastic joints of a planar arm with rigid and elastic joints (Lin 1993, ch. 6)"
   author="The flexarm developers"
   version="0.1.0"

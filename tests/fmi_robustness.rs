@@ -456,19 +456,22 @@ fn warnings_return_fmi2warning() {
     }
 }
 
-/// fmi2SetupExperiment's tolerance sets the plant's solver.rtol, unless the master set it.
+/// fmi2SetupExperiment's tolerance sets solver.rtol of the units that integrate inside doStep
+/// (the plant and FlexCompensation), unless the master set it; the others have none to set.
 #[test]
 fn setup_tolerance_sets_the_solver_tolerance_unless_set() {
-    let rtol = vr(PLANT, "solver.rtol");
-    let f = Fmu::new(PLANT, false);
-    assert_eq!(unsafe { fmi2SetupExperiment(f.c, 1, 1e-7, 0.0, 0, 0.0) }, OK);
-    assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, OK);
-    assert_eq!(f.get_real(&[rtol]).unwrap(), vec![1e-7]);
-    let g = Fmu::new(PLANT, false);
-    assert_eq!(g.set_real(&[rtol], &[1e-9]), OK);
-    assert_eq!(unsafe { fmi2SetupExperiment(g.c, 1, 1e-7, 0.0, 0, 0.0) }, OK);
-    assert_eq!(unsafe { fmi2EnterInitializationMode(g.c) }, OK);
-    assert_eq!(g.get_real(&[rtol]).unwrap(), vec![1e-9]);
+    for unit in [PLANT, COMPENSATION] {
+        let rtol = vr(unit, "solver.rtol");
+        let f = Fmu::new(unit, false);
+        assert_eq!(unsafe { fmi2SetupExperiment(f.c, 1, 1e-7, 0.0, 0, 0.0) }, OK);
+        assert_eq!(unsafe { fmi2EnterInitializationMode(f.c) }, OK);
+        assert_eq!(f.get_real(&[rtol]).unwrap(), vec![1e-7]);
+        let g = Fmu::new(unit, false);
+        assert_eq!(g.set_real(&[rtol], &[1e-9]), OK);
+        assert_eq!(unsafe { fmi2SetupExperiment(g.c, 1, 1e-7, 0.0, 0, 0.0) }, OK);
+        assert_eq!(unsafe { fmi2EnterInitializationMode(g.c) }, OK);
+        assert_eq!(g.get_real(&[rtol]).unwrap(), vec![1e-9]);
+    }
 }
 
 // ---------------------------------------------------------------- 5. garbage FMU states

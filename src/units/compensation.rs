@@ -191,9 +191,10 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
         model_name: "FlexCompensation".into(),
         description: "Redundancy resolution that cancels the torsion of the elastic joints of a planar arm with rigid and elastic joints (Lin 1993, ch. 6)".into(),
         variables: b.finish(),
-        default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 6.0, tolerance: 1e-8, step_size: 1e-3 },
+        default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 6.0, tolerance: o.solver.rtol, step_size: 1e-3 },
         log_categories: standard_log_categories(false),
-        tolerance_parameter: None,
+        // The master's tolerance is for the FMU's own integration, as in the plant.
+        tolerance_parameter: Some(layout.solver_rtol),
         doc: UnitDoc {
             summary: "The controller of chapter 6 of Z. Lin's thesis for an N-joint planar arm whose joints are each rigid or \
                       elastic (model.joint[i].elastic). Rigid joints get the link torque 6.4.1, elastic joints a desired motor \

@@ -6,10 +6,12 @@ The closed loops of the scenario scripts (examples/_scenario.py, Gauss–Seidel,
 t_0 = 100 s and t_0 = -3.5 s against t_0 = 0. The agreement is exact, not approximate: the FMI
 layer hands every unit the time since the start, summed from the step sizes alone (n·h), so the
 units compute with the same numbers whatever t_0 is. Only the master's own time column differs,
-by t_0 (t_0 + n·h is rounded once more)."""
+by t_0 (t_0 + n·h is rounded once more). libcosim, started at 100 s from an SSP file, runs the same
+loop to rounding: the step sizes it passes are differences of its time points in doubles."""
 import os
 import re
 import sys
+import zipfile
 
 import numpy as np
 import pytest
@@ -18,6 +20,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 sys.path.insert(0, os.path.join(ROOT, "examples"))
 
 from _scenario import load_scenario, scenario_simulation  # noqa: E402
+import masters  # noqa: E402
 import s4_impact  # noqa: E402
 import s5_line  # noqa: E402
 import s6_line  # noqa: E402
@@ -99,3 +102,35 @@ def test_contact_events_are_logged_at_the_masters_time(load, dist):
     assert len(at_zero) >= 2 and [kind for _, kind in shifted] == [kind for _, kind in at_zero]
     for (t, _), (t_shifted, _) in zip(at_zero, shifted):
         assert 0.0 < t < 1.0 and abs(t_shifted - 100.0 - t) < 2e-12, (t, t_shifted)
+
+
+def ssp_starting_at(source, target, start_time):
+    """A copy of the SSP file whose DefaultExperiment starts at start_time (same duration)."""
+    with zipfile.ZipFile(source) as zin, zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            if item.filename == "SystemStructure.ssd":
+                text, count = re.subn(r'<ssd:DefaultExperiment startTime="0\.0" stopTime="([0-9.]+)"',
+                                      lambda m: f'<ssd:DefaultExperiment startTime="{start_time!r}" stopTime="{start_time + float(m.group(1))!r}"',
+                                      data.decode())
+                assert count == 1, "the SSD has no DefaultExperiment from 0"
+                data = text.encode()
+            zout.writestr(item, data)
+    return target
+
+
+def test_libcosim_runs_the_loop_from_a_later_start(dist, tmp_path):
+    # libcosim takes the start time from the SSP's DefaultExperiment and counts time in integer
+    # nanoseconds: at t = 100 s the step sizes it passes are differences of doubles,
+    # 0.0010000000000047748 or 0.000999999999990564 s instead of 0.001 (its logAll trace), so the
+    # run is the same loop to rounding, not bit for bit. Measured: the reference within 1.2e-13 m,
+    # e_x within 1.9e-12 m, max |e_x| 1.8560764e-6 against 1.8560761e-6 m (1.2e-7 relative).
+    source = dist / "ssp" / "s5_line_hybrid.ssp"
+    at_zero = masters.run_libcosim(str(source), 1e-3, 6.0)
+    shifted = masters.run_libcosim(ssp_starting_at(str(source), str(tmp_path / "later.ssp"), 100.0), 1e-3, 6.0)
+    np.testing.assert_allclose(shifted["time"], at_zero["time"] + 100.0, rtol=0, atol=1e-9)
+    assert abs(np.abs(at_zero["xd"] - shifted["xd"]).max()) <= 1.2e-12
+    error = lambda run: np.linalg.norm(run["xd"] - run["tip"], axis=1)  # noqa: E731
+    assert np.abs(error(at_zero) - error(shifted)).max() <= 1.9e-11
+    assert error(at_zero).max() < 5e-6
+    assert abs(error(shifted).max() / error(at_zero).max() - 1.0) <= 1.2e-6

@@ -486,11 +486,7 @@ pub fn singular_value_range<const M: usize, const N: usize>(m: &SMatrix<f64, M, 
                 }
                 rotated = true;
                 let (cos, sin) = jacobi_rotation(alpha, beta, gamma);
-                for r in 0..M {
-                    let (x, y) = (a[(r, p)], a[(r, q)]);
-                    a[(r, p)] = cos * x - sin * y;
-                    a[(r, q)] = sin * x + cos * y;
-                }
+                rotate_columns(&mut a, p, q, cos, sin);
             }
         }
         if !rotated {
@@ -505,6 +501,26 @@ pub fn singular_value_range<const M: usize, const N: usize>(m: &SMatrix<f64, M, 
     let mut values: [f64; N] = std::array::from_fn(|j| a.column(j).norm());
     values.sort_by(|x, y| y.total_cmp(x));
     Some((values[N - 1] * scale, values[0] * scale))
+}
+
+/// Columns p, q of `m` ← (c·col_p − s·col_q, s·col_p + c·col_q): `m G` for the plane rotation G.
+#[inline]
+fn rotate_columns<const R: usize, const C: usize>(m: &mut SMatrix<f64, R, C>, p: usize, q: usize, cos: f64, sin: f64) {
+    for k in 0..R {
+        let (x, y) = (m[(k, p)], m[(k, q)]);
+        m[(k, p)] = cos * x - sin * y;
+        m[(k, q)] = sin * x + cos * y;
+    }
+}
+
+/// Rows p, q of `m` rotated as [`rotate_columns`] rotates columns: `Gᵀ m`.
+#[inline]
+fn rotate_rows<const R: usize, const C: usize>(m: &mut SMatrix<f64, R, C>, p: usize, q: usize, cos: f64, sin: f64) {
+    for k in 0..C {
+        let (x, y) = (m[(p, k)], m[(q, k)]);
+        m[(p, k)] = cos * x - sin * y;
+        m[(q, k)] = sin * x + cos * y;
+    }
 }
 
 /// The rotation (cos, sin) that zeroes the off-diagonal entry `gamma` of the symmetric 2×2
@@ -543,23 +559,11 @@ pub fn symmetric_eigen<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<(SVecto
                 rotated = true;
                 let (cos, sin) = jacobi_rotation(a[(p, p)], a[(q, q)], gamma);
                 // A ← Gᵀ A G and V ← V G with G the rotation in the (p, q) plane.
-                for k in 0..N {
-                    let (x, y) = (a[(k, p)], a[(k, q)]);
-                    a[(k, p)] = cos * x - sin * y;
-                    a[(k, q)] = sin * x + cos * y;
-                }
-                for k in 0..N {
-                    let (x, y) = (a[(p, k)], a[(q, k)]);
-                    a[(p, k)] = cos * x - sin * y;
-                    a[(q, k)] = sin * x + cos * y;
-                }
+                rotate_columns(&mut a, p, q, cos, sin);
+                rotate_rows(&mut a, p, q, cos, sin);
                 a[(p, q)] = 0.0;
                 a[(q, p)] = 0.0;
-                for k in 0..N {
-                    let (x, y) = (vectors[(k, p)], vectors[(k, q)]);
-                    vectors[(k, p)] = cos * x - sin * y;
-                    vectors[(k, q)] = sin * x + cos * y;
-                }
+                rotate_columns(&mut vectors, p, q, cos, sin);
             }
         }
         if !rotated {

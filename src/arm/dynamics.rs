@@ -195,21 +195,7 @@ pub fn accelerations<T: Scalar, const N: usize>(
     tau: &SVector<T, N>,
     tip_force: &Vector2<T>,
 ) -> Option<(SVector<T, N>, SVector<T, N>)> {
-    accelerations_with(arm, state, tau, Some(tip_force))
-}
-
-/// [`accelerations`] with nothing acting on the tip (the controllers' models).
-pub fn free_accelerations<T: Scalar, const N: usize>(arm: &ArmParams<N>, state: &ArmState<T, N>, tau: &SVector<T, N>) -> Option<(SVector<T, N>, SVector<T, N>)> {
-    accelerations_with(arm, state, tau, None)
-}
-
-fn accelerations_with<T: Scalar, const N: usize>(
-    arm: &ArmParams<N>,
-    state: &ArmState<T, N>,
-    tau: &SVector<T, N>,
-    tip_force: Option<&Vector2<T>>,
-) -> Option<(SVector<T, N>, SVector<T, N>)> {
-    Pose::new(&state.q).accelerations(arm, state, tau, tip_force)
+    Pose::new(&state.q).accelerations(arm, state, tau, Some(tip_force))
 }
 
 impl<T: Scalar, const N: usize> Pose<T, N> {
@@ -222,8 +208,21 @@ impl<T: Scalar, const N: usize> Pose<T, N> {
         tau: &SVector<T, N>,
         tip_force: Option<&Vector2<T>>,
     ) -> Option<(SVector<T, N>, SVector<T, N>)> {
+        self.accelerations_from(&self.dynamics_terms(arm, &state.dq), arm, state, tau, tip_force)
+    }
+
+    /// [`Self::accelerations`] from D, C, G already at hand (`terms`, those of this pose and
+    /// `state.dq`): the tip force enters as Jᵀ F.
+    pub(crate) fn accelerations_from(
+        &self,
+        terms: &DynamicsTerms<T, N>,
+        arm: &ArmParams<N>,
+        state: &ArmState<T, N>,
+        tau: &SVector<T, N>,
+        tip_force: Option<&Vector2<T>>,
+    ) -> Option<(SVector<T, N>, SVector<T, N>)> {
         let tip_torque = tip_force.map(|force| self.jacobian(arm).transpose() * force);
-        self.dynamics_terms(arm, &state.dq).accelerations(arm, state, tau, tip_torque.as_ref())
+        terms.accelerations(arm, state, tau, tip_torque.as_ref())
     }
 }
 

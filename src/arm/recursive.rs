@@ -18,7 +18,7 @@
 //! O(N²) for D (its N² entries) and O(N) for C and G, against O(N³) for the dense sums; the
 //! values agree to rounding (the tests ask 1e-12 of the largest entry, on f64 and on jets).
 use super::kinematics::scaled;
-use super::{ArmParams, DynamicsTerms, Pose};
+use super::{ArmParams, ArmState, DynamicsTerms, Pose};
 use crate::math::Scalar;
 use nalgebra::{SMatrix, SVector, Vector2};
 
@@ -32,6 +32,18 @@ impl<T: Scalar, const N: usize> Pose<T, N> {
     /// D (with the rigid joints' rotors), C and G by the recursions of the module doc.
     pub fn recursive_terms(&self, arm: &ArmParams<N>, dq: &SVector<T, N>) -> DynamicsTerms<T, N> {
         self.composite(arm, Some(dq))
+    }
+
+    /// The link and motor accelerations of [`super::accelerations`] with D, C, G from these
+    /// recursions (the controllers' models); this pose must be that of `state.q`.
+    pub fn recursive_accelerations(
+        &self,
+        arm: &ArmParams<N>,
+        state: &ArmState<T, N>,
+        tau: &SVector<T, N>,
+        tip_force: Option<&Vector2<T>>,
+    ) -> Option<(SVector<T, N>, SVector<T, N>)> {
+        self.accelerations_from(&self.recursive_terms(arm, &state.dq), arm, state, tau, tip_force)
     }
 
     /// D alone (with the rigid joints' rotors), by composite bodies.

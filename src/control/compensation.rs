@@ -726,7 +726,7 @@ impl<const N: usize> CompensationLaw<N> {
         // The model's accelerations at every stage: D, C, G by the recursions of
         // `arm::recursive` and a Cholesky solve (at small N cheaper than the O(N) kernel
         // `arm::fast`; the same model as the dense one, to rounding).
-        let model_accel = |s: &ArmState<f64, N>| Pose::new(&s.q).recursive_terms(&self.model, &s.dq).accelerations(&self.model, s, tau, None);
+        let model_accel = |s: &ArmState<f64, N>| Pose::new(&s.q).recursive_accelerations(&self.model, s, tau, None);
         let held_accel = model_accel(meas).ok_or(LawError::Singular("the model's inertia matrix is not positive definite"))?;
         let (z, dz) = if direct { (state.xi_p, state.dxi_p) } else { (state.gamma, state.dgamma) };
         let columns = [meas.q, meas.dq, meas.qm, meas.dqm, z, dz];

@@ -137,11 +137,8 @@ pub fn predict_arm_with_force<const N: usize>(
     let rhs = |_t: f64, y: &SMatrix<f64, N, 4>| {
         let s = unpack(y);
         // The model by the recursions of `arm::recursive` (the dense model's, to rounding).
-        let pose = Pose::new(&s.q);
-        let tip_torque = (!free_tip).then(|| pose.jacobian(model).transpose() * tip_force);
-        let (ddq, ddqm) = pose
-            .recursive_terms(model, &s.dq)
-            .accelerations(model, &s, tau, tip_torque.as_ref())
+        let (ddq, ddqm) = Pose::new(&s.q)
+            .recursive_accelerations(model, &s, tau, (!free_tip).then_some(tip_force))
             .ok_or(RhsError("the model's inertia matrix is not positive definite"))?;
         Ok(SMatrix::<f64, N, 4>::from_columns(&[s.dq, ddq, s.dqm, ddqm]))
     };

@@ -214,7 +214,7 @@ impl<const N: usize> HybridLaw<N> {
     /// [`Self::link_acceleration`] at the pose of q.
     fn link_acceleration_at<T: Scalar>(&self, pose: &Pose<T, N>, q: &SVector<T, N>, dq: &SVector<T, N>, qm: &SVector<T, N>, dqm: &SVector<T, N>) -> Option<SVector<T, N>> {
         let state = ArmState { q: *q, dq: *dq, qm: *qm, dqm: *dqm };
-        pose.recursive_terms(&self.model, dq).accelerations(&self.model, &state, &SVector::zeros(), None).map(|(ddq, _)| ddq)
+        pose.recursive_accelerations(&self.model, &state, &SVector::zeros(), None).map(|(ddq, _)| ddq)
     }
 
     /// The whole law at one instant: measured state, controller state (q_ld, q̇_ld) and the

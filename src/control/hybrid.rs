@@ -274,23 +274,11 @@ pub struct GeneratorStep<const N: usize> {
 
 /// Advances the generator state (q_ld, q̇_ld) over `dt` with `substeps` classical RK4 steps
 /// ([`crate::solver::rk4`]), the reference extrapolated from its jet at the start
-/// ([`extrapolate`]). `None` if the generator cannot be evaluated (non-finite values).
+/// ([`extrapolate`]). `start`: the generator at the start if known, `(q̈_ld, manipulability)` of
+/// [`HybridLaw::resolved_acceleration`] at (q_ld, q̇_ld, x_d … ẍ_d) — the command at the step's
+/// start has just evaluated it (its `ddq_ld`, `manipulability_ld`), so the first RK4 stage need
+/// not. `None` if the generator cannot be evaluated (non-finite values).
 pub fn integrate_generator<const N: usize>(
-    law: &HybridLaw<N>,
-    q_ld: &SVector<f64, N>,
-    dq_ld: &SVector<f64, N>,
-    xd: &[Vector2<f64>; 5],
-    dt: f64,
-    substeps: usize,
-) -> Option<GeneratorStep<N>> {
-    integrate_generator_from(law, q_ld, dq_ld, xd, dt, substeps, None)
-}
-
-/// [`integrate_generator`] given the generator at the start, `(q̈_ld, manipulability)` of
-/// [`HybridLaw::resolved_acceleration`] at (q_ld, q̇_ld, x_d … ẍ_d): the command at the step's
-/// start has just evaluated it (its `ddq_ld`, `manipulability_ld`), so the first RK4 stage
-/// need not.
-pub fn integrate_generator_from<const N: usize>(
     law: &HybridLaw<N>,
     q_ld: &SVector<f64, N>,
     dq_ld: &SVector<f64, N>,
@@ -407,7 +395,7 @@ pub(crate) mod tests {
             for _ in 0..plant_substeps {
                 s = plant_step(&arm, &s, &held, hs);
             }
-            let next = integrate_generator(law, &q_ld, &dq_ld, &xd, h, sub).unwrap();
+            let next = integrate_generator(law, &q_ld, &dq_ld, &xd, h, sub, None).unwrap();
             (q_ld, dq_ld) = (next.q_ld, next.dq_ld);
             // Read right after the step: the inputs are still those of t_k.
             let (inputs, reference) = if compensate {
@@ -441,7 +429,7 @@ pub(crate) mod tests {
                 s = plant_step(&arm, &s, &cmd.tau, hs);
             }
             let sub = ((h / 2.5e-4).ceil() as usize).max(1);
-            let next = integrate_generator(law, &q_ld, &dq_ld, &xd, h, sub).unwrap();
+            let next = integrate_generator(law, &q_ld, &dq_ld, &xd, h, sub, None).unwrap();
             (q_ld, dq_ld) = (next.q_ld, next.dq_ld);
         }
         run
@@ -695,7 +683,7 @@ pub(crate) mod tests {
             let (mut max_self_motion, mut max_rate): (f64, f64) = (0.0, 0.0);
             let h = 1e-3;
             for k in 0..4000 {
-                let Some(next) = integrate_generator(law, &q, &dq, &path.sample(k as f64 * h), h, 4) else { return (f64::INFINITY, f64::INFINITY, dq) };
+                let Some(next) = integrate_generator(law, &q, &dq, &path.sample(k as f64 * h), h, 4, None) else { return (f64::INFINITY, f64::INFINITY, dq) };
                 (q, dq) = (next.q_ld, next.dq_ld);
                 let jac = arm::jacobian(&law.model, &q);
                 // The unit null vector of J: the self-motion direction (defined off the stretched pose).
@@ -727,10 +715,10 @@ pub(crate) mod tests {
         let law = HybridLaw { criterion: Criterion::JointRange { lambda: 0.2 }, ..HybridLaw::<3>::thesis() };
         let (_, q_ld, dq_ld, xd) = sample_state();
         let start = law.resolved_acceleration(&q_ld, &dq_ld, &[xd[0], xd[1], xd[2]]).unwrap();
-        let plain = integrate_generator(&law, &q_ld, &dq_ld, &xd, 1e-3, 4).unwrap();
-        let given = integrate_generator_from(&law, &q_ld, &dq_ld, &xd, 1e-3, 4, Some(start)).unwrap();
+        let plain = integrate_generator(&law, &q_ld, &dq_ld, &xd, 1e-3, 4, None).unwrap();
+        let given = integrate_generator(&law, &q_ld, &dq_ld, &xd, 1e-3, 4, Some(start)).unwrap();
         assert_eq!(plain, given);
-        let wrong = integrate_generator_from(&law, &q_ld, &dq_ld, &xd, 1e-3, 4, Some((start.0 * 1.01, start.1))).unwrap();
+        let wrong = integrate_generator(&law, &q_ld, &dq_ld, &xd, 1e-3, 4, Some((start.0 * 1.01, start.1))).unwrap();
         assert!(wrong.dq_ld != plain.dq_ld);
     }
 

@@ -20,7 +20,7 @@ use super::reference::ReferenceInputs;
 use super::singular::SingularRegion;
 use crate::arm::ArmState;
 use crate::control::delay::{DelayState, InputDelay, predict_arm, taylor_shift};
-use crate::control::hybrid::{Command, Criterion, DEFAULT_DAMPING, DEFAULT_SELF_MOTION_DAMPING, Gains, HybridLaw, Mode, integrate_generator_from};
+use crate::control::hybrid::{Command, Criterion, DEFAULT_DAMPING, DEFAULT_SELF_MOTION_DAMPING, Gains, HybridLaw, Mode, integrate_generator};
 use crate::math::linalg::AutomaticDamping;
 use nalgebra::{SVector, Vector2};
 use serde::{Deserialize, Serialize};
@@ -494,7 +494,7 @@ impl<const N: usize> Unit for HybridCartesianJoint<N> {
         let law = self.law()?;
         let substeps = self.substeps(step_size)?;
         let start = self.generator_start.and_then(|start| start.at(&self.q_ld, &self.dq_ld, &xd));
-        let next = integrate_generator_from(law, &self.q_ld, &self.dq_ld, &xd, step_size, substeps, start)
+        let next = integrate_generator(law, &self.q_ld, &self.dq_ld, &xd, step_size, substeps, start)
             .ok_or_else(|| UnitError::Error(format!("the desired link motion cannot be integrated from q_ld = {:?}", self.q_ld.as_slice())))?;
         if !(next.q_ld.iter().chain(next.dq_ld.iter()).all(|x| x.is_finite())) {
             return Err(UnitError::Error("the desired link motion q_ld became non-finite".into()));

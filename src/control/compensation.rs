@@ -767,8 +767,7 @@ impl<const N: usize> CompensationLaw<N> {
         let (q_end, dq_end) = (y.column(0).into_owned(), y.column(1).into_owned());
         // The check needs the basis only (on f64); its rates only if the direct approach's
         // states are transformed.
-        let end_pose = Pose::new(&q_end);
-        let current = self.coupling_at(&end_pose, &end_pose.recursive_mass_matrix(&self.model), Some(&reference))?.basis;
+        let current = self.coupling(&q_end, Some(&reference))?.basis;
         if current.conditioning < self.options.rebase_below {
             let renewed_reference = current.basis;
             if direct {

@@ -16,6 +16,9 @@
 #[path = "../examples/master/mod.rs"]
 #[allow(dead_code)]
 mod master;
+#[path = "../examples/held_inputs/mod.rs"]
+mod held_inputs;
+use held_inputs::HeldInputs;
 
 use flexarm::units::hybrid::{HybridCartesianJoint, Layout, build};
 use flexarm::units::{Causality, Kind, ModelSpec, Unit, Values};
@@ -76,27 +79,16 @@ fn measure(delay: f64) -> ((f64, f64), (f64, f64), f64) {
     (both, median(&mut only), sink)
 }
 
-/// Median (ns) of update_outputs + doStep of any controller at h = 1 ms in a Gauss–Seidel
-/// master (input_delay_steps = 0), from its default start with the first link moving.
-fn measure_unit<U: Unit>(spec: flexarm::units::ModelSpec, inputs: Vec<u32>, delay_vr: u32, rate_vr: u32, tau_vr: u32) -> f64 {
-    let mut values: Values = spec.start_values();
-    values.set(delay_vr, 0.0);
-    let mut unit = U::new();
-    let mut log = Vec::new();
-    unit.initialize(&mut values, 0.0, &mut log).unwrap();
-    values.set(rate_vr, 0.1);
-    let h = 1e-3;
+/// Median (ns) of update_outputs + doStep of a controller under held inputs
+/// ([`held_inputs`]), over 20,000 steps.
+fn measure_unit<U: Unit>(mut driver: HeldInputs<U>) -> f64 {
     let mut samples = Vec::with_capacity(20000);
     let mut sink = 0.0;
-    for k in 0..20000 {
-        let t = k as f64 * h;
+    for _ in 0..20000 {
         let start = Instant::now();
-        unit.inputs_set(&inputs);
-        unit.update_outputs(&mut values, t, &mut Vec::new()).unwrap();
-        unit.step(&mut values, t, h, &mut log).unwrap();
+        driver.step();
         samples.push(start.elapsed().as_nanos() as f64);
-        sink += values.get(tau_vr);
-        log.clear();
+        sink += driver.torque_sum();
     }
     std::hint::black_box(sink);
     median(&mut samples).0
@@ -185,23 +177,16 @@ fn replay<U: Unit>(spec: ModelSpec, delay_vr: u32, tau: &[u32], family: &str, ca
     (median(&mut samples).0, identical)
 }
 
-fn all_inputs(groups: &flexarm::units::input_delay::InputGroups) -> Vec<u32> {
-    groups.0.iter().flat_map(|range| range.clone()).collect()
-}
-
 fn main() {
     use flexarm::units::{compensation, impact};
     println!("## Controller update_outputs + doStep, N = 3, h = 1 ms, Gauss-Seidel, held inputs (load {})", common::load());
     println!("| controller | median (µs) | target (µs) |");
     println!("|---|---:|---:|");
-    let (spec, l) = build(3);
-    let hybrid = measure_unit::<HybridCartesianJoint<3>>(spec, all_inputs(&l.input_groups), l.input_delay_steps, l.dq[0], l.tau[0]);
+    let hybrid = measure_unit(held_inputs::hybrid());
     println!("| HybridCartesianJoint | {:.2} | 1.5 |", hybrid / 1e3);
-    let (spec, l) = compensation::build(3);
-    let flex = measure_unit::<compensation::FlexCompensation<3>>(spec, all_inputs(&l.input_groups), l.input_delay_steps, l.dq[0], l.tau[0]);
+    let flex = measure_unit(held_inputs::compensation());
     println!("| FlexCompensation | {:.2} | 5 |", flex / 1e3);
-    let (spec, l) = impact::build(3);
-    let impact = measure_unit::<impact::ImpactImpedance<3>>(spec, all_inputs(&l.input_groups), l.input_delay_steps, l.dq[0], l.tau[0]);
+    let impact = measure_unit(held_inputs::impact());
     println!("| ImpactImpedance | {:.2} | 5 |", impact / 1e3);
     println!();
     println!("## The same, fed the inputs of each controller's scenario run (load {})", common::load());

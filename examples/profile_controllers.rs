@@ -4,28 +4,18 @@
 //! `cargo build --release --example profile_controllers`, then
 //! `valgrind --tool=callgrind target/release/examples/profile_controllers hybrid 2000`.
 //! Prints a checksum of the torques, so that a change of the results shows.
-use flexarm::units::input_delay::InputGroups;
-use flexarm::units::{ModelSpec, Unit, Values, compensation, hybrid, impact};
+#[path = "held_inputs/mod.rs"]
+mod held_inputs;
+use held_inputs::HeldInputs;
 
-fn run<U: Unit>(spec: ModelSpec, groups: &InputGroups, delay_vr: u32, rate_vr: u32, tau_vr: &[u32], steps: usize) -> f64 {
-    let inputs: Vec<u32> = groups.0.iter().flat_map(|range| range.clone()).collect();
-    let mut values: Values = spec.start_values();
-    values.set(delay_vr, 0.0);
-    let mut unit = U::new();
-    let mut log = Vec::new();
-    unit.initialize(&mut values, 0.0, &mut log).unwrap();
-    values.set(rate_vr, 0.1);
-    let h = 1e-3;
-    let mut checksum = 0.0;
-    for k in 0..steps {
-        let t = k as f64 * h;
-        unit.inputs_set(&inputs);
-        unit.update_outputs(&mut values, t, &mut Vec::new()).unwrap();
-        unit.step(&mut values, t, h, &mut log).unwrap();
-        checksum += tau_vr.iter().map(|&vr| values.get(vr)).sum::<f64>();
-        log.clear();
-    }
-    checksum
+/// Sum of the torques over `steps` steps.
+fn run<U: flexarm::units::Unit>(mut driver: HeldInputs<U>, steps: usize) -> f64 {
+    (0..steps)
+        .map(|_| {
+            driver.step();
+            driver.torque_sum()
+        })
+        .sum()
 }
 
 fn main() {
@@ -33,18 +23,9 @@ fn main() {
     let which = args.get(1).map(String::as_str).unwrap_or("hybrid");
     let steps: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(2000);
     let checksum = match which {
-        "hybrid" => {
-            let (spec, l) = hybrid::build(3);
-            run::<hybrid::HybridCartesianJoint<3>>(spec, &l.input_groups, l.input_delay_steps, l.dq[0], &l.tau, steps)
-        }
-        "compensation" => {
-            let (spec, l) = compensation::build(3);
-            run::<compensation::FlexCompensation<3>>(spec, &l.input_groups, l.input_delay_steps, l.dq[0], &l.tau, steps)
-        }
-        "impact" => {
-            let (spec, l) = impact::build(3);
-            run::<impact::ImpactImpedance<3>>(spec, &l.input_groups, l.input_delay_steps, l.dq[0], &l.tau, steps)
-        }
+        "hybrid" => run(held_inputs::hybrid(), steps),
+        "compensation" => run(held_inputs::compensation(), steps),
+        "impact" => run(held_inputs::impact(), steps),
         other => {
             eprintln!("unknown controller {other}: hybrid | compensation | impact");
             std::process::exit(2);

@@ -432,24 +432,25 @@ fn check_fast_kernel<const N: usize>(rng: &mut Random, pattern: &dyn Fn(usize, u
     worst
 }
 
-macro_rules! check_fast_kernel_for {
-    ($rng:expr, $pattern:expr, $($n:literal),*) => {{
+/// The largest of `check::<N>(rng, pattern)` over the listed joint counts N.
+macro_rules! worst_over_joints {
+    ($check:ident, $rng:expr, $pattern:expr, $($n:literal),*) => {{
         let mut worst = 0.0f64;
-        $(worst = worst.max(check_fast_kernel::<$n>($rng, $pattern));)*
+        $(worst = worst.max($check::<$n>($rng, $pattern));)*
         worst
     }};
 }
 
+/// Which joints are elastic in trial `trial`: all, none, and a mix that varies with the trial.
+const JOINT_PATTERNS: [fn(usize, usize) -> bool; 3] = [|_, _| true, |_, _| false, |trial, i| (trial * 7 + i * 3) % 5 < 2];
+
 #[test]
 fn fast_kernel_matches_the_dense_model() {
     let mut rng = Random(11);
-    let all_elastic = |_: usize, _: usize| true;
-    let all_rigid = |_: usize, _: usize| false;
-    let mixed = |trial: usize, i: usize| (trial * 7 + i * 3) % 5 < 2;
     let mut worst = 0.0f64;
-    for pattern in [&all_elastic as &dyn Fn(usize, usize) -> bool, &all_rigid, &mixed] {
-        worst = worst.max(check_fast_kernel_for!(
-            &mut rng, pattern, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27,
+    for pattern in JOINT_PATTERNS {
+        worst = worst.max(worst_over_joints!(
+            check_fast_kernel, &mut rng, &pattern, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21, 22, 23, 24, 25, 26, 27,
             28, 29, 30, 31, 32, 33, 34, 35, 36, 37, 38, 39, 40, 41, 42, 43, 44, 45, 46, 47, 48, 49, 50
         ));
     }
@@ -494,23 +495,12 @@ fn check_recursive_terms<const N: usize>(rng: &mut Random, pattern: &dyn Fn(usiz
     worst
 }
 
-macro_rules! check_recursive_terms_for {
-    ($rng:expr, $pattern:expr, $($n:literal),*) => {{
-        let mut worst = 0.0f64;
-        $(worst = worst.max(check_recursive_terms::<$n>($rng, $pattern));)*
-        worst
-    }};
-}
-
 #[test]
 fn recursive_terms_match_the_dense_model() {
     let mut rng = Random(23);
-    let all_elastic = |_: usize, _: usize| true;
-    let all_rigid = |_: usize, _: usize| false;
-    let mixed = |trial: usize, i: usize| (trial * 7 + i * 3) % 5 < 2;
     let mut worst = 0.0f64;
-    for pattern in [&all_elastic as &dyn Fn(usize, usize) -> bool, &all_rigid, &mixed] {
-        worst = worst.max(check_recursive_terms_for!(&mut rng, pattern, 2, 3, 4, 5, 6, 7, 8, 9, 10));
+    for pattern in JOINT_PATTERNS {
+        worst = worst.max(worst_over_joints!(check_recursive_terms, &mut rng, &pattern, 2, 3, 4, 5, 6, 7, 8, 9, 10));
     }
     println!("largest relative difference, recursive D, C, G against the dense model: {worst:.3e}");
 }

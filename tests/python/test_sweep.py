@@ -26,6 +26,19 @@ def write_study(tmp_path, text, name="study.toml"):
     return str(path)
 
 
+def one_axis_study(tmp_path, axis):
+    """An S5-line study of max |e_x| with the one axis given by its TOML lines."""
+    return write_study(tmp_path, 'scenario = "s5_line"\nmetrics = ["max_abs_ex_m"]\n[[axis]]\n' + textwrap.dedent(axis))
+
+
+def assert_refused_before_any_run(path, dist, tmp_path, capsys, needle):
+    """The sweep tool exits with 2 naming `needle` and writes no results."""
+    out = tmp_path / "never.parquet"
+    assert sweep.main([path, "--dist", str(dist), "--out", str(out), "--workers", "0"]) == 2
+    assert needle in capsys.readouterr().err
+    assert not out.exists() and not (tmp_path / "never.parquet.parts").exists()
+
+
 def ids_where(study, **wanted):
     """Run ids whose axis values are in the given lists."""
     return [r["run_id"] for r in study.runs if all(r["params"][k] in v for k, v in wanted.items())]
@@ -166,32 +179,23 @@ def test_an_existing_cluster_needs_no_shared_files(dist, tmp_path):
 
 
 def test_an_unknown_parameter_fails_before_any_run(dist, tmp_path, capsys):
-    path = write_study(tmp_path, """\
-        scenario = "s5_line"
-        metrics = ["max_abs_ex_m"]
-        [[axis]]
+    path = one_axis_study(tmp_path, """\
         name = "mass"
         set = ["ctrl.model.link[*].masss"]
         values = [9.0, 11.0]
         """)
     with pytest.raises(StudyError, match=r"unknown parameter 'ctrl\.model\.link\[\*\]\.masss'"):
         load_study(path, str(dist))
-    out = tmp_path / "never.parquet"
-    assert sweep.main([path, "--dist", str(dist), "--out", str(out), "--workers", "0"]) == 2
-    assert "ctrl.model.link[*].masss" in capsys.readouterr().err
-    assert not out.exists() and not (tmp_path / "never.parquet.parts").exists()
+    assert_refused_before_any_run(path, dist, tmp_path, capsys, "ctrl.model.link[*].masss")
     # A misspelt axis key and an unknown component are named too.
     with pytest.raises(StudyError, match=r"unknown key\(s\) 'value'"):
-        load_study(write_study(tmp_path, 'scenario = "s5_line"\nmetrics = ["max_abs_ex_m"]\n[[axis]]\nname = "ctrl.K_pm"\nvalue = [1.0]\n'), str(dist))
+        load_study(one_axis_study(tmp_path, 'name = "ctrl.K_pm"\nvalue = [1.0]\n'), str(dist))
     with pytest.raises(StudyError, match=r"'robot.K_pm': no component 'robot'"):
-        load_study(write_study(tmp_path, 'scenario = "s5_line"\nmetrics = ["max_abs_ex_m"]\n[[axis]]\nname = "robot.K_pm"\nvalues = [1.0]\n'), str(dist))
+        load_study(one_axis_study(tmp_path, 'name = "robot.K_pm"\nvalues = [1.0]\n'), str(dist))
 
 
 def test_a_value_the_fmu_refuses_fails_before_any_run(dist, tmp_path, capsys):
-    path = write_study(tmp_path, """\
-        scenario = "s5_line"
-        metrics = ["max_abs_ex_m"]
-        [[axis]]
+    path = one_axis_study(tmp_path, """\
         name = "plant_mass"
         set = ["plant.link[2].mass"]
         values = [10.0, 12.0, -1.0]
@@ -202,13 +206,10 @@ def test_a_value_the_fmu_refuses_fails_before_any_run(dist, tmp_path, capsys):
     print(message)
     assert "FlexArm (plant) refuses" in message and "plant.link[2].mass = -1.0" in message
     assert "link[2].mass = -1 is invalid" in message, "the FMU's own message"
-    out = tmp_path / "never.parquet"
-    assert sweep.main([path, "--dist", str(dist), "--out", str(out), "--workers", "0"]) == 2
-    assert "link[2].mass = -1 is invalid" in capsys.readouterr().err
-    assert not out.exists() and not (tmp_path / "never.parquet.parts").exists()
+    assert_refused_before_any_run(path, dist, tmp_path, capsys, "link[2].mass = -1 is invalid")
     # A value of the wrong type is refused by the study loader itself.
     with pytest.raises(StudyError, match=r"ctrl\.mode is an Integer, not 1\.5"):
-        load_study(write_study(tmp_path, 'scenario = "s5_line"\nmetrics = ["max_abs_ex_m"]\n[[axis]]\nname = "ctrl.mode"\nvalues = [1, 1.5]\n'), str(dist))
+        load_study(one_axis_study(tmp_path, 'name = "ctrl.mode"\nvalues = [1, 1.5]\n'), str(dist))
 
 
 SMALL = """\

@@ -474,26 +474,16 @@ pub fn singular_value_range<const M: usize, const N: usize>(m: &SMatrix<f64, M, 
     // Columns count as orthogonal within the rounding of their dot product (below it a
     // rotation no longer lowers the cosine; LAPACK's one-sided Jacobi takes √M ε).
     let tolerance = 2.0 * M.max(2) as f64 * f64::EPSILON;
-    let mut settled = false;
-    for _sweep in 0..JACOBI_SWEEPS {
-        let mut rotated = false;
-        for p in 0..N {
-            for q in p + 1..N {
-                let (alpha, beta) = (a.column(p).norm_squared(), a.column(q).norm_squared());
-                let gamma = a.column(p).dot(&a.column(q));
-                if gamma == 0.0 || gamma.abs() <= tolerance * (alpha * beta).sqrt() {
-                    continue;
-                }
-                rotated = true;
-                let (cos, sin) = jacobi_rotation(alpha, beta, gamma);
-                rotate_columns(&mut a, p, q, cos, sin);
-            }
+    let settled = cyclic_sweeps(N, |p, q| {
+        let (alpha, beta) = (a.column(p).norm_squared(), a.column(q).norm_squared());
+        let gamma = a.column(p).dot(&a.column(q));
+        if gamma == 0.0 || gamma.abs() <= tolerance * (alpha * beta).sqrt() {
+            return false;
         }
-        if !rotated {
-            settled = true;
-            break;
-        }
-    }
+        let (cos, sin) = jacobi_rotation(alpha, beta, gamma);
+        rotate_columns(&mut a, p, q, cos, sin);
+        true
+    });
     if !settled {
         return None;
     }
@@ -501,6 +491,23 @@ pub fn singular_value_range<const M: usize, const N: usize>(m: &SMatrix<f64, M, 
     let mut values: [f64; N] = std::array::from_fn(|j| a.column(j).norm());
     values.sort_by(|x, y| y.total_cmp(x));
     Some((values[N - 1] * scale, values[0] * scale))
+}
+
+/// Cyclic Jacobi sweeps over the pairs p < q of 0..n, each handed to `rotate` (which says
+/// whether it rotated), until a sweep rotates none: `false` if [`JACOBI_SWEEPS`] do not settle.
+fn cyclic_sweeps(n: usize, mut rotate: impl FnMut(usize, usize) -> bool) -> bool {
+    for _sweep in 0..JACOBI_SWEEPS {
+        let mut rotated = false;
+        for p in 0..n {
+            for q in p + 1..n {
+                rotated |= rotate(p, q);
+            }
+        }
+        if !rotated {
+            return true;
+        }
+    }
+    false
 }
 
 /// Columns p, q of `m` ← (c·col_p − s·col_q, s·col_p + c·col_q): `m G` for the plane rotation G.
@@ -547,30 +554,20 @@ pub fn symmetric_eigen<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<(SVecto
     // An off-diagonal entry is negligible within the rounding of its diagonal pair or, the
     // matrix being scaled to entries ≤ 1, of the whole (semi-definite matrices have zero pairs).
     let tolerance = 2.0 * N.max(2) as f64 * f64::EPSILON;
-    let mut settled = false;
-    for _sweep in 0..JACOBI_SWEEPS {
-        let mut rotated = false;
-        for p in 0..N {
-            for q in p + 1..N {
-                let gamma = a[(p, q)];
-                if gamma.abs() <= tolerance * ((a[(p, p)] * a[(q, q)]).abs().sqrt() + f64::EPSILON) {
-                    continue;
-                }
-                rotated = true;
-                let (cos, sin) = jacobi_rotation(a[(p, p)], a[(q, q)], gamma);
-                // A ← Gᵀ A G and V ← V G with G the rotation in the (p, q) plane.
-                rotate_columns(&mut a, p, q, cos, sin);
-                rotate_rows(&mut a, p, q, cos, sin);
-                a[(p, q)] = 0.0;
-                a[(q, p)] = 0.0;
-                rotate_columns(&mut vectors, p, q, cos, sin);
-            }
+    let settled = cyclic_sweeps(N, |p, q| {
+        let gamma = a[(p, q)];
+        if gamma.abs() <= tolerance * ((a[(p, p)] * a[(q, q)]).abs().sqrt() + f64::EPSILON) {
+            return false;
         }
-        if !rotated {
-            settled = true;
-            break;
-        }
-    }
+        let (cos, sin) = jacobi_rotation(a[(p, p)], a[(q, q)], gamma);
+        // A ← Gᵀ A G and V ← V G with G the rotation in the (p, q) plane.
+        rotate_columns(&mut a, p, q, cos, sin);
+        rotate_rows(&mut a, p, q, cos, sin);
+        a[(p, q)] = 0.0;
+        a[(q, p)] = 0.0;
+        rotate_columns(&mut vectors, p, q, cos, sin);
+        true
+    });
     settled.then(|| (SVector::from_fn(|i, _| a[(i, i)] * scale), vectors))
 }
 

@@ -47,7 +47,7 @@
 //! [90, −90, 0]° already satisfies it, and the S4 circle reaches (2, 0) with α ≈ 0, not at the
 //! thesis' 10°–15°, which is near the minimum (L(15°) ≈ 10.35–10.44 kg); see examples/s4_alpha.py.
 use crate::arm::{self, ArmParams, Pose};
-use crate::math::linalg::{automatic_damping, cholesky_solve, damped_least_squares, initial_null_space_rows, null_space_rows_padded, singular_value_range, symmetric_sqrt};
+use crate::math::linalg::{automatic_damping, cholesky_solve, damped_least_squares, initial_null_space_rows, null_space_rows, singular_value_range, symmetric_sqrt};
 use crate::math::{Scalar, c};
 use nalgebra::{SMatrix, SVector, Vector2};
 use num_dual::{Dual64, HyperDual64, HyperHyperDual64};
@@ -172,7 +172,7 @@ const fn redundancy(n: usize) -> usize {
     n.saturating_sub(2)
 }
 
-/// N_e from rows 0..r (as [`null_space_rows_padded`] has them) to rows 2..N (as the state and
+/// N_e from rows 0..r (as [`null_space_rows`] has them) to rows 2..N (as the state and
 /// J_a have them).
 fn embed<const N: usize>(rows: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
     SMatrix::from_fn(|i, k| if i >= 2 { rows[(i - 2, k)] } else { 0.0 })
@@ -280,7 +280,7 @@ impl<const N: usize> ImpactLaw<N> {
     /// N_e(q) continued from `reference` (rows 0..r).
     fn null_rows<T: Scalar>(&self, q: &SVector<T, N>, reference: &SMatrix<f64, N, N>) -> Result<SMatrix<T, N, N>, String> {
         let jac = arm::jacobian(&self.model, q);
-        null_space_rows_padded(&jac, reference, redundancy(N)).ok_or_else(|| self.kinematic_singularity(&q.map(|x| x.re())))
+        null_space_rows(&jac, reference, redundancy(N)).ok_or_else(|| self.kinematic_singularity(&q.map(|x| x.re())))
     }
 
     /// `L(q + s v)`; with v = N_e,row(q)ᵀ this is `H(q, s)`, whose s-derivative at s = 0 is z_row
@@ -293,10 +293,7 @@ impl<const N: usize> ImpactLaw<N> {
     fn reference(&self, state: &ImpactState<N>, q: &SVector<f64, N>) -> Result<SMatrix<f64, N, N>, String> {
         match &state.null_rows {
             Some(rows) => Ok(extract(rows)),
-            None => {
-                let start = initial_null_space_rows(&arm::jacobian(&self.model, q)).ok_or_else(|| self.kinematic_singularity(q))?;
-                Ok(SMatrix::from_fn(|i, k| if i < start.nrows() { start[(i, k)] } else { 0.0 }))
-            }
+            None => initial_null_space_rows(&arm::jacobian(&self.model, q)).ok_or_else(|| self.kinematic_singularity(q)),
         }
     }
 
@@ -305,7 +302,7 @@ impl<const N: usize> ImpactLaw<N> {
         let reference = self.reference(state, q)?;
         let pose = Pose::new(q);
         let jac = pose.jacobian(&self.model);
-        let rows = null_space_rows_padded(&jac, &reference, redundancy(N)).ok_or_else(|| self.kinematic_singularity(q))?;
+        let rows = null_space_rows(&jac, &reference, redundancy(N)).ok_or_else(|| self.kinematic_singularity(q))?;
         let tip = pose.tip(&self.model);
         let jac_rate = pose.jacobian_rate(&self.model, dq);
 

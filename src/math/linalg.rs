@@ -20,7 +20,7 @@
 //!   (for the smallest singular value of a tall matrix, [`symmetric_eigenvalues`]);
 //! - the square root of a symmetric positive semi-definite matrix.
 use super::{Scalar, c};
-use nalgebra::{Const, Dyn, OMatrix, SMatrix, SVector, Vector3};
+use nalgebra::{Dyn, SMatrix, SVector, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// `J⁺ = Jᵀ(JJᵀ)⁻¹`; `None` when JJᵀ is singular (J loses rank).
@@ -335,31 +335,18 @@ fn jacobi_sweep<T: Scalar, const N: usize>(a: &mut SMatrix<T, N, N>, size: usize
 }
 
 /// Orthonormal rows spanning the null space of an M×N Jacobian of full row rank, continued from
-/// `reference` (r×N, r = N − M, rows near the wanted ones): `L⁻¹ R N` with `N = I − J⁺J` the
-/// null-space projector and `L Lᵀ = R N Rᵀ` (Cholesky), i.e. the projection of the reference
+/// `reference` (its rows 0..`rank`, rank = N − M, near the wanted ones; the result is in the
+/// same rows of an N×N matrix, the others zero): `L⁻¹ R N` with `N = I − J⁺J` the null-space
+/// projector and `L Lᵀ = R N Rᵀ` (Cholesky), i.e. the projection of the reference
 /// rows onto the null space, orthonormalised in order (Gram–Schmidt). A smooth function of J
 /// while `R N Rᵀ` stays positive definite; for r = 1 it is the unit null vector with the sign of
 /// the reference. Given the previous result as reference it returns it unchanged at the same J,
 /// which keeps the basis continuous along a run. `None` if J loses rank or the reference is
 /// orthogonal to the null space.
+/// Fixed-size and allocation-free: R N is formed as `R − (R Jᵀ)(J Jᵀ)⁻¹ J`, which needs neither
+/// J⁺ nor the N×N projector; the Gram matrix is factored and solved on its rank×rank block
+/// (the same operations as nalgebra's Cholesky and triangular solve).
 pub fn null_space_rows<T: Scalar, const M: usize, const N: usize>(
-    jac: &SMatrix<T, M, N>,
-    reference: &OMatrix<f64, Dyn, Const<N>>,
-) -> Option<OMatrix<T, Dyn, Const<N>>> {
-    let rank = reference.nrows();
-    if rank > N {
-        return None;
-    }
-    let padded = SMatrix::<f64, N, N>::from_fn(|i, k| if i < rank { reference[(i, k)] } else { 0.0 });
-    let rows = null_space_rows_padded(jac, &padded, rank)?;
-    Some(OMatrix::<T, Dyn, Const<N>>::from_fn(rank, |i, k| rows[(i, k)]))
-}
-
-/// [`null_space_rows`] in fixed-size, allocation-free form: the reference and the result in rows
-/// `0..rank` of N×N matrices (the other rows zero). R N is formed as `R − (R Jᵀ)(J Jᵀ)⁻¹ J`,
-/// which needs neither J⁺ nor the N×N projector; the Gram matrix is factored and solved on its
-/// rank×rank block (the same operations as nalgebra's Cholesky and triangular solve).
-pub fn null_space_rows_padded<T: Scalar, const M: usize, const N: usize>(
     jac: &SMatrix<T, M, N>,
     reference: &SMatrix<f64, N, N>,
     rank: usize,
@@ -416,8 +403,9 @@ pub fn null_space_rows_padded<T: Scalar, const M: usize, const N: usize>(
 
 /// An orthonormal basis (rows) of the null space of an M×N Jacobian: the eigenvectors of the
 /// projector `I − J⁺J` with eigenvalue 1, each signed so that its largest entry is positive.
-/// A deterministic start for [`null_space_rows`]; `None` if J loses rank.
-pub fn initial_null_space_rows<const M: usize, const N: usize>(jac: &SMatrix<f64, M, N>) -> Option<OMatrix<f64, Dyn, Const<N>>> {
+/// A deterministic start for [`null_space_rows`], in its rows 0..N − M (the others zero); `None`
+/// if J loses rank.
+pub fn initial_null_space_rows<const M: usize, const N: usize>(jac: &SMatrix<f64, M, N>) -> Option<SMatrix<f64, N, N>> {
     let pinv = pseudo_inverse(jac)?;
     let eigen = bounded_symmetric_eigen(&null_space_projector(jac, &pinv))?;
     let mut columns: Vec<usize> = (0..N).filter(|&k| eigen.eigenvalues[k] > 0.5).collect();
@@ -425,8 +413,9 @@ pub fn initial_null_space_rows<const M: usize, const N: usize>(jac: &SMatrix<f64
     if columns.len() != N - M {
         return None;
     }
-    Some(OMatrix::<f64, Dyn, Const<N>>::from_fn(columns.len(), |row, k| {
-        let v = eigen.eigenvectors.column(columns[row]);
+    Some(SMatrix::<f64, N, N>::from_fn(|row, k| {
+        let Some(&column) = columns.get(row) else { return 0.0 };
+        let v = eigen.eigenvectors.column(column);
         let largest = v.iter().copied().fold(0.0f64, |m, x| if x.abs() > m.abs() { x } else { m });
         v[k] * largest.signum()
     }))
@@ -690,6 +679,7 @@ mod tests {
     /// r = 1, 2, 3.
     #[test]
     fn padded_null_space_rows_match_the_nalgebra_ones() {
+        use nalgebra::{Const, OMatrix};
         fn nalgebra_rows<T: Scalar, const N: usize>(jac: &SMatrix<T, 2, N>, reference: &OMatrix<f64, Dyn, Const<N>>) -> OMatrix<T, Dyn, Const<N>> {
             let pinv = jac.transpose() * (jac * jac.transpose()).try_inverse().unwrap();
             let projected = reference.map(c::<T>) * (SMatrix::<T, N, N>::identity() - pinv * jac);
@@ -697,9 +687,9 @@ mod tests {
             gram.cholesky().unwrap().unpack().solve_lower_triangular(&projected).unwrap()
         }
         fn check<const N: usize>(jac: SMatrix<f64, 2, N>) {
-            let reference = initial_null_space_rows(&jac).unwrap().map(|x| x + 0.05);
-            let padded = SMatrix::<f64, N, N>::from_fn(|i, k| if i < N - 2 { reference[(i, k)] } else { 0.0 });
-            let rows = null_space_rows_padded(&jac, &padded, N - 2).unwrap();
+            let padded = initial_null_space_rows(&jac).unwrap().map(|x| x + 0.05);
+            let reference = OMatrix::<f64, Dyn, Const<N>>::from_fn(N - 2, |i, k| padded[(i, k)]);
+            let rows = null_space_rows(&jac, &padded, N - 2).unwrap();
             let expected = nalgebra_rows(&jac, &reference);
             for i in 0..N {
                 for k in 0..N {
@@ -708,7 +698,7 @@ mod tests {
                 }
             }
             let jet = jac.map(|x| Dual2_64::new(x, 0.3 * x - 0.1, 0.7 - x * x));
-            let (rows, expected) = (null_space_rows_padded(&jet, &padded, N - 2).unwrap(), nalgebra_rows(&jet, &reference));
+            let (rows, expected) = (null_space_rows(&jet, &padded, N - 2).unwrap(), nalgebra_rows(&jet, &reference));
             for i in 0..N - 2 {
                 for k in 0..N {
                     let (a, b) = (rows[(i, k)], expected[(i, k)]);
@@ -727,10 +717,10 @@ mod tests {
         // r = 1: the unit null vector of null_vector_2x3, with the reference's sign.
         let j = sample();
         let start = initial_null_space_rows(&j).unwrap();
-        assert_eq!(start.nrows(), 1);
-        let flipped = -&start;
+        assert!(start.rows(1, 2).iter().all(|&x| x == 0.0), "one row: {start}");
+        let flipped = -start;
         for reference in [&start, &flipped] {
-            let rows = null_space_rows(&j, reference).unwrap();
+            let rows = null_space_rows(&j, reference, 1).unwrap();
             let r = Vector3::new(reference[(0, 0)], reference[(0, 1)], reference[(0, 2)]);
             let expected = null_vector_2x3(&j, Some(&r)).unwrap();
             assert!((rows.row(0).transpose() - expected).norm() < 1e-14);
@@ -738,14 +728,15 @@ mod tests {
         // r = 3 (2×5): orthonormal rows in the null space; a fixed point given itself.
         let j5 = SMatrix::<f64, 2, 5>::new(0.3, -1.2, 0.8, 0.1, 0.5, 1.1, 0.4, -0.6, 0.9, -0.2);
         let start = initial_null_space_rows(&j5).unwrap();
-        let rows = null_space_rows(&j5, &start).unwrap();
-        assert_eq!(rows.nrows(), 3);
+        let continued = null_space_rows(&j5, &start, 3).unwrap();
+        assert!(continued.rows(3, 2).iter().all(|&x| x == 0.0), "three rows: {continued}");
+        let rows = continued.fixed_rows::<3>(0).into_owned();
         assert!((j5 * rows.transpose()).norm() < 1e-14);
-        assert!((&rows * rows.transpose() - nalgebra::DMatrix::<f64>::identity(3, 3)).norm() < 1e-14);
-        assert!((&rows - &start).norm() < 1e-13);
+        assert!((rows * rows.transpose() - nalgebra::Matrix3::<f64>::identity()).norm() < 1e-14);
+        assert!((rows - start.fixed_rows::<3>(0)).norm() < 1e-13);
         // A nearby Jacobian: the continued basis stays close to the reference.
-        let moved = null_space_rows(&(j5 + SMatrix::<f64, 2, 5>::repeat(1e-4)), &rows).unwrap();
-        assert!((&moved - &rows).norm() < 1e-3);
+        let moved = null_space_rows(&(j5 + SMatrix::<f64, 2, 5>::repeat(1e-4)), &continued, 3).unwrap().fixed_rows::<3>(0).into_owned();
+        assert!((moved - rows).norm() < 1e-3);
     }
 
     /// The fixed-size Jacobi SVD range and eigen-decomposition against nalgebra's (dynamic-size)

@@ -1239,12 +1239,8 @@ mod tests {
 
     /// Joint angles from a fixed linear congruential sequence, in (−π, π).
     fn configurations<const N: usize>(count: usize) -> Vec<SVector<f64, N>> {
-        let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
-        let mut next = move || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 2.0 * std::f64::consts::PI
-        };
-        (0..count).map(|_| SVector::from_fn(|_, _| next())).collect()
+        let mut next = crate::math::test_sequence(0x2545_f491_4f6c_dd1d);
+        (0..count).map(|_| SVector::from_fn(|_, _| next() * std::f64::consts::PI)).collect()
     }
 
     #[test]

@@ -613,11 +613,7 @@ mod tests {
     /// systems (f64 and jets), and None for an indefinite or non-finite matrix.
     #[test]
     fn cholesky_solve_matches_nalgebra() {
-        let mut seed = 3u64;
-        let mut next = move || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut next = crate::math::test_sequence(3);
         for _ in 0..50 {
             let g = SMatrix::<f64, 4, 4>::from_fn(|_, _| next());
             let a = g * g.transpose() + SMatrix::<f64, 4, 4>::identity() * 0.1;
@@ -744,11 +740,7 @@ mod tests {
     /// nearly singular.
     #[test]
     fn jacobi_decompositions_match_nalgebra() {
-        let mut seed = 7u64;
-        let mut next = move || {
-            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut next = crate::math::test_sequence(7);
         fn check_svd<const M: usize, const N: usize>(m: SMatrix<f64, M, N>) {
             let values = nalgebra::DMatrix::from_column_slice(M, N, m.as_slice()).singular_values();
             let (low, high) = singular_value_range(&m).unwrap();

@@ -32,6 +32,16 @@ pub fn tanh<T: Scalar>(x: T) -> T {
     if x.re() >= 0.0 { odd(x) } else { -odd(-x) }
 }
 
+/// A fixed pseudo-random sequence, uniform in [−1, 1), for the unit tests: a linear
+/// congruential generator, so the tests need no random-number crate and every run is the same.
+#[cfg(test)]
+pub(crate) fn test_sequence(mut seed: u64) -> impl FnMut() -> f64 {
+    move || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use num_dual::{Dual2_64, DualNum};

@@ -11,24 +11,19 @@ use crate::math::linalg::cholesky_solve;
 use crate::math::{Scalar, c, tanh};
 use nalgebra::{SMatrix, SVector, Vector2};
 
-/// Link inertia matrix D(q) of the links alone (no rotors).
-pub fn link_mass_matrix<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T, N>) -> SMatrix<T, N, N> {
-    Pose::new(q).link_mass_matrix(arm)
-}
-
 /// The inertia the link coordinates see: D(q) plus the rotor inertia of each rigid joint.
 pub fn mass_matrix<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T, N>) -> SMatrix<T, N, N> {
-    Pose::new(q).mass_matrix(arm)
+    Pose::new(q).dynamics_terms(arm, &SVector::zeros()).mass
 }
 
 /// Coriolis and centrifugal forces C(q, q̇).
 pub fn bias_forces<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T, N>, dq: &SVector<T, N>) -> SVector<T, N> {
-    Pose::new(q).bias_forces(arm, dq)
+    Pose::new(q).dynamics_terms(arm, dq).bias
 }
 
 /// Gravity forces G(q) = ∂V/∂q with V = −Σ m_i g·p_ci.
 pub fn gravity_forces<T: Scalar, const N: usize>(arm: &ArmParams<N>, q: &SVector<T, N>) -> SVector<T, N> {
-    Pose::new(q).gravity_forces(arm)
+    Pose::new(q).dynamics_terms(arm, &SVector::zeros()).gravity
 }
 
 /// D (with the rigid joints' rotors), C and G at one configuration and rate.
@@ -39,7 +34,8 @@ pub struct DynamicsTerms<T: Scalar, const N: usize> {
     pub gravity: SVector<T, N>,
 }
 
-/// The dynamics at a [`Pose`]: the same operations as the free functions of the same names.
+/// The dense dynamics at a [`Pose`] (the free functions [`mass_matrix`], [`bias_forces`] and
+/// [`gravity_forces`] take their parts).
 impl<T: Scalar, const N: usize> Pose<T, N> {
     /// Adds link i's inertia, `m_i J_ciᵀ J_ci` and the rotational inertia, to `d`. Columns
     /// i+1… of J_ci are zero (joints beyond link i do not move it), so only the leading
@@ -67,62 +63,8 @@ impl<T: Scalar, const N: usize> Pose<T, N> {
         (jc[(0, r)] * f.x + jc[(1, r)] * f.y) * scale
     }
 
-    fn add_rotors(arm: &ArmParams<N>, d: &mut SMatrix<T, N, N>) {
-        for i in 0..N {
-            if !arm.elastic[i] {
-                d[(i, i)] += arm.motor_inertia[i];
-            }
-        }
-    }
-
-    /// [`link_mass_matrix`].
-    pub fn link_mass_matrix(&self, arm: &ArmParams<N>) -> SMatrix<T, N, N> {
-        let mut d = SMatrix::<T, N, N>::zeros();
-        for i in 0..N {
-            let jc = self.point_jacobian(arm, i, arm.com[i]);
-            self.add_link_inertia(arm, i, &jc, &mut d);
-        }
-        d
-    }
-
-    /// [`mass_matrix`].
-    pub fn mass_matrix(&self, arm: &ArmParams<N>) -> SMatrix<T, N, N> {
-        let mut d = self.link_mass_matrix(arm);
-        Self::add_rotors(arm, &mut d);
-        d
-    }
-
-    /// [`bias_forces`].
-    pub fn bias_forces(&self, arm: &ArmParams<N>, dq: &SVector<T, N>) -> SVector<T, N> {
-        let mut bias = SVector::<T, N>::zeros();
-        let omega = absolute_angles(dq);
-        for i in 0..N {
-            let jc = self.point_jacobian(arm, i, arm.com[i]);
-            let a = self.point_bias_acceleration(arm, &omega, i, arm.com[i]);
-            for r in 0..=i {
-                bias[r] += Self::link_force(r, &jc, &a, arm.mass[i]);
-            }
-        }
-        bias
-    }
-
-    /// [`gravity_forces`].
-    pub fn gravity_forces(&self, arm: &ArmParams<N>) -> SVector<T, N> {
-        let mut forces = SVector::<T, N>::zeros();
-        if arm.gravity == Vector2::zeros() {
-            return forces;
-        }
-        let g = Vector2::new(c::<T>(arm.gravity.x), c::<T>(arm.gravity.y));
-        for i in 0..N {
-            let jc = self.point_jacobian(arm, i, arm.com[i]);
-            for r in 0..=i {
-                forces[r] -= Self::link_force(r, &jc, &g, arm.mass[i]);
-            }
-        }
-        forces
-    }
-
-    /// D, C and G together, each link's centre-of-mass Jacobian built once for all three.
+    /// D, C and G by the Newton–Euler sums, each link's centre-of-mass Jacobian built once for
+    /// all three: the oracle of [`super::recursive`] and [`super::fast`].
     pub fn dynamics_terms(&self, arm: &ArmParams<N>, dq: &SVector<T, N>) -> DynamicsTerms<T, N> {
         let (mut mass, mut bias, mut gravity) = (SMatrix::<T, N, N>::zeros(), SVector::<T, N>::zeros(), SVector::<T, N>::zeros());
         let omega = absolute_angles(dq);
@@ -140,20 +82,10 @@ impl<T: Scalar, const N: usize> Pose<T, N> {
                 }
             }
         }
-        Self::add_rotors(arm, &mut mass);
+        for i in (0..N).filter(|&i| !arm.elastic[i]) {
+            mass[(i, i)] += arm.motor_inertia[i];
+        }
         DynamicsTerms { mass, bias, gravity }
-    }
-
-    /// [`link_acceleration`] at this pose; `tip_force` `None` for a free tip (no Jᵀ F term).
-    pub fn link_acceleration(
-        &self,
-        arm: &ArmParams<N>,
-        dq: &SVector<T, N>,
-        link_torque: &SVector<T, N>,
-        tip_force: Option<&Vector2<T>>,
-    ) -> Option<SVector<T, N>> {
-        let tip_torque = tip_force.map(|force| self.jacobian(arm).transpose() * force);
-        self.dynamics_terms(arm, dq).link_acceleration(link_torque, tip_torque.as_ref())
     }
 }
 
@@ -184,7 +116,8 @@ pub fn link_acceleration<T: Scalar, const N: usize>(
     link_torque: &SVector<T, N>,
     tip_force: &Vector2<T>,
 ) -> Option<SVector<T, N>> {
-    Pose::new(q).link_acceleration(arm, dq, link_torque, Some(tip_force))
+    let pose = Pose::new(q);
+    pose.dynamics_terms(arm, dq).link_acceleration(link_torque, Some(&(pose.jacobian(arm).transpose() * tip_force)))
 }
 
 /// Link and motor accelerations under motor torques `tau` and a force `tip_force` on the tip.
@@ -195,24 +128,13 @@ pub fn accelerations<T: Scalar, const N: usize>(
     tau: &SVector<T, N>,
     tip_force: &Vector2<T>,
 ) -> Option<(SVector<T, N>, SVector<T, N>)> {
-    Pose::new(&state.q).accelerations(arm, state, tau, Some(tip_force))
+    let pose = Pose::new(&state.q);
+    pose.accelerations_from(&pose.dynamics_terms(arm, &state.dq), arm, state, tau, Some(tip_force))
 }
 
 impl<T: Scalar, const N: usize> Pose<T, N> {
-    /// [`accelerations`] at this pose, which must be that of `state.q`; `tip_force` `None`
-    /// for a free tip.
-    pub fn accelerations(
-        &self,
-        arm: &ArmParams<N>,
-        state: &ArmState<T, N>,
-        tau: &SVector<T, N>,
-        tip_force: Option<&Vector2<T>>,
-    ) -> Option<(SVector<T, N>, SVector<T, N>)> {
-        self.accelerations_from(&self.dynamics_terms(arm, &state.dq), arm, state, tau, tip_force)
-    }
-
-    /// [`Self::accelerations`] from D, C, G already at hand (`terms`, those of this pose and
-    /// `state.dq`): the tip force enters as Jᵀ F.
+    /// [`accelerations`] at this pose (that of `state.q`) from its D, C, G `terms` (at
+    /// `state.dq`, by either kernel); the tip force (`None`: a free tip) enters as Jᵀ F.
     pub(crate) fn accelerations_from(
         &self,
         terms: &DynamicsTerms<T, N>,

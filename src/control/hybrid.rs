@@ -273,7 +273,7 @@ pub struct GeneratorStep<const N: usize> {
 }
 
 /// Advances the generator state (q_ld, q̇_ld) over `dt` with `substeps` classical RK4 steps
-/// ([`crate::solver::rk4`]), the reference extrapolated from its jet at the start
+/// ([`crate::solver::rk4()`]), the reference extrapolated from its jet at the start
 /// ([`extrapolate`]). `start`: the generator at the start if known, `(q̈_ld, manipulability)` of
 /// [`HybridLaw::resolved_acceleration`] at (q_ld, q̇_ld, x_d … ẍ_d) — the command at the step's
 /// start has just evaluated it (its `ddq_ld`, `manipulability_ld`), so the first RK4 stage need

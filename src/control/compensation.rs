@@ -355,6 +355,19 @@ enum NullInput<T: Scalar, const N: usize> {
     Coordinates(SVector<T, N>),
 }
 
+/// The kinematic quantities of the null space at one configuration (the first part of
+/// [`Coupling`]): all that the basis P needs.
+#[derive(Clone, Copy, Debug)]
+struct NullSpace<T: Scalar, const N: usize> {
+    jacobian: SMatrix<T, 2, N>,
+    inverse: SMatrix<T, N, 2>,
+    projector: SMatrix<T, N, N>,
+    manipulability: T,
+    jacobian_damping: T,
+    self_motion_damping: T,
+    basis: Basis<T, N>,
+}
+
 /// Kinematic and inertial quantities of the null space at one configuration.
 #[derive(Clone, Copy, Debug)]
 struct Coupling<T: Scalar, const N: usize> {
@@ -441,7 +454,7 @@ impl<const N: usize> CompensationLaw<N> {
             basis_reference: SMatrix::zeros(),
             integrator: Dopri5::new(self.options.solver),
         };
-        state.basis_reference = self.coupling::<f64>(q, None)?.basis.basis;
+        state.basis_reference = self.null_basis::<f64>(q, None)?.basis;
         Ok(state)
     }
 
@@ -451,8 +464,8 @@ impl<const N: usize> CompensationLaw<N> {
         self.coupling_at(&pose, &pose.recursive_mass_matrix(&self.model), reference)
     }
 
-    /// [`Self::coupling`] at the pose of q, whose inertia matrix is `mass`.
-    fn coupling_at<T: Scalar>(&self, pose: &Pose<T, N>, mass: &SMatrix<T, N, N>, reference: Option<&SMatrix<f64, N, N>>) -> Result<Coupling<T, N>, LawError> {
+    /// J, its (damped) inverse, I − J⁺J and the null-space basis P at a pose (no inertia).
+    fn null_space_at<T: Scalar>(&self, pose: &Pose<T, N>, reference: Option<&SMatrix<f64, N, N>>) -> Result<NullSpace<T, N>, LawError> {
         let jacobian = pose.jacobian(&self.model);
         let det = (jacobian * jacobian.transpose()).determinant();
         let jd = self.options.jacobian_damping;
@@ -470,8 +483,19 @@ impl<const N: usize> CompensationLaw<N> {
         let inverse = damped_least_squares(&jacobian, jacobian_damping)
             .ok_or(LawError::Singular("J Jᵀ is singular and the Jacobian damping is off (jacobian_damping.alpha0 = 0)"))?;
         let projector = SMatrix::<T, N, N>::identity() - inverse * jacobian;
+        let basis = projector_basis(&projector, self.redundancy(), reference);
+        Ok(NullSpace { jacobian, inverse, projector, manipulability: w, jacobian_damping, self_motion_damping, basis })
+    }
+
+    /// The null-space basis P at q, continued from `reference`.
+    fn null_basis<T: Scalar>(&self, q: &SVector<T, N>, reference: Option<&SMatrix<f64, N, N>>) -> Result<Basis<T, N>, LawError> {
+        Ok(self.null_space_at(&Pose::new(q), reference)?.basis)
+    }
+
+    /// [`Self::coupling`] at the pose of q, whose inertia matrix is `mass`.
+    fn coupling_at<T: Scalar>(&self, pose: &Pose<T, N>, mass: &SMatrix<T, N, N>, reference: Option<&SMatrix<f64, N, N>>) -> Result<Coupling<T, N>, LawError> {
+        let NullSpace { jacobian, inverse, projector, manipulability, jacobian_damping, self_motion_damping, basis } = self.null_space_at(pose, reference)?;
         let r = self.redundancy();
-        let basis = projector_basis(&projector, r, reference);
         let dp = mass * basis.basis;
         let elastic = self.model.elastic;
         let coupling = SMatrix::<T, N, N>::from_fn(|i, j| if elastic[i] && j < r { dp[(i, j)] } else { T::zero() });
@@ -502,7 +526,7 @@ impl<const N: usize> CompensationLaw<N> {
             guarded_sqrt(smallest.unwrap_or(T::zero()))
         };
         let damping = automatic_damping(measure, self.options.damping.alpha0, self.options.damping.h0);
-        Ok(Coupling { jacobian, inverse, projector, manipulability: w, jacobian_damping, self_motion_damping, basis, coupling, measure, damping })
+        Ok(Coupling { jacobian, inverse, projector, manipulability, jacobian_damping, self_motion_damping, basis, coupling, measure, damping })
     }
 
     /// The damped least-squares solution x (entries 0..r) of `A x = rhs` (rhs at the elastic
@@ -767,14 +791,13 @@ impl<const N: usize> CompensationLaw<N> {
         let (q_end, dq_end) = (y.column(0).into_owned(), y.column(1).into_owned());
         // The check needs the basis only (on f64); its rates only if the direct approach's
         // states are transformed.
-        let current = self.coupling(&q_end, Some(&reference))?.basis;
+        let current = self.null_basis(&q_end, Some(&reference))?;
         if current.conditioning < self.options.rebase_below {
             let renewed_reference = current.basis;
             if direct {
                 let end_pose = Pose::new(&jet1(&q_end, &dq_end));
-                let end_mass = end_pose.recursive_mass_matrix(&self.model);
-                let old = self.coupling_at::<Dual64>(&end_pose, &end_mass, Some(&reference))?.basis;
-                let new = self.coupling_at::<Dual64>(&end_pose, &end_mass, Some(&renewed_reference))?.basis;
+                let old = self.null_space_at::<Dual64>(&end_pose, Some(&reference))?.basis;
+                let new = self.null_space_at::<Dual64>(&end_pose, Some(&renewed_reference))?.basis;
                 // Keep ξ = Pξ_p and ξ̇ = Ṗξ_p + Pξ̇_p continuous.
                 let (p_old, dp_old) = (old.basis.map(|x| x.re), old.basis.map(|x| x.eps));
                 let (p_new, dp_new) = (new.basis.map(|x| x.re), new.basis.map(|x| x.eps));

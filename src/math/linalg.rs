@@ -319,17 +319,9 @@ fn jacobi_sweep<T: Scalar, const N: usize>(a: &mut SMatrix<T, N, N>, size: usize
             let t = if d.re() >= 0.0 { apq / (d + root) } else { apq / (d - root) };
             let cos = T::one() / (T::one() + t * t).sqrt();
             let sin = t * cos;
-            // A ← Gᵀ A G with the rotation G in the (p, q) plane.
-            for k in 0..size {
-                let (akp, akq) = (a[(k, p)], a[(k, q)]);
-                a[(k, p)] = akp * cos - akq * sin;
-                a[(k, q)] = akp * sin + akq * cos;
-            }
-            for k in 0..size {
-                let (apk, aqk) = (a[(p, k)], a[(q, k)]);
-                a[(p, k)] = apk * cos - aqk * sin;
-                a[(q, k)] = apk * sin + aqk * cos;
-            }
+            // A ← Gᵀ A G with the rotation G in the (p, q) plane, on the leading block.
+            rotate_columns(a, p, q, cos, sin, size);
+            rotate_rows(a, p, q, cos, sin, size);
         }
     }
 }
@@ -470,7 +462,7 @@ pub fn singular_value_range<const M: usize, const N: usize>(m: &SMatrix<f64, M, 
             return false;
         }
         let (cos, sin) = jacobi_rotation(alpha, beta, gamma);
-        rotate_columns(&mut a, p, q, cos, sin);
+        rotate_columns(&mut a, p, q, cos, sin, M);
         true
     });
     if !settled {
@@ -499,23 +491,24 @@ fn cyclic_sweeps(n: usize, mut rotate: impl FnMut(usize, usize) -> bool) -> bool
     false
 }
 
-/// Columns p, q of `m` ← (c·col_p − s·col_q, s·col_p + c·col_q): `m G` for the plane rotation G.
+/// Columns p, q of `m` ← (c·col_p − s·col_q, s·col_p + c·col_q) in rows 0..`rows`: `m G` for
+/// the plane rotation G.
 #[inline]
-fn rotate_columns<const R: usize, const C: usize>(m: &mut SMatrix<f64, R, C>, p: usize, q: usize, cos: f64, sin: f64) {
-    for k in 0..R {
+fn rotate_columns<T: Scalar, const R: usize, const C: usize>(m: &mut SMatrix<T, R, C>, p: usize, q: usize, cos: T, sin: T, rows: usize) {
+    for k in 0..rows {
         let (x, y) = (m[(k, p)], m[(k, q)]);
-        m[(k, p)] = cos * x - sin * y;
-        m[(k, q)] = sin * x + cos * y;
+        m[(k, p)] = x * cos - y * sin;
+        m[(k, q)] = x * sin + y * cos;
     }
 }
 
-/// Rows p, q of `m` rotated as [`rotate_columns`] rotates columns: `Gᵀ m`.
+/// Rows p, q of `m` rotated as [`rotate_columns`] rotates columns, in columns 0..`columns`: `Gᵀ m`.
 #[inline]
-fn rotate_rows<const R: usize, const C: usize>(m: &mut SMatrix<f64, R, C>, p: usize, q: usize, cos: f64, sin: f64) {
-    for k in 0..C {
+fn rotate_rows<T: Scalar, const R: usize, const C: usize>(m: &mut SMatrix<T, R, C>, p: usize, q: usize, cos: T, sin: T, columns: usize) {
+    for k in 0..columns {
         let (x, y) = (m[(p, k)], m[(q, k)]);
-        m[(p, k)] = cos * x - sin * y;
-        m[(q, k)] = sin * x + cos * y;
+        m[(p, k)] = x * cos - y * sin;
+        m[(q, k)] = x * sin + y * cos;
     }
 }
 
@@ -550,11 +543,11 @@ pub fn symmetric_eigen<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<(SVecto
         }
         let (cos, sin) = jacobi_rotation(a[(p, p)], a[(q, q)], gamma);
         // A ← Gᵀ A G and V ← V G with G the rotation in the (p, q) plane.
-        rotate_columns(&mut a, p, q, cos, sin);
-        rotate_rows(&mut a, p, q, cos, sin);
+        rotate_columns(&mut a, p, q, cos, sin, N);
+        rotate_rows(&mut a, p, q, cos, sin, N);
         a[(p, q)] = 0.0;
         a[(q, p)] = 0.0;
-        rotate_columns(&mut vectors, p, q, cos, sin);
+        rotate_columns(&mut vectors, p, q, cos, sin, N);
         true
     });
     settled.then(|| (SVector::from_fn(|i, _| a[(i, i)] * scale), vectors))

@@ -20,7 +20,7 @@
 //!   (for the smallest singular value of a tall matrix, [`symmetric_eigenvalues`]);
 //! - the square root of a symmetric positive semi-definite matrix.
 use super::{Scalar, c};
-use nalgebra::{Dyn, SMatrix, SVector, Vector3};
+use nalgebra::{SMatrix, SVector, Vector3};
 use serde::{Deserialize, Serialize};
 
 /// `J⁺ = Jᵀ(JJᵀ)⁻¹`; `None` when JJᵀ is singular (J loses rank).
@@ -399,32 +399,18 @@ pub fn null_space_rows<T: Scalar, const M: usize, const N: usize>(
 /// if J loses rank.
 pub fn initial_null_space_rows<const M: usize, const N: usize>(jac: &SMatrix<f64, M, N>) -> Option<SMatrix<f64, N, N>> {
     let pinv = pseudo_inverse(jac)?;
-    let eigen = bounded_symmetric_eigen(&null_space_projector(jac, &pinv))?;
-    let mut columns: Vec<usize> = (0..N).filter(|&k| eigen.eigenvalues[k] > 0.5).collect();
-    columns.sort_by(|&a, &b| eigen.eigenvalues[b].total_cmp(&eigen.eigenvalues[a]).then(a.cmp(&b)));
+    let (eigenvalues, eigenvectors) = symmetric_eigen(&null_space_projector(jac, &pinv))?;
+    let mut columns: Vec<usize> = (0..N).filter(|&k| eigenvalues[k] > 0.5).collect();
+    columns.sort_by(|&a, &b| eigenvalues[b].total_cmp(&eigenvalues[a]).then(a.cmp(&b)));
     if columns.len() != N - M {
         return None;
     }
     Some(SMatrix::<f64, N, N>::from_fn(|row, k| {
         let Some(&column) = columns.get(row) else { return 0.0 };
-        let v = eigen.eigenvectors.column(column);
+        let v = eigenvectors.column(column);
         let largest = v.iter().copied().fold(0.0f64, |m, x| if x.abs() > m.abs() { x } else { m });
         v[k] * largest.signum()
     }))
-}
-
-/// Iterations allowed to nalgebra's QR-type decompositions. Their plain forms iterate until
-/// convergence, which never comes on a NaN or an infinity (a fuzzed input hung there); a
-/// well-scaled N×N matrix, N ≤ 50, needs a few dozen.
-const DECOMPOSITION_ITERATIONS: usize = 10_000;
-
-/// nalgebra's symmetric eigen-decomposition, `None` for a non-finite matrix or no convergence.
-fn bounded_symmetric_eigen<const N: usize>(m: &SMatrix<f64, N, N>) -> Option<nalgebra::SymmetricEigen<f64, Dyn>> {
-    if !m.iter().all(|x| x.is_finite()) {
-        return None;
-    }
-    // Dynamic size: nalgebra's eigen-decomposition has no impl for a generic `Const<N>`.
-    nalgebra::DMatrix::from_column_slice(N, N, m.as_slice()).try_symmetric_eigen(f64::EPSILON, DECOMPOSITION_ITERATIONS)
 }
 
 /// Jacobi sweeps allowed to the decompositions below. Cyclic Jacobi converges quadratically
@@ -668,7 +654,7 @@ mod tests {
     /// r = 1, 2, 3.
     #[test]
     fn padded_null_space_rows_match_the_nalgebra_ones() {
-        use nalgebra::{Const, OMatrix};
+        use nalgebra::{Const, Dyn, OMatrix};
         fn nalgebra_rows<T: Scalar, const N: usize>(jac: &SMatrix<T, 2, N>, reference: &OMatrix<f64, Dyn, Const<N>>) -> OMatrix<T, Dyn, Const<N>> {
             let pinv = jac.transpose() * (jac * jac.transpose()).try_inverse().unwrap();
             let projected = reference.map(c::<T>) * (SMatrix::<T, N, N>::identity() - pinv * jac);

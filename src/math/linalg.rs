@@ -34,10 +34,27 @@ pub fn pseudo_inverse<T: Scalar, const M: usize, const N: usize>(jac: &SMatrix<T
 /// Written out for the small systems of the laws (inertia matrices, damped least squares),
 /// where nalgebra's general factorisation and solve cost several times the arithmetic.
 pub fn cholesky_solve<T: Scalar, const N: usize>(a: &SMatrix<T, N, N>, b: &SVector<T, N>) -> Option<SVector<T, N>> {
-    // L (lower triangle) and the reciprocals of its diagonal.
+    let (l, inverse_diagonal) = cholesky_factor(a, N)?;
+    // L y = b, then Lᵀ x = y.
+    let mut x = *b;
+    forward_substitute(&l, &inverse_diagonal, &mut x, 0, N);
+    for i in (0..N).rev() {
+        let mut sum = x[i];
+        for k in i + 1..N {
+            sum -= l[(k, i)] * x[k];
+        }
+        x[i] = sum * inverse_diagonal[i];
+    }
+    Some(x)
+}
+
+/// The Cholesky factor L (lower triangle) of the leading `size`×`size` block of a symmetric
+/// positive definite matrix, of which only the lower triangle is read, and the reciprocals of
+/// L's diagonal; `None` unless every pivot's real part is > 0.
+fn cholesky_factor<T: Scalar, const N: usize>(a: &SMatrix<T, N, N>, size: usize) -> Option<(SMatrix<T, N, N>, SVector<T, N>)> {
     let mut l = SMatrix::<T, N, N>::zeros();
     let mut inverse_diagonal = SVector::<T, N>::zeros();
-    for j in 0..N {
+    for j in 0..size {
         let mut pivot = a[(j, j)];
         for k in 0..j {
             pivot -= l[(j, k)] * l[(j, k)];
@@ -49,7 +66,7 @@ pub fn cholesky_solve<T: Scalar, const N: usize>(a: &SMatrix<T, N, N>, b: &SVect
         let inverse = T::one() / root;
         l[(j, j)] = root;
         inverse_diagonal[j] = inverse;
-        for i in j + 1..N {
+        for i in j + 1..size {
             let mut sum = a[(i, j)];
             for k in 0..j {
                 sum -= l[(i, k)] * l[(j, k)];
@@ -57,23 +74,25 @@ pub fn cholesky_solve<T: Scalar, const N: usize>(a: &SMatrix<T, N, N>, b: &SVect
             l[(i, j)] = sum * inverse;
         }
     }
-    // L y = b, then Lᵀ x = y.
-    let mut x = *b;
-    for i in 0..N {
-        let mut sum = x[i];
+    Some((l, inverse_diagonal))
+}
+
+/// `L y = x` for y, in place on the leading `size` entries of column `column` of x, with L and
+/// the reciprocals of its diagonal from [`cholesky_factor`].
+fn forward_substitute<T: Scalar, const N: usize, const C: usize>(
+    l: &SMatrix<T, N, N>,
+    inverse_diagonal: &SVector<T, N>,
+    x: &mut SMatrix<T, N, C>,
+    column: usize,
+    size: usize,
+) {
+    for i in 0..size {
+        let mut sum = x[(i, column)];
         for k in 0..i {
-            sum -= l[(i, k)] * x[k];
+            sum -= l[(i, k)] * x[(k, column)];
         }
-        x[i] = sum * inverse_diagonal[i];
+        x[(i, column)] = sum * inverse_diagonal[i];
     }
-    for i in (0..N).rev() {
-        let mut sum = x[i];
-        for k in i + 1..N {
-            sum -= l[(k, i)] * x[k];
-        }
-        x[i] = sum * inverse_diagonal[i];
-    }
-    Some(x)
 }
 
 /// `J⁺_W = W⁻¹Jᵀ(JW⁻¹Jᵀ)⁻¹` for a positive definite weight W (2.3.9).
@@ -337,7 +356,7 @@ fn jacobi_sweep<T: Scalar, const N: usize>(a: &mut SMatrix<T, N, N>, size: usize
 /// orthogonal to the null space.
 /// Fixed-size and allocation-free: R N is formed as `R − (R Jᵀ)(J Jᵀ)⁻¹ J`, which needs neither
 /// J⁺ nor the N×N projector; the Gram matrix is factored and solved on its rank×rank block
-/// (the same operations as nalgebra's Cholesky and triangular solve).
+/// by the Cholesky factorisation of [`cholesky_solve`].
 pub fn null_space_rows<T: Scalar, const M: usize, const N: usize>(
     jac: &SMatrix<T, M, N>,
     reference: &SMatrix<f64, N, N>,
@@ -352,43 +371,17 @@ pub fn null_space_rows<T: Scalar, const M: usize, const N: usize>(
         let projected = row - row * jt * inverse * jac;
         rows.set_row(i, &projected);
     }
-    // The Gram matrix R N Rᵀ and its Cholesky factor L, in place (lower triangle).
-    let mut lower = SMatrix::<T, N, N>::zeros();
+    // The Gram matrix R N Rᵀ (its lower triangle), its Cholesky factor L, and L⁻¹ (R N)
+    // column by column.
+    let mut gram = SMatrix::<T, N, N>::zeros();
     for j in 0..rank {
-        for i in 0..rank {
-            let mut sum = rows[(i, 0)] * rows[(j, 0)];
-            for k in 1..N {
-                sum = rows[(i, k)] * rows[(j, k)] + sum;
-            }
-            lower[(i, j)] = sum;
+        for i in j..rank {
+            gram[(i, j)] = rows.row(i).dot(&rows.row(j));
         }
     }
-    for j in 0..rank {
-        for k in 0..j {
-            let factor = -lower[(j, k)];
-            for i in j..rank {
-                lower[(i, j)] = factor * lower[(i, k)] + lower[(i, j)];
-            }
-        }
-        let diag = lower[(j, j)];
-        if diag.is_zero() {
-            return None;
-        }
-        let denom = diag.try_sqrt()?;
-        lower[(j, j)] = denom;
-        for i in j + 1..rank {
-            lower[(i, j)] /= denom;
-        }
-    }
-    // L⁻¹ (R N), column by column (forward substitution).
+    let (lower, inverse_diagonal) = cholesky_factor(&gram, rank)?;
     for column in 0..N {
-        for i in 0..rank {
-            let coeff = rows[(i, column)] / lower[(i, i)];
-            rows[(i, column)] = coeff;
-            for k in i + 1..rank {
-                rows[(k, column)] = -coeff * lower[(k, i)] + rows[(k, column)];
-            }
-        }
+        forward_substitute(&lower, &inverse_diagonal, &mut rows, column, rank);
     }
     Some(rows)
 }

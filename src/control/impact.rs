@@ -408,9 +408,8 @@ impl<const N: usize> ImpactLaw<N> {
             return Err(format!("the torque is not finite at q = {:?}, dq = {:?}", q.as_slice(), dq.as_slice()));
         }
 
-        let ddq = d.cholesky().ok_or_else(|| format!("the model's inertia matrix is not positive definite at q = {:?}", q.as_slice()))?.solve(
-            &(tau - nonlinear + jac.transpose() * contact_force),
-        );
+        let ddq = cholesky_solve(&d, &(tau - nonlinear + jac.transpose() * contact_force))
+            .ok_or_else(|| format!("the model's inertia matrix is not positive definite at q = {:?}", q.as_slice()))?;
         let ddy = jac_a * ddq + jac_a_rate * dq;
 
         let theta = arm::absolute_angles(q)[N - 1];

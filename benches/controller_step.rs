@@ -112,28 +112,14 @@ fn record(spec: &ModelSpec, family: &str, case: &str, tau: &[u32]) -> Recorded {
     let scenario = Scenario::from_file(&root.join("examples/scenarios").join(format!("{family}.toml"))).expect("scenario loads");
     let inputs: Vec<&flexarm::units::Variable> = spec.variables.iter().filter(|v| v.causality == Causality::Input && v.kind == Kind::Real).collect();
     let names: Vec<String> = inputs.iter().map(|v| format!("ctrl.{}", v.name)).chain(tau.iter().map(|&vr| format!("ctrl.{}", spec.variables[vr as usize].name))).collect();
-    let run = Master::load(&scenario, &dist, case, Method::GaussSeidel, None, None)
-        .unwrap_or_else(|e| panic!("{family} {case}: {e} (build the FMUs into {} first: ./dev bench does)", dist.display()))
-        .run(&names)
-        .expect("closed-loop run");
+    let master = Master::load(&scenario, &dist, case, Method::GaussSeidel, None, None)
+        .unwrap_or_else(|e| panic!("{family} {case}: {e} (build the FMUs into {} first: ./dev bench does)", dist.display()));
+    let run = master.run(&names).expect("closed-loop run");
     let width = names.len();
     let rows: Vec<Vec<f64>> = run.values.chunks(width).map(|row| row[..inputs.len()].to_vec()).collect();
     let torques = run.values.chunks(width).map(|row| row[inputs.len()..].to_vec()).collect();
-    let start = scenario
-        .start_values("ctrl", case)
-        .expect("case")
-        .iter()
-        .map(|(name, value)| {
-            let variable = spec.by_name(name).unwrap_or_else(|| panic!("{name} is not a variable of {}", spec.model_identifier));
-            let number = match value {
-                toml::Value::Float(x) => *x,
-                toml::Value::Integer(i) => *i as f64,
-                toml::Value::Boolean(b) => *b as u8 as f64,
-                other => panic!("{name} = {other}: not a number"),
-            };
-            (variable.value_reference, number)
-        })
-        .collect();
+    // The FMU's value references are the unit's (one variable table for both).
+    let start = master.start_values("ctrl").expect("the scenario has a ctrl unit");
     Recorded { inputs: inputs.iter().map(|v| v.value_reference).collect(), rows, torques, start }
 }
 

@@ -193,6 +193,22 @@ impl Master {
         self.stop_time
     }
 
+    /// The start values this master sets on unit `name` (value reference, value; Integers and
+    /// Booleans as Reals, 1 for true), as resolved from the scenario case.
+    pub fn start_values(&self, name: &str) -> Option<Vec<(u32, f64)>> {
+        let unit = &self.units[self.unit_index(name)?];
+        Some(
+            unit.start
+                .iter()
+                .map(|value| match *value {
+                    StartValue::Real(vr, x) => (vr, x),
+                    StartValue::Integer(vr, i) => (vr, f64::from(i)),
+                    StartValue::Boolean(vr, b) => (vr, f64::from(u8::from(b))),
+                })
+                .collect(),
+        )
+    }
+
     pub fn has_variable(&self, unit: &str, name: &str) -> bool {
         self.units.iter().any(|u| u.name == unit && u.variables.contains_key(name))
     }

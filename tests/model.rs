@@ -62,6 +62,14 @@ fn random_arm<const N: usize>(rng: &mut Random, elastic: [bool; N], gravity: boo
     }
 }
 
+/// Trial `trial` of a random-arm check: the joints elastic where `pattern` says, gravity if
+/// `gravity`, and a random state of that arm.
+fn random_trial<const N: usize>(rng: &mut Random, pattern: &dyn Fn(usize, usize) -> bool, trial: usize, gravity: bool) -> (ArmParams<N>, ArmState<f64, N>) {
+    let arm = random_arm::<N>(rng, std::array::from_fn(|i| pattern(trial, i)), gravity);
+    let state = random_state(rng, &arm);
+    (arm, state)
+}
+
 fn random_state<const N: usize>(rng: &mut Random, arm: &ArmParams<N>) -> ArmState<f64, N> {
     let q = rng.vector::<N>(-PI, PI);
     let dq = rng.vector::<N>(-2.0, 2.0);
@@ -333,9 +341,8 @@ fn euler_lagrange_accelerations<const N: usize>(
 fn check_euler_lagrange<const N: usize>(rng: &mut Random, pattern: &dyn Fn(usize, usize) -> bool) -> f64 {
     let mut worst = 0.0f64;
     for trial in 0..20 {
-        let elastic = std::array::from_fn(|i| pattern(trial, i));
-        let arm = random_arm::<N>(rng, elastic, trial % 2 == 0);
-        let mut state = random_state(rng, &arm);
+        let (arm, mut state) = random_trial::<N>(rng, pattern, trial, trial % 2 == 0);
+        let elastic = arm.elastic;
         if trial % 4 == 1 {
             // Rates inside the friction's stick band, where the two laws differ most.
             state.dq *= 0.01;
@@ -387,10 +394,9 @@ fn equations_of_motion_match_euler_lagrange() {
 fn check_fast_kernel<const N: usize>(rng: &mut Random, pattern: &dyn Fn(usize, usize) -> bool) -> f64 {
     let mut worst = 0.0f64;
     for trial in 0..20 {
-        let elastic = std::array::from_fn(|i| pattern(trial, i));
         // Gravity and a tip force in most trials; some without, to cover the zero paths.
-        let arm = random_arm::<N>(rng, elastic, trial % 4 != 0);
-        let state = random_state(rng, &arm);
+        let (arm, state) = random_trial::<N>(rng, pattern, trial, trial % 4 != 0);
+        let elastic = arm.elastic;
         let tau = rng.vector::<N>(-5.0, 5.0);
         let tip_force = if trial % 5 == 0 { Vector2::zeros() } else { Vector2::new(rng.uniform(-10.0, 10.0), rng.uniform(-10.0, 10.0)) };
         let (ddq, ddqm) = arm::accelerations(&arm, &state, &tau, &tip_force).expect("dense accelerations");
@@ -464,9 +470,8 @@ fn fast_kernel_matches_the_dense_model() {
 fn check_recursive_terms<const N: usize>(rng: &mut Random, pattern: &dyn Fn(usize, usize) -> bool) -> f64 {
     let mut worst = 0.0f64;
     for trial in 0..20 {
-        let elastic = std::array::from_fn(|i| pattern(trial, i));
-        let arm = random_arm::<N>(rng, elastic, trial % 4 != 0);
-        let state = random_state(rng, &arm);
+        let (arm, state) = random_trial::<N>(rng, pattern, trial, trial % 4 != 0);
+        let elastic = arm.elastic;
         let (ddq, d3q) = (rng.vector::<N>(-3.0, 3.0), rng.vector::<N>(-5.0, 5.0));
         let q = SVector::<Dual2_64, N>::from_fn(|i, _| Dual2_64::new(state.q[i], state.dq[i], ddq[i]));
         let dq = SVector::<Dual2_64, N>::from_fn(|i, _| Dual2_64::new(state.dq[i], ddq[i], d3q[i]));

@@ -58,6 +58,13 @@ fn s5_line_naive_gauss_seidel_tracks() {
     assert!(m.max_abs_ex_m <= 1e-5, "{m:?}");
 }
 
+/// The largest |a − b| over the points of column `name` of two runs, and the largest |b|.
+fn largest_difference(a: &Trajectory, b: &Trajectory, name: &str) -> (f64, f64) {
+    let (a, b) = (a.column(name).unwrap(), b.column(name).unwrap());
+    let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    (a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max), scale)
+}
+
 #[test]
 fn one_generator_substep_per_millisecond_is_converged() {
     // The default generator.max_step (1 ms: one RK4 step of the desired link motion per
@@ -71,11 +78,7 @@ fn one_generator_substep_per_millisecond_is_converged() {
         fine.case.get_mut("hybrid").unwrap().entry("ctrl".into()).or_default().insert("generator.max_step".into(), toml::Value::Float(6.25e-5));
         let (_, coarse) = run(&default, "hybrid", Method::GaussSeidel, None, &record);
         let (_, fine) = run(&fine, "hybrid", Method::GaussSeidel, None, &record);
-        let difference = |name: &str| -> (f64, f64) {
-            let (a, b) = (coarse.column(name).unwrap(), fine.column(name).unwrap());
-            let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-            (a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max), scale)
-        };
+        let difference = |name: &str| largest_difference(&coarse, &fine, name);
         for name in ["ctrl.e_x[1]", "ctrl.e_x[2]"] {
             let (diff, _) = difference(name);
             assert!(diff > 0.0 && diff <= 9e-11, "{family} {name}: {diff:.3e} m");
@@ -101,10 +104,9 @@ fn the_compensation_in_step_tolerance_is_converged() {
         ctrl.insert("solver.atol".into(), toml::Value::Float(1e-14));
         let (_, default) = run(&scenario, case, Method::GaussSeidel, None, &record);
         let (_, tight) = run(&tight, case, Method::GaussSeidel, None, &record);
-        let relative = |name: &str| -> f64 {
-            let (a, b) = (default.column(name).unwrap(), tight.column(name).unwrap());
-            let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-            a.iter().zip(&b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max) / scale
+        let relative = |name: &str| {
+            let (difference, scale) = largest_difference(&default, &tight, name);
+            difference / scale
         };
         for i in 1..=3 {
             let tau = relative(&format!("ctrl.tau[{i}]"));

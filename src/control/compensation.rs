@@ -355,22 +355,9 @@ enum NullInput<T: Scalar, const N: usize> {
     Coordinates(SVector<T, N>),
 }
 
-/// The kinematic quantities of the null space at one configuration (the first part of
-/// [`Coupling`]): all that the basis P needs.
+/// The kinematic quantities of the null space at one configuration: all that the basis P needs.
 #[derive(Clone, Copy, Debug)]
 struct NullSpace<T: Scalar, const N: usize> {
-    jacobian: SMatrix<T, 2, N>,
-    inverse: SMatrix<T, N, 2>,
-    projector: SMatrix<T, N, N>,
-    manipulability: T,
-    jacobian_damping: T,
-    self_motion_damping: T,
-    basis: Basis<T, N>,
-}
-
-/// Kinematic and inertial quantities of the null space at one configuration.
-#[derive(Clone, Copy, Debug)]
-struct Coupling<T: Scalar, const N: usize> {
     jacobian: SMatrix<T, 2, N>,
     /// J⁺, or its DLS near a singularity, and `I − J⁺J` (`I − J*J`).
     inverse: SMatrix<T, N, 2>,
@@ -380,6 +367,12 @@ struct Coupling<T: Scalar, const N: usize> {
     /// Gain of the self-motion damping: k_s(1 − w²/w₀²)² inside the region, 0 outside.
     self_motion_damping: T,
     basis: Basis<T, N>,
+}
+
+/// The null space at one configuration with its inertial coupling A = [D21 D22] P.
+#[derive(Clone, Copy, Debug)]
+struct Coupling<T: Scalar, const N: usize> {
+    null: NullSpace<T, N>,
     coupling: SMatrix<T, N, N>,
     measure: T,
     damping: T,
@@ -494,9 +487,9 @@ impl<const N: usize> CompensationLaw<N> {
 
     /// [`Self::coupling`] at the pose of q, whose inertia matrix is `mass`.
     fn coupling_at<T: Scalar>(&self, pose: &Pose<T, N>, mass: &SMatrix<T, N, N>, reference: Option<&SMatrix<f64, N, N>>) -> Result<Coupling<T, N>, LawError> {
-        let NullSpace { jacobian, inverse, projector, manipulability, jacobian_damping, self_motion_damping, basis } = self.null_space_at(pose, reference)?;
+        let null = self.null_space_at(pose, reference)?;
         let r = self.redundancy();
-        let dp = mass * basis.basis;
+        let dp = mass * null.basis.basis;
         let elastic = self.model.elastic;
         let coupling = SMatrix::<T, N, N>::from_fn(|i, j| if elastic[i] && j < r { dp[(i, j)] } else { T::zero() });
         let s = self.flexible_joints();
@@ -526,7 +519,7 @@ impl<const N: usize> CompensationLaw<N> {
             guarded_sqrt(smallest.unwrap_or(T::zero()))
         };
         let damping = automatic_damping(measure, self.options.damping.alpha0, self.options.damping.h0);
-        Ok(Coupling { jacobian, inverse, projector, manipulability, jacobian_damping, self_motion_damping, basis, coupling, measure, damping })
+        Ok(Coupling { null, coupling, measure, damping })
     }
 
     /// The damped least-squares solution x (entries 0..r) of `A x = rhs` (rhs at the elastic
@@ -574,7 +567,7 @@ impl<const N: usize> CompensationLaw<N> {
         let pose = Pose::new(q);
         let terms = pose.recursive_terms(&self.model, dq);
         let cp = self.coupling_at(&pose, &terms.mass, Some(reference))?;
-        let p = &cp.basis.basis;
+        let p = &cp.null.basis.basis;
         let xi_p = match null {
             NullInput::Zero => SVector::zeros(),
             NullInput::Coordinates(x) => x,
@@ -590,11 +583,11 @@ impl<const N: usize> CompensationLaw<N> {
         };
         let g = &self.gains;
         let e = xd[0] - pose.tip(&self.model);
-        let de = xd[1] - cp.jacobian * dq;
+        let de = xd[1] - cp.null.jacobian * dq;
         let task = xd[2] + de * c::<T>(g.beta_v) + e * c::<T>(g.beta_p) - pose.tip_bias_acceleration(&self.model, dq);
-        let mut accel = cp.inverse * task + p * xi_p;
-        if cp.self_motion_damping.re() > 0.0 {
-            accel -= cp.projector * dq * cp.self_motion_damping;
+        let mut accel = cp.null.inverse * task + p * xi_p;
+        if cp.null.self_motion_damping.re() > 0.0 {
+            accel -= cp.null.projector * dq * cp.null.self_motion_damping;
         }
         let torque = terms.mass * accel + terms.bias + terms.gravity;
         let friction = arm::friction(&self.model, dq);
@@ -642,7 +635,7 @@ impl<const N: usize> CompensationLaw<N> {
         let forcing = SVector::<f64, N>::from_fn(|i, _| if m.elastic[i] { m.stiffness[i].powi(2) / m.motor_inertia[i] * (qm[i] - q[i]) } else { 0.0 });
         let rhs = forcing - (da * 2.0 + a * g.k_vm) * dxi_p - (d2a + da * g.k_vm + a * g.k_pm) * xi_p;
         let particular = self.damped_solve(&a, damping, &rhs)?;
-        let sigma = self.secondary(q, jets[1], &cp.basis.basis.map(|x| x.re));
+        let sigma = self.secondary(q, jets[1], &cp.null.basis.basis.map(|x| x.re));
         let drive = (sigma - xi_p) * g.k_pm - dxi_p * g.k_vm;
         let homogeneous = drive - self.damped_solve(&a, damping, &(a * drive))?;
         Ok(particular + homogeneous)
@@ -727,16 +720,16 @@ impl<const N: usize> CompensationLaw<N> {
             xi_p: r0.xi_p,
             dxi_p: r1.xi_p.map(|x| x.eps),
             d2xi_p: r2.xi_p.map(|x| x.v2),
-            xi: cp.basis.basis * r0.xi_p,
+            xi: cp.null.basis.basis * r0.xi_p,
             coupling: cp.coupling,
             damping: cp.damping,
             measure: cp.measure,
             torsion: SVector::from_fn(|i, _| if m.elastic[i] { meas.qm[i] - meas.q[i] } else { 0.0 }),
-            manipulability: cp.manipulability,
-            jacobian_damping: cp.jacobian_damping,
-            jacobian_damped: cp.manipulability < self.options.jacobian_damping.w0,
-            basis: cp.basis.basis,
-            basis_conditioning: cp.basis.conditioning,
+            manipulability: cp.null.manipulability,
+            jacobian_damping: cp.null.jacobian_damping,
+            jacobian_damped: cp.null.manipulability < self.options.jacobian_damping.w0,
+            basis: cp.null.basis.basis,
+            basis_conditioning: cp.null.basis.conditioning,
         })
     }
 
@@ -1276,12 +1269,12 @@ mod tests {
         let mut worst: f64 = 0.0;
         let w0 = DEFAULT_JACOBIAN_DAMPING.w0;
         for q in configurations::<3>(200) {
-            if let Some(cp) = thesis.coupling::<f64>(&q, None).ok().filter(|cp| cp.manipulability >= w0) {
+            if let Some(cp) = thesis.coupling::<f64>(&q, None).ok().filter(|cp| cp.null.manipulability >= w0) {
                 worst = worst.max(cp.coupling.amax());
             }
         }
         for q in configurations::<5>(200) {
-            if let Some(cp) = five.coupling::<f64>(&q, None).ok().filter(|cp| cp.manipulability >= w0) {
+            if let Some(cp) = five.coupling::<f64>(&q, None).ok().filter(|cp| cp.null.manipulability >= w0) {
                 worst = worst.max(cp.coupling.amax());
             }
         }

@@ -139,7 +139,7 @@
 //! ([`super::hybrid::extrapolate`]) has nothing to act on here.
 use crate::arm::{self, ArmParams, ArmState, DynamicsTerms, Pose};
 use crate::math::jets::{jet1, jet2};
-use crate::math::linalg::{Basis, automatic_damping, cholesky_solve, damped_least_squares, projector_basis, symmetric_eigenvalues};
+use crate::math::linalg::{Basis, automatic_damping, cholesky_factor, cholesky_solve, damped_least_squares, projector_basis, symmetric_eigenvalues};
 use crate::math::{Scalar, c};
 use crate::solver::{Dopri5, RhsError, SolverError, SolverOptions};
 use nalgebra::{SMatrix, SVector, Vector2};
@@ -502,9 +502,8 @@ impl<const N: usize> CompensationLaw<N> {
                 m[(i, i)] = T::one();
             }
             // √det = Π L_ii of its Cholesky factor; a singular AAᵀ has h = 0.
-            match m.cholesky() {
-                Some(ch) => {
-                    let l = ch.l();
+            match cholesky_factor(&m, N) {
+                Some((l, _)) => {
                     let product = (0..N).fold(T::one(), |acc, i| acc * l[(i, i)]);
                     if product.re() > 1e-100 { product } else { T::zero() }
                 }

@@ -51,7 +51,7 @@ pub fn cholesky_solve<T: Scalar, const N: usize>(a: &SMatrix<T, N, N>, b: &SVect
 /// The Cholesky factor L (lower triangle) of the leading `size`×`size` block of a symmetric
 /// positive definite matrix, of which only the lower triangle is read, and the reciprocals of
 /// L's diagonal; `None` unless every pivot's real part is > 0.
-fn cholesky_factor<T: Scalar, const N: usize>(a: &SMatrix<T, N, N>, size: usize) -> Option<(SMatrix<T, N, N>, SVector<T, N>)> {
+pub fn cholesky_factor<T: Scalar, const N: usize>(a: &SMatrix<T, N, N>, size: usize) -> Option<(SMatrix<T, N, N>, SVector<T, N>)> {
     let mut l = SMatrix::<T, N, N>::zeros();
     let mut inverse_diagonal = SVector::<T, N>::zeros();
     for j in 0..size {

@@ -7,6 +7,7 @@
 //! force. Coulomb friction along the surface opposes the tangential velocity,
 //! `F_t = −μ F_n tanh(v_t / v_s)`, smoothed like the joint friction. F is continuous in d (it
 //! vanishes at d = 0) but has a kink there: the plant locates the crossings as events.
+use crate::math::portable;
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
 
@@ -50,7 +51,7 @@ impl Surface {
         let normal_force = (self.stiffness * penetration * (1.0 + self.damping * rate)).max(0.0);
         let tangent = Vector2::new(-self.normal.y, self.normal.x);
         let sliding = velocity.dot(&tangent);
-        let tangential_force = -self.friction * normal_force * (sliding / self.friction_velocity).tanh();
+        let tangential_force = -self.friction * normal_force * portable::tanh(sliding / self.friction_velocity);
         Contact { force: self.normal * normal_force + tangent * tangential_force, penetration }
     }
 

@@ -10,6 +10,7 @@
 //! are taken at the joint's own point with world-fixed axes, so that its motion subspace is the
 //! constant (1, 0, 0) and the transforms between neighbours are pure translations along a link.
 //! Short names follow Featherstone (Rigid Body Dynamics Algorithms, 2008, table 7.1).
+use crate::math::portable;
 use super::ArmParams;
 use super::ArmState;
 use nalgebra::{SVector, Vector2, Vector3};
@@ -17,7 +18,7 @@ use nalgebra::{SVector, Vector2, Vector3};
 /// Friction torque opposing `rate` (viscous + smoothed Coulomb), as in the dense model.
 #[inline]
 fn friction<const N: usize>(arm: &ArmParams<N>, i: usize, rate: f64) -> f64 {
-    let coulomb = if arm.coulomb[i] == 0.0 { 0.0 } else { arm.coulomb[i] * (rate / arm.coulomb_velocity).tanh() };
+    let coulomb = if arm.coulomb[i] == 0.0 { 0.0 } else { arm.coulomb[i] * portable::tanh(rate / arm.coulomb_velocity) };
     arm.viscous[i] * rate + coulomb
 }
 
@@ -121,7 +122,7 @@ pub fn accelerations_with<const N: usize>(
     let mut joint_velocity = Vector2::<f64>::zeros(); // velocity of joint i's point
     for i in 0..N {
         theta += state.q[i];
-        let (sin, cos) = theta.sin_cos();
+        let (sin, cos) = portable::sin_cos(theta);
         let e = Vector2::new(cos, sin);
         if i > 0 {
             // Joint i rides on link i−1, turning at the previous ω.
@@ -233,7 +234,7 @@ pub fn tip_motion<const N: usize>(arm: &ArmParams<N>, q: &SVector<f64, N>, dq: &
     for i in 0..N {
         theta += q[i];
         omega += dq[i];
-        let (sin, cos) = theta.sin_cos();
+        let (sin, cos) = portable::sin_cos(theta);
         point += Vector2::new(cos, sin) * arm.length[i];
         velocity += Vector2::new(-sin, cos) * (omega * arm.length[i]);
     }
@@ -249,7 +250,7 @@ pub fn tip_and_energy<const N: usize>(arm: &ArmParams<N>, state: &ArmState<f64, 
     for i in 0..N {
         theta += state.q[i];
         omega += state.dq[i];
-        let (sin, cos) = theta.sin_cos();
+        let (sin, cos) = portable::sin_cos(theta);
         let (along, across) = (Vector2::new(cos, sin), Vector2::new(-sin, cos) * omega);
         let centre = joint + along * arm.com[i];
         let centre_velocity = joint_velocity + across * arm.com[i];

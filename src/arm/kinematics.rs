@@ -1,4 +1,5 @@
 //! Forward kinematics of the planar arm: points on links, Jacobians and their rates.
+use crate::math::portable;
 use super::ArmParams;
 use crate::math::Scalar;
 use nalgebra::{Matrix2xX, SMatrix, SVector, Vector2};
@@ -15,7 +16,7 @@ pub fn absolute_angles<T: Scalar, const N: usize>(q: &SVector<T, N>) -> SVector<
 /// Unit vectors along each link, (cos θ_i, sin θ_i).
 pub(crate) fn directions<T: Scalar, const N: usize>(q: &SVector<T, N>) -> [Vector2<T>; N] {
     let theta = absolute_angles(q);
-    std::array::from_fn(|i| Vector2::new(theta[i].cos(), theta[i].sin()))
+    std::array::from_fn(|i| Vector2::new(portable::cos(theta[i]), portable::sin(theta[i])))
 }
 
 /// `v k` for a constant k: two products by an f64, which on a jet scale each part (a product

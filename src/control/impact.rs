@@ -46,6 +46,7 @@
 //! over the self-motion (L = 10 kg, the tip mass, on the rigid thesis arm); the start pose
 //! [90, −90, 0]° already satisfies it, and the S4 circle reaches (2, 0) with α ≈ 0, not at the
 //! thesis' 10°–15°, which is near the minimum (L(15°) ≈ 10.35–10.44 kg); see examples/s4_alpha.py.
+use crate::math::portable;
 use crate::arm::{self, ArmParams, Pose};
 use crate::math::linalg::{automatic_damping, cholesky_solve, damped_least_squares, initial_null_space_rows, null_space_rows, singular_value_range, symmetric_sqrt};
 use crate::math::{Scalar, c};
@@ -414,8 +415,8 @@ impl<const N: usize> ImpactLaw<N> {
 
         let theta = arm::absolute_angles(q)[N - 1];
         let normal = self.unit_normal::<f64>();
-        let along = -(theta.cos() * normal.x + theta.sin() * normal.y);
-        let contact_angle = along.clamp(-1.0, 1.0).asin().to_degrees();
+        let along = -(portable::cos(theta) * normal.x + portable::sin(theta) * normal.y);
+        let contact_angle = portable::asin(along.clamp(-1.0, 1.0)).to_degrees();
 
         Ok(ImpactCommand {
             tau,

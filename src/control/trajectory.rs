@@ -9,6 +9,7 @@
 //!
 //! Before t = 0 the path holds its start, after t = T its end (derivatives 0).
 //! Derivatives of cos φ(t), sin φ(t) follow Faà di Bruno's formula to 4th order.
+use crate::math::portable;
 use crate::math::timing::TimingLaw;
 use nalgebra::Vector2;
 use serde::{Deserialize, Serialize};
@@ -116,8 +117,8 @@ impl Path {
             Path::Orbit { center, semi_axes, start_angle, direction, rate, ramp, duration, law } => {
                 let theta = travelled_phase(t, *rate, *ramp, *duration, *law);
                 let phi: [f64; 5] = std::array::from_fn(|k| if k == 0 { start_angle + direction * theta[0] } else { direction * theta[k] });
-                let cos = compose(phi[0].cos(), -phi[0].sin(), &phi);
-                let sin = compose(phi[0].sin(), phi[0].cos(), &phi);
+                let cos = compose(portable::cos(phi[0]), -portable::sin(phi[0]), &phi);
+                let sin = compose(portable::sin(phi[0]), portable::cos(phi[0]), &phi);
                 std::array::from_fn(|k| {
                     let v = Vector2::new(semi_axes.x * cos[k], semi_axes.y * sin[k]);
                     if k == 0 { center + v } else { v }

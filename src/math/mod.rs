@@ -6,14 +6,16 @@
 //! arithmetic on it propagates the derivatives exactly (chain rule / Faà di Bruno).
 pub mod jets;
 pub mod linalg;
+pub mod portable;
 pub mod timing;
 
 use nalgebra::RealField;
 use num_dual::DualNum;
 
 /// A real number or a dual number over `f64`.
-pub trait Scalar: DualNum<Primitive = f64> + RealField + Copy + Send + Sync {}
-impl<T: DualNum<Primitive = f64> + RealField + Copy + Send + Sync> Scalar for T {}
+/// `'static` lets [`portable`] tell plain `f64` from a jet at compile time.
+pub trait Scalar: DualNum<Primitive = f64> + RealField + Copy + Send + Sync + 'static {}
+impl<T: DualNum<Primitive = f64> + RealField + Copy + Send + Sync + 'static> Scalar for T {}
 
 /// Lift a constant into any scalar type.
 #[inline]
@@ -26,7 +28,7 @@ pub fn c<T: Scalar>(value: f64) -> T {
 /// fraction of a rad/s). Evaluated as `(1 − e^{−2|x|})/(1 + e^{−2|x|})` with the sign of x.
 pub fn tanh<T: Scalar>(x: T) -> T {
     let odd = |y: T| {
-        let e = (y * c::<T>(-2.0)).exp();
+        let e = portable::exp(y * c::<T>(-2.0));
         (T::one() - e) / (T::one() + e)
     };
     if x.re() >= 0.0 { odd(x) } else { -odd(-x) }

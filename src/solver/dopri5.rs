@@ -5,6 +5,7 @@
 //! Coefficients: J. R. Dormand, P. J. Prince, "A family of embedded Runge–Kutta formulae",
 //! J. Comp. Appl. Math. 6 (1980); dense output and controller as in E. Hairer, S. P. Nørsett,
 //! G. Wanner, *Solving Ordinary Differential Equations I*, 2nd ed., II.4–II.6.
+use crate::math::portable;
 use nalgebra::SMatrix;
 use serde::{Deserialize, Serialize};
 
@@ -397,7 +398,7 @@ impl Dopri5 {
         let f1 = evaluate(rhs, t + h0, &y1, count)?;
         let d2 = error_norm(options, &(f1 - f0), y, y) / h0;
         let largest = d1.max(d2);
-        let h1 = if largest.is_finite() && largest > 1e-15 { (0.01 / largest).powf(0.2) } else { (h0 * 1e-3).max(1e-6) };
+        let h1 = if largest.is_finite() && largest > 1e-15 { portable::powf(0.01 / largest, 0.2) } else { (h0 * 1e-3).max(1e-6) };
         Ok((100.0 * h0).min(h1).min(options.max_step))
     }
 
@@ -460,7 +461,7 @@ impl Dopri5 {
             let error = trial.error;
             if error <= 1.0 {
                 report.accepted_steps += 1;
-                let growth = error.powf(ALPHA) / previous_error.powf(BETA);
+                let growth = portable::powf(error, ALPHA) / portable::powf(previous_error, BETA);
                 let factor = (growth / SAFETY).clamp(1.0 / MAX_FACTOR, 1.0 / MIN_FACTOR);
                 let mut proposal = step / factor;
                 if just_rejected {
@@ -508,7 +509,7 @@ impl Dopri5 {
                 just_rejected = true;
                 let non_finite = !error.is_finite();
                 h = if !non_finite {
-                    step / (error.powf(ALPHA) / SAFETY).min(1.0 / MIN_FACTOR)
+                    step / (portable::powf(error, ALPHA) / SAFETY).min(1.0 / MIN_FACTOR)
                 } else {
                     step * MIN_FACTOR
                 };

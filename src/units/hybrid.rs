@@ -11,6 +11,7 @@
 //! are computed once per communication point, from the inputs the master has just set — or,
 //! for a Jacobi master, which reads them before setting any input, from the inputs of the
 //! step's start predicted to its end (`input_delay_steps`, [`super::input_delay`]).
+use crate::math::portable;
 use super::{DefaultExperiment, LogEntry, ModelSpec, TableBuilder, Unit, UnitDoc, UnitError, Values, Variability, table::standard_log_categories};
 use super::arm_table::{ArmRole, ArmRow, ArmTable};
 use super::checks::{choice, finite_inputs, finite_nonneg, finite_positive};
@@ -136,8 +137,8 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
     for i in 0..n {
         theta += default_start_angle(i);
         let length = ArmRow::Length.default_value(i + 1);
-        tip[0] += length * theta.cos();
-        tip[1] += length * theta.sin();
+        tip[0] += length * portable::cos(theta);
+        tip[1] += length * portable::sin(theta);
     }
     let xd = ReferenceInputs::add(&mut b, tip).0;
     let measurements: Vec<u32> = q.iter().chain(&dq).chain(&qm).chain(&dqm).copied().collect();

@@ -11,6 +11,7 @@
 //!
 //! State vector inside the solver: an `N × 4` matrix with columns q, q̇, q_m, q̇_m. For a rigid
 //! joint the derivative of (q_m, q̇_m) is copied from the link's, so they stay bit-identical.
+use crate::math::portable;
 use super::arm_table::{ArmRole, ArmTable, PLANT_ROWS};
 use super::checks::{finite_nonneg, finite_positive, invalid};
 use super::table::{DefaultExperiment, ModelSpec, TableBuilder, UnitDoc, Values, standard_log_categories};
@@ -121,8 +122,8 @@ pub fn default_tip(joints: usize) -> [f64; 2] {
     let (mut theta, mut tip) = (0.0, [0.0; 2]);
     for i in 0..joints {
         theta += default_start_angle(i);
-        tip[0] += length * theta.cos();
-        tip[1] += length * theta.sin();
+        tip[0] += length * portable::cos(theta);
+        tip[1] += length * portable::sin(theta);
     }
     tip
 }

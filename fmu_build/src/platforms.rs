@@ -1,0 +1,337 @@
+//! The platforms an FMU carries a binary for, and how each is built on an x86_64 Linux host.
+//!
+//! | platform        | Rust target(s)                                    | toolchain                                   |
+//! |-----------------|---------------------------------------------------|---------------------------------------------|
+//! | `linux64`       | `x86_64-unknown-linux-gnu` (glibc 2.17 floor)      | rustup's, `cargo zigbuild`                  |
+//! | `win64`         | `x86_64-pc-windows-gnu`                           | Debian's Rust + std source, MinGW-w64 ld    |
+//! | `darwin64`      | `x86_64-apple-darwin` + `aarch64-apple-darwin`     | Debian's Rust + std source, `cargo zigbuild`, `llvm-lipo` |
+//! | `aarch64-linux` | `aarch64-unknown-linux-gnu` (glibc 2.17 floor)     | Debian's Rust + std source, `cargo zigbuild` |
+//!
+//! rustup cannot download other targets' standard libraries here, so every target but the host's
+//! is built with Debian's `rustc-web` (Rust 1.96) and `-Zbuild-std`, which compiles std from
+//! Debian's `rust-web-src`. Its builds go to `<target dir>/cross`, apart from rustup's: the two
+//! compilers would otherwise keep invalidating each other's host artifacts.
+use std::ffi::OsString;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Platform {
+    Linux64,
+    Win64,
+    Darwin64,
+    Aarch64Linux,
+}
+
+pub const ALL: [Platform; 4] = [Platform::Linux64, Platform::Win64, Platform::Darwin64, Platform::Aarch64Linux];
+
+/// Lowest macOS each slice runs on (without it the linker stamps the SDK's, macOS 15).
+const MACOS_X86_64_MIN: &str = "10.12";
+const MACOS_ARM64_MIN: &str = "11.0";
+
+/// One Rust target of a platform and the `cargo` that builds it.
+#[derive(Debug, Clone, Copy)]
+struct Slice {
+    /// What cargo-zigbuild (or cargo) gets as `--target`, with a glibc suffix for zig.
+    target: &'static str,
+    macos_min: Option<&'static str>,
+}
+
+impl Slice {
+    /// The Rust target triple (the folder under the target directory).
+    fn triple(&self) -> &'static str {
+        self.target.split_once('.').map_or(self.target, |(triple, _glibc)| triple)
+    }
+}
+
+impl Platform {
+    pub fn parse_list(text: &str) -> Result<Vec<Platform>, String> {
+        let mut list = Vec::new();
+        for name in text.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+            match name {
+                "all" => list.extend(ALL),
+                _ => list.push(
+                    ALL.into_iter()
+                        .find(|p| p.folder() == name)
+                        .ok_or_else(|| format!("unknown platform {name:?}: choose from linux64, win64, darwin64, aarch64-linux or all"))?,
+                ),
+            }
+        }
+        list.sort();
+        list.dedup();
+        if list.is_empty() {
+            return Err("--platforms names no platform".into());
+        }
+        Ok(list)
+    }
+
+    /// The folder under `binaries/`: FMI 2.0's names, and FMI 3.0's platform tuple for 64-bit
+    /// ARM Linux, which FMI 2.0 does not name.
+    pub fn folder(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "linux64",
+            Platform::Win64 => "win64",
+            Platform::Darwin64 => "darwin64",
+            Platform::Aarch64Linux => "aarch64-linux",
+        }
+    }
+
+    pub fn library_suffix(self) -> &'static str {
+        match self {
+            Platform::Linux64 | Platform::Aarch64Linux => ".so",
+            Platform::Win64 => ".dll",
+            Platform::Darwin64 => ".dylib",
+        }
+    }
+
+    pub fn executable_suffix(self) -> &'static str {
+        if self == Platform::Win64 { ".exe" } else { "" }
+    }
+
+    fn slices(self) -> &'static [Slice] {
+        match self {
+            Platform::Linux64 => &[Slice { target: "x86_64-unknown-linux-gnu.2.17", macos_min: None }],
+            Platform::Win64 => &[Slice { target: "x86_64-pc-windows-gnu", macos_min: None }],
+            Platform::Darwin64 => &[
+                Slice { target: "x86_64-apple-darwin", macos_min: Some(MACOS_X86_64_MIN) },
+                Slice { target: "aarch64-apple-darwin", macos_min: Some(MACOS_ARM64_MIN) },
+            ],
+            Platform::Aarch64Linux => &[Slice { target: "aarch64-unknown-linux-gnu.2.17", macos_min: None }],
+        }
+    }
+
+    /// The file cargo writes for the library (or the example program `example`).
+    fn artifact(self, example: Option<&str>) -> String {
+        match (example, self) {
+            (Some(name), _) => format!("examples/{name}{}", self.executable_suffix()),
+            (None, Platform::Win64) => "flexarm.dll".into(),
+            (None, _) => format!("libflexarm{}", self.library_suffix()),
+        }
+    }
+}
+
+/// Where the build tools are: the project venv (cargo-zigbuild, zig) and Debian's packages.
+pub struct Tools {
+    root: PathBuf,
+    venv_bin: PathBuf,
+}
+
+/// Debian's Rust, which builds std for any target from `rust-web-src`.
+const DEBIAN_CARGO: &str = "/usr/bin/cargo";
+const DEBIAN_RUSTC: &str = "/usr/bin/rustc";
+const DEBIAN_STD_SOURCE: &str = "/usr/lib/rustlib/src/rust/library/std";
+
+fn setup_hint() -> &'static str {
+    "set up with `./dev dist` (it installs what is missing), or see the README's platform table"
+}
+
+impl Tools {
+    pub fn new(root: &Path) -> Result<Self, String> {
+        let venv_bin = root.join(".venv").join("bin");
+        let zig = Command::new(venv_bin.join("python")).args(["-m", "ziglang", "version"]).output();
+        match zig {
+            Ok(output) if output.status.success() && venv_bin.join("cargo-zigbuild").is_file() => {}
+            _ => {
+                return Err(format!(
+                    "cargo-zigbuild and zig (Python package ziglang) are not installed in {}.\n\
+                     The FMU libraries are linked by `cargo zigbuild` (Linux against glibc 2.17, so they \
+                     load on older Linux). Set up with `./dev demo`, or by hand:\n  \
+                     python3 -m venv .venv && .venv/bin/pip install -r fmu_build/requirements.txt",
+                    venv_bin.parent().unwrap_or(&venv_bin).display()
+                ));
+            }
+        }
+        Ok(Self { root: root.to_path_buf(), venv_bin })
+    }
+
+    /// Checks, before any long build, that every platform's tools are there.
+    pub fn check(&self, platforms: &[Platform]) -> Result<(), String> {
+        let cross = platforms.iter().any(|&p| p != Platform::Linux64);
+        let mut missing = Vec::new();
+        if cross {
+            for (path, package) in [(DEBIAN_CARGO, "cargo-web"), (DEBIAN_RUSTC, "rustc-web"), (DEBIAN_STD_SOURCE, "rust-web-src")] {
+                if !Path::new(path).exists() {
+                    missing.push(format!("{path} (Debian package {package})"));
+                }
+            }
+        }
+        if platforms.contains(&Platform::Win64) && find_program("x86_64-w64-mingw32-gcc").is_none() {
+            missing.push("x86_64-w64-mingw32-gcc (Debian package gcc-mingw-w64-x86-64)".into());
+        }
+        if platforms.contains(&Platform::Win64) && clang_resource_dir().is_none() {
+            missing.push("clang (Debian package clang: bindgen needs its resource directory for Windows headers)".into());
+        }
+        if platforms.contains(&Platform::Darwin64) {
+            for tool in ["llvm-lipo", "llvm-objcopy"] {
+                if llvm_tool(tool).is_none() {
+                    missing.push(format!("{tool} (Debian package llvm)"));
+                }
+            }
+        }
+        if missing.is_empty() { Ok(()) } else { Err(format!("missing build tools: {}; {}", missing.join(", "), setup_hint())) }
+    }
+
+    /// Builds the FMU library (or the example program `example`) for `platform` and `joints`;
+    /// returns the file (for darwin64 the universal binary).
+    pub fn build(&self, platform: Platform, joints: usize, default_joints: bool, example: Option<&str>) -> Result<PathBuf, String> {
+        let base = target_base(&self.root, joints, default_joints);
+        let target_dir = if platform == Platform::Linux64 { base } else { base.join("cross") };
+        let mut outputs = Vec::new();
+        for slice in platform.slices() {
+            let mut command = self.cargo(platform, slice, &target_dir, joints, default_joints)?;
+            match example {
+                Some(name) => command.args(["--example", name]),
+                None => command.arg("--lib"),
+            };
+            let what = example.map_or("libflexarm".to_string(), |e| format!("example {e}"));
+            eprintln!("building {what} for {joints} joints, {} ({}), in {}", platform.folder(), slice.target, target_dir.display());
+            let status = command.status().map_err(|e| format!("cannot run the build of {}: {e}", slice.target))?;
+            if !status.success() {
+                return Err(format!("the build for {} failed ({status})", slice.target));
+            }
+            let built = target_dir.join(slice.triple()).join("release").join(platform.artifact(example));
+            if !built.is_file() {
+                return Err(format!("{} was not produced", built.display()));
+            }
+            outputs.push(built);
+        }
+        if outputs.len() == 1 {
+            return Ok(outputs.pop().expect("one output"));
+        }
+        // darwin64: one universal binary of the x86_64 and arm64 slices.
+        let universal = target_dir.join("universal-apple-darwin").join(platform.artifact(example).replace("examples/", ""));
+        std::fs::create_dir_all(universal.parent().expect("a file in a folder")).map_err(|e| format!("cannot create {}: {e}", universal.display()))?;
+        let lipo = llvm_tool("llvm-lipo").ok_or("llvm-lipo is missing (Debian package llvm)")?;
+        let status = Command::new(lipo)
+            .arg("-create")
+            .args(&outputs)
+            .arg("-output")
+            .arg(&universal)
+            .status()
+            .map_err(|e| format!("cannot run llvm-lipo: {e}"))?;
+        if !status.success() {
+            return Err(format!("llvm-lipo failed ({status})"));
+        }
+        Ok(universal)
+    }
+
+    /// The cargo invocation of one slice, with everything but `--lib`/`--example`.
+    fn cargo(&self, platform: Platform, slice: &Slice, target_dir: &Path, joints: usize, default_joints: bool) -> Result<Command, String> {
+        let manifest = self.root.join("Cargo.toml");
+        let python = self.venv_bin.join("python");
+        let mut command = if platform == Platform::Win64 {
+            // MinGW's gcc compiles and links; no glibc to pin, so no zig.
+            let mut cargo = Command::new(DEBIAN_CARGO);
+            cargo.arg("build");
+            cargo
+        } else {
+            let mut zigbuild = Command::new(self.venv_bin.join("cargo-zigbuild"));
+            zigbuild.arg("zigbuild").env("CARGO_ZIGBUILD_PYTHON_PATH", &python);
+            zigbuild
+        };
+        // Not from the root: zig reports its include directories relative to the working
+        // directory when they lie below it (.venv/lib/...), and cargo-zigbuild hands them so to
+        // bindgen, which runs in fmi-sys's source directory and then cannot find stddef.h.
+        command.current_dir(self.root.join("fmu_build"));
+        // `-p fmu_build` too: the same package set as `cargo run -p fmu_build`, hence the same
+        // feature unification: the library's dependencies get the features the host rlib has.
+        command.args(["--release", "-p", "flexarm", "-p", "fmu_build", "--target", slice.target]).arg("--manifest-path").arg(&manifest);
+        command.env("CARGO_TARGET_DIR", target_dir);
+        if default_joints {
+            // Leave FLEXARM_JOINTS unset: setting it, even to 3, would rebuild the default target.
+            command.env_remove("FLEXARM_JOINTS");
+        } else {
+            command.env("FLEXARM_JOINTS", joints.to_string());
+        }
+        if platform == Platform::Linux64 {
+            return Ok(command);
+        }
+        // Debian's Rust, building std from its source; panic_unwind because every FMI entry
+        // point relies on catch_unwind.
+        command.args(["-Zbuild-std=std,panic_unwind"]);
+        command.env("RUSTC_BOOTSTRAP", "1").env("RUSTC", DEBIAN_RUSTC).env("CARGO", DEBIAN_CARGO).env_remove("RUSTUP_TOOLCHAIN");
+        command.env("PATH", self.cross_path()?);
+        let triple_env = slice.triple().to_uppercase().replace('-', "_");
+        let mut rustflags: Vec<String> = Vec::new();
+        match platform {
+            Platform::Win64 => {
+                let linker = self.root.join("fmu_build").join("linkers").join("mingw-fmi2-exports");
+                command.env(format!("CARGO_TARGET_{triple_env}_LINKER"), linker);
+                let resource_dir = clang_resource_dir().ok_or("clang is missing (Debian package clang)")?;
+                // bindgen parses fmi-sys's headers for Windows with the host's libclang, which
+                // finds its own headers (mm_malloc.h) only when told where they are.
+                command.env(format!("BINDGEN_EXTRA_CLANG_ARGS_{}", slice.triple().replace('-', "_")), format!("-resource-dir={}", resource_dir.display()));
+            }
+            Platform::Darwin64 => {
+                let min = slice.macos_min.expect("a macOS slice has a minimum version");
+                command.env("MACOSX_DEPLOYMENT_TARGET", min);
+                // zig's Mach-O linker ignores -exported_symbols_list: hide every symbol that is
+                // not explicitly exported, and name the library by its file name, not by the
+                // build path (which would put this machine's paths into the binary).
+                rustflags.extend(["-Zdefault-visibility=hidden".into(), "-Clink-arg=-Wl,-install_name,libflexarm.dylib".into()]);
+            }
+            Platform::Linux64 | Platform::Aarch64Linux => {}
+        }
+        // Paths of this machine stay out of the binaries (panic messages name source files).
+        let home = std::env::var("CARGO_HOME").map(PathBuf::from).ok().or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cargo")));
+        rustflags.push(format!("--remap-path-prefix={}=/flexarm", self.root.display()));
+        if let Some(home) = home {
+            rustflags.push(format!("--remap-path-prefix={}=/cargo", home.display()));
+        }
+        rustflags.push("--remap-path-prefix=/usr/lib/rustlib/src/rust=/rust".into());
+        command.env(format!("CARGO_TARGET_{triple_env}_RUSTFLAGS"), rustflags.join(" "));
+        Ok(command)
+    }
+
+    /// PATH with Debian's cargo and rustc ahead of rustup's proxies, and `rust-objcopy` (which
+    /// cargo-zigbuild runs for Apple targets) as a link to Debian's `llvm-objcopy`.
+    fn cross_path(&self) -> Result<OsString, String> {
+        let shims = self.root.join("target").join("cross-tools");
+        std::fs::create_dir_all(&shims).map_err(|e| format!("cannot create {}: {e}", shims.display()))?;
+        if let Some(llvm_objcopy) = llvm_tool("llvm-objcopy") {
+            let objcopy = shims.join("rust-objcopy");
+            if std::fs::read_link(&objcopy).ok().as_deref() != Some(llvm_objcopy.as_path()) {
+                let _ = std::fs::remove_file(&objcopy);
+                std::os::unix::fs::symlink(&llvm_objcopy, &objcopy).map_err(|e| format!("cannot link {}: {e}", objcopy.display()))?;
+            }
+        }
+        let mut paths = vec![shims, PathBuf::from("/usr/bin")];
+        paths.extend(std::env::split_paths(&std::env::var_os("PATH").unwrap_or_default()));
+        std::env::join_paths(paths).map_err(|e| format!("PATH: {e}"))
+    }
+}
+
+/// The target directory of a joint count: the ordinary one for the default count, so that
+/// `cargo test` and fmu_build share it, and `target/joints-N` for the others.
+fn target_base(root: &Path, joints: usize, default_joints: bool) -> PathBuf {
+    let dir = if default_joints {
+        std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| root.join("target"))
+    } else {
+        root.join("target").join(format!("joints-{joints}"))
+    };
+    if dir.is_absolute() { dir } else { root.join(dir) }
+}
+
+fn find_program(name: &str) -> Option<PathBuf> {
+    std::env::split_paths(&std::env::var_os("PATH")?).map(|dir| dir.join(name)).find(|path| path.is_file())
+}
+
+/// An LLVM tool by its plain name or Debian's versioned one (`llvm-lipo-14`).
+fn llvm_tool(name: &str) -> Option<PathBuf> {
+    if let Some(path) = find_program(name) {
+        return Some(path);
+    }
+    let mut versioned: Vec<PathBuf> = std::fs::read_dir("/usr/bin")
+        .ok()?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.strip_prefix(name).and_then(|v| v.strip_prefix('-')).is_some_and(|v| v.chars().all(|c| c.is_ascii_digit()))))
+        .collect();
+    versioned.sort();
+    versioned.pop()
+}
+
+fn clang_resource_dir() -> Option<PathBuf> {
+    let output = Command::new(find_program("clang")?).arg("-print-resource-dir").output().ok()?;
+    let dir = PathBuf::from(String::from_utf8(output.stdout).ok()?.trim());
+    dir.join("include").join("stddef.h").is_file().then_some(dir)
+}

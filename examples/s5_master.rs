@@ -5,8 +5,12 @@
 //!
 //! ```sh
 //! cargo run --release --example s5_master -- examples/scenarios/s5_line.toml hybrid \
-//!     [--dist dist] [--step 1e-3] [--start-time 0] [--csv out.csv] [--jacobi]
+//!     [--dist dist] [--step 1e-3] [--start-time 0] [--csv out.csv] [--jacobi] [--all-outputs] [--exact]
 //! ```
+//!
+//! `--all-outputs` runs any scenario file (S4, S6 too): it records every Real output of every
+//! unit and prints no chapter-5 summary. `--exact` writes the CSV's numbers in the shortest form
+//! that reads back to the same double, so that runs on two platforms compare bit for bit.
 #[path = "master/mod.rs"]
 mod master;
 
@@ -18,7 +22,7 @@ use master::cosim::{Master, Method};
 use master::s5;
 use master::scenario::Scenario;
 
-const USAGE: &str = "usage: s5_master <scenario.toml> <case> [--dist dist] [--step h] [--start-time t0] [--csv out.csv] [--jacobi]";
+const USAGE: &str = "usage: s5_master <scenario.toml> <case> [--dist dist] [--step h] [--start-time t0] [--csv out.csv] [--jacobi] [--all-outputs] [--exact]";
 
 struct Args {
     scenario: PathBuf,
@@ -28,11 +32,14 @@ struct Args {
     start_time: f64,
     csv: Option<PathBuf>,
     method: Method,
+    all_outputs: bool,
+    exact: bool,
 }
 
 fn parse_args() -> Result<Args, String> {
     let mut positional = Vec::new();
     let (mut dist, mut step, mut start_time, mut csv, mut method) = (PathBuf::from("dist"), None, 0.0, None, Method::GaussSeidel);
+    let (mut all_outputs, mut exact) = (false, false);
     let mut args = std::env::args().skip(1);
     while let Some(arg) = args.next() {
         let mut value = |flag: &str| args.next().ok_or(format!("{flag} needs a value"));
@@ -48,13 +55,15 @@ fn parse_args() -> Result<Args, String> {
             }
             "--csv" => csv = Some(value("--csv")?.into()),
             "--jacobi" => method = Method::Jacobi,
+            "--all-outputs" => all_outputs = true,
+            "--exact" => exact = true,
             "-h" | "--help" => return Err(USAGE.into()),
             flag if flag.starts_with("--") => return Err(format!("unknown option {flag}\n{USAGE}")),
             _ => positional.push(arg),
         }
     }
     let [scenario, case] = <[String; 2]>::try_from(positional).map_err(|_| USAGE.to_string())?;
-    Ok(Args { scenario: scenario.into(), case, dist, step, start_time, csv, method })
+    Ok(Args { scenario: scenario.into(), case, dist, step, start_time, csv, method, all_outputs, exact })
 }
 
 /// Prints the FMUs' warnings and errors (the `fmi` crate forwards the FMI logger to `log`).
@@ -78,9 +87,14 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     for note in master.notes() {
         println!("note: {note}");
     }
-    let n = s5::joints(&master)?;
+    let (record, n) = if args.all_outputs {
+        (master.outputs(), master.array_len("plant", "q"))
+    } else {
+        let n = s5::joints(&master)?;
+        (s5::record_list(n), n)
+    };
     let clock = Instant::now();
-    let data = master.run(&s5::record_list(n))?;
+    let data = master.run(&record)?;
     let wall = clock.elapsed().as_secs_f64();
     let method = match args.method {
         Method::GaussSeidel => "Gauss-Seidel",
@@ -93,9 +107,11 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         master.stop_time() / wall,
         data.time.len() - 1
     );
-    println!("{}", s5::summary(&args.case, &s5::Metrics::of(&data, n)?));
+    if !args.all_outputs {
+        println!("{}", s5::summary(&args.case, &s5::Metrics::of(&data, n)?));
+    }
     if let Some(path) = &args.csv {
-        data.write_csv(path)?;
+        if args.exact { data.write_exact_csv(path)? } else { data.write_csv(path)? }
         println!("wrote {}", path.display());
     }
     Ok(())

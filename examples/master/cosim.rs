@@ -22,7 +22,7 @@ use std::path::{Path, PathBuf};
 use fmi::fmi2::Fmi2Error;
 use fmi::fmi2::import::Fmi2Import;
 use fmi::fmi2::instance::{CoSimulation, Common, InstanceCS};
-use fmi::fmi2::schema::ScalarVariableElement;
+use fmi::fmi2::schema::{Causality, ScalarVariableElement};
 use fmi::traits::FmiImport;
 use toml::Value;
 
@@ -62,6 +62,8 @@ struct Unit {
     path: PathBuf,
     import: Fmi2Import,
     variables: HashMap<String, Variable>,
+    /// The Real outputs, in the model description's order.
+    outputs: Vec<String>,
     start: Vec<StartValue>,
 }
 
@@ -127,6 +129,12 @@ impl Master {
         for component in &scenario.component {
             let path = dist.join(format!("{}.fmu", component.fmu));
             let import: Fmi2Import = fmi::import::from_path(&path).map_err(|source| MasterError::Import { path: path.clone(), source })?;
+            let outputs = import
+                .model_description()
+                .get_model_variables()
+                .filter(|v| v.causality == Causality::Output && matches!(v.elem, ScalarVariableElement::Real(_)))
+                .map(|v| v.name.clone())
+                .collect();
             let variables = import
                 .model_description()
                 .get_model_variables()
@@ -141,7 +149,7 @@ impl Master {
                     (v.name.clone(), Variable { value_reference: v.value_reference, kind })
                 })
                 .collect();
-            let mut unit = Unit { name: component.name.clone(), path, import, variables, start: Vec::new() };
+            let mut unit = Unit { name: component.name.clone(), path, import, variables, outputs, start: Vec::new() };
             for (name, value) in &scenario.start_values(&component.name, case)? {
                 let variable = unit.variable(name)?;
                 unit.start.push(start_value(&unit.name, name, variable, value)?);
@@ -207,6 +215,11 @@ impl Master {
                 })
                 .collect(),
         )
+    }
+
+    /// Every Real output of every unit, as `unit.name`, units in evaluation order.
+    pub fn outputs(&self) -> Vec<String> {
+        self.units.iter().flat_map(|u| u.outputs.iter().map(move |name| format!("{}.{name}", u.name))).collect()
     }
 
     pub fn has_variable(&self, unit: &str, name: &str) -> bool {

@@ -53,6 +53,16 @@ impl Trajectory {
 
     /// The CSV of `_scenario.save_csv`: a `time,<columns>` header, then numbers as C's `%.12e`.
     pub fn to_csv(&self) -> String {
+        self.csv_with(format_e12)
+    }
+
+    /// The same table with every number in the shortest form that reads back to the same
+    /// double: two runs agree to the bit exactly when these files are equal.
+    pub fn to_exact_csv(&self) -> String {
+        self.csv_with(|x| format!("{x:e}"))
+    }
+
+    fn csv_with(&self, format: impl Fn(f64) -> String) -> String {
         let mut out = String::with_capacity((self.columns.len() + 1) * 20 * (self.time.len() + 1));
         out.push_str("time");
         for c in &self.columns {
@@ -61,24 +71,32 @@ impl Trajectory {
         }
         out.push('\n');
         for (t, row) in self.time.iter().zip(self.values.chunks_exact(self.columns.len().max(1))) {
-            out.push_str(&format_e12(*t));
+            out.push_str(&format(*t));
             for x in row {
                 out.push(',');
-                out.push_str(&format_e12(*x));
+                out.push_str(&format(*x));
             }
             out.push('\n');
         }
         out
     }
 
-    /// Writes [`Self::to_csv`], creating the file's directory if needed.
+    /// Writes [`Self::to_csv`] (or [`Self::to_exact_csv`]), creating the file's directory if needed.
     pub fn write_csv(&self, path: &Path) -> Result<()> {
-        let io = |source| MasterError::Io { path: path.to_path_buf(), source };
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(io)?;
-        }
-        std::fs::write(path, self.to_csv()).map_err(io)
+        write_file(path, &self.to_csv())
     }
+
+    pub fn write_exact_csv(&self, path: &Path) -> Result<()> {
+        write_file(path, &self.to_exact_csv())
+    }
+}
+
+fn write_file(path: &Path, text: &str) -> Result<()> {
+    let io = |source| MasterError::Io { path: path.to_path_buf(), source };
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(io)?;
+    }
+    std::fs::write(path, text).map_err(io)
 }
 
 /// `printf("%.12e", x)`.

@@ -1,4 +1,4 @@
-"""The shared library inside every .fmu: built for x86_64 Linux, needs no glibc newer than 2.28
+"""The linux64 library inside every .fmu (test_platforms.py checks the other platforms'): built for x86_64 Linux, needs no glibc newer than 2.28
 (RHEL 8; Ubuntu 20.04 has 2.31), and exports exactly the FMI 2.0 functions.
 
 Reads the ELF itself (dynamic symbol table and .gnu.version_r) so that it needs no binutils."""
@@ -94,7 +94,7 @@ def libraries(dist):
     assert any(p.name == "FlexArm.fmu" for p in fmus), f"no FlexArm.fmu in {dist}"
     for path in fmus:
         with zipfile.ZipFile(path) as archive:
-            binaries = [n for n in archive.namelist() if n.startswith("binaries/")]
+            binaries = [n for n in archive.namelist() if n.startswith("binaries/linux64/")]
             yield path, binaries, (archive.read(binaries[0]) if len(binaries) == 1 else None)
 
 

@@ -13,6 +13,7 @@ use std::process::ExitCode;
 use clap::Parser;
 use zip::write::SimpleFileOptions;
 
+mod macos_sdk;
 mod platforms;
 mod ssp;
 

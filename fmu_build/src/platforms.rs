@@ -4,7 +4,7 @@
 //! |-----------------|---------------------------------------------------|---------------------------------------------|
 //! | `linux64`       | `x86_64-unknown-linux-gnu` (glibc 2.17 floor)      | rustup's, `cargo zigbuild`                  |
 //! | `win64`         | `x86_64-pc-windows-gnu`                           | Debian's Rust + std source, MinGW-w64 ld    |
-//! | `darwin64`      | `x86_64-apple-darwin` + `aarch64-apple-darwin`     | Debian's Rust + std source, `cargo zigbuild`, `llvm-lipo` |
+//! | `darwin64`      | `x86_64-apple-darwin` + `aarch64-apple-darwin`     | Debian's Rust + std source, `cargo zigbuild` with LLVM's `ld64.lld` as linker, `llvm-lipo` |
 //! | `aarch64-linux` | `aarch64-unknown-linux-gnu` (glibc 2.17 floor)     | Debian's Rust + std source, `cargo zigbuild` |
 //!
 //! rustup cannot download other targets' standard libraries here, so every target but the host's
@@ -167,6 +167,9 @@ impl Tools {
                     missing.push(format!("{tool} (Debian package llvm)"));
                 }
             }
+            if ld64_lld().is_none() {
+                missing.push("ld64.lld-22 (Debian package lld-22)".into());
+            }
         }
         if missing.is_empty() { Ok(()) } else { Err(format!("missing build tools: {}; {}", missing.join(", "), setup_hint())) }
     }
@@ -265,10 +268,15 @@ impl Tools {
             Platform::Darwin64 => {
                 let min = slice.macos_min.expect("a macOS slice has a minimum version");
                 command.env("MACOSX_DEPLOYMENT_TARGET", min);
-                // zig's Mach-O linker ignores -exported_symbols_list: hide every symbol that is
-                // not explicitly exported, and name the library by its file name, not by the
-                // build path (which would put this machine's paths into the binary).
-                rustflags.extend(["-Zdefault-visibility=hidden".into(), "-Clink-arg=-Wl,-install_name,libflexarm.dylib".into()]);
+                // zig compiles fmi-sys's C and hands bindgen its headers; ld64.lld links, as it
+                // honours the export list (zig's Mach-O linker ignores it) and signs the arm64
+                // slice ad hoc (macos_sdk.rs).
+                let linker = self.root.join("fmu_build").join("linkers").join("darwin-fmi2-exports");
+                command.env(format!("CARGO_TARGET_{triple_env}_LINKER"), linker);
+                command.env("FLEXARM_LD64", ld64_lld().ok_or("ld64.lld 22 is missing (Debian package lld-22)")?);
+                command.env("SDKROOT", self.macos_sdk()?);
+                // The library's own name is its file name, not a path of this machine.
+                rustflags.extend(["-Clinker-flavor=ld64.lld".into(), "-Clink-arg=-install_name".into(), "-Clink-arg=libflexarm.dylib".into()]);
             }
             Platform::Linux64 | Platform::Aarch64Linux => {}
         }
@@ -281,6 +289,20 @@ impl Tools {
         rustflags.push("--remap-path-prefix=/usr/lib/rustlib/src/rust=/rust".into());
         command.env(format!("CARGO_TARGET_{triple_env}_RUSTFLAGS"), rustflags.join(" "));
         Ok(command)
+    }
+
+    /// The SDK of libSystem stubs ld64.lld links the macOS slices against (macos_sdk.rs), from
+    /// the stubs zig ships.
+    fn macos_sdk(&self) -> Result<PathBuf, String> {
+        let found = Command::new(self.venv_bin.join("python"))
+            .args(["-c", "import ziglang, os; print(os.path.join(os.path.dirname(ziglang.__file__), 'lib', 'libc', 'darwin', 'libSystem.tbd'))"])
+            .output()
+            .map_err(|e| format!("cannot ask Python where zig is: {e}"))?;
+        let stubs = PathBuf::from(String::from_utf8_lossy(&found.stdout).trim());
+        if !stubs.is_file() {
+            return Err(format!("zig's libSystem.tbd is not at {}; {}", stubs.display(), setup_hint()));
+        }
+        crate::macos_sdk::prepare(&self.root.join("target").join("cross-tools"), &stubs)
     }
 
     /// PATH with Debian's cargo and rustc ahead of rustup's proxies, and `rust-objcopy` (which
@@ -328,6 +350,11 @@ fn llvm_tool(name: &str) -> Option<PathBuf> {
         .collect();
     versioned.sort();
     versioned.pop()
+}
+
+/// LLVM 22's ld64.lld: LLVM 14's (Debian 12's default lld) cannot read the stubs' format.
+fn ld64_lld() -> Option<PathBuf> {
+    find_program("ld64.lld-22")
 }
 
 fn clang_resource_dir() -> Option<PathBuf> {

@@ -30,10 +30,6 @@ WINDOWS_SYSTEM_DLLS = {"kernel32.dll", "ntdll.dll", "msvcrt.dll", "userenv.dll",
 # What every glibc-based Linux has (libgcc_s ships with glibc's own pthread_cancel support).
 LINUX_SYSTEM_LIBRARIES = {"libc.so.6", "libm.so.6", "libdl.so.2", "libpthread.so.0", "librt.so.1",
                           "libgcc_s.so.1", "ld-linux-x86-64.so.2", "ld-linux-aarch64.so.1"}
-# zig's Mach-O linker ignores export lists, so the dylib also exports two symbols the linker
-# makes, fmi-sys's importer-side logger and compiler-rt's availability checks (issue 16 leaves
-# this open). The test pins the set, so that nothing else creeps in.
-MACOS_EXTRA_EXPORTS = {"__mh_dylib_header", "___dso_handle", "_callback_log", "___isOSVersionAtLeast", "___isPlatformVersionAtLeast"}
 MACOS_MINIMUM = {lief.MachO.Header.CPU_TYPE.X86_64: (10, 12), lief.MachO.Header.CPU_TYPE.ARM64: (11, 0)}
 
 # The scenarios the issue names, with the cases run under each platform.
@@ -115,7 +111,7 @@ def test_macos_library_is_universal_exports_the_fmi2_functions_needs_only_libsys
             cpu = slice_.header.cpu_type
             cpus.add(cpu)
             exported = {s.name for s in slice_.exported_symbols}
-            assert exported - MACOS_EXTRA_EXPORTS == fmi2, (path.name, cpu, sorted(exported ^ fmi2))
+            assert exported == fmi2, (path.name, cpu, sorted(exported ^ fmi2))
             identity = [c.name for c in slice_.commands if c.command == lief.MachO.LoadCommand.TYPE.ID_DYLIB]
             # The library's own name is its file name, not a path of the machine that built it.
             assert identity == ["libflexarm.dylib"], (path.name, identity)
@@ -125,6 +121,9 @@ def test_macos_library_is_universal_exports_the_fmi2_functions_needs_only_libsys
             assert slice_.has_build_version or slice_.has_version_min, f"{path.name}: no minimum macOS version"
             minimum = slice_.build_version.minos if slice_.has_build_version else slice_.version_min.version
             assert tuple(minimum[:2]) <= MACOS_MINIMUM[cpu], (path.name, cpu, minimum)
+            if cpu == lief.MachO.Header.CPU_TYPE.ARM64:
+                # Apple silicon loads no unsigned code; the linker signs the slice ad hoc.
+                assert slice_.has_code_signature, f"{path.name}: arm64 slice not signed"
         assert cpus == set(MACOS_MINIMUM), (path.name, cpus)
 
 

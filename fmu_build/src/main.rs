@@ -114,8 +114,10 @@ fn run(args: Args) -> Result<(), String> {
     }
     let mut libraries = Vec::new();
     for &platform in &args.platforms {
+        let clock = std::time::Instant::now();
         let path = tools.build(platform, args.joints, default_joints, None)?;
         let bytes = std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        eprintln!("built {} in {:.0} s: {} bytes", platform.folder(), clock.elapsed().as_secs_f64(), bytes.len());
         libraries.push((platform, bytes));
     }
     let folders: Vec<&str> = args.platforms.iter().map(|p| p.folder()).collect();

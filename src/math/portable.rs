@@ -36,10 +36,9 @@ pub fn sin_cos<T: Scalar>(x: T) -> (T, T) {
     if is_plain::<T>() {
         return (T::from(sin), T::from(cos));
     }
-    let d = derivative_parts(x);
-    let (sin_d, cos_d) = (d.sin(), d.cos());
-    let (sin, cos) = (T::from(sin), T::from(cos));
-    (sin * cos_d + cos * sin_d, cos * cos_d - sin * sin_d)
+    // Products with the plain numbers sin x₀, cos x₀ scale the jets (no jet products).
+    let (sin_d, cos_d) = derivative_parts(x).sin_cos();
+    (cos_d * sin + sin_d * cos, cos_d * cos - sin_d * sin)
 }
 
 #[inline]
@@ -54,8 +53,8 @@ pub fn cos<T: Scalar>(x: T) -> T {
 
 #[inline]
 pub fn exp<T: Scalar>(x: T) -> T {
-    let value = T::from(libm::exp(x.re()));
-    if is_plain::<T>() { value } else { value * derivative_parts(x).exp() }
+    let value = libm::exp(x.re());
+    if is_plain::<T>() { T::from(value) } else { derivative_parts(x).exp() * value }
 }
 
 /// `x^y` for plain numbers (the step-size control of the integrator).

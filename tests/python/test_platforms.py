@@ -11,6 +11,7 @@ import os
 import pathlib
 import shutil
 import subprocess
+import tomllib
 import zipfile
 
 import lief
@@ -32,8 +33,10 @@ LINUX_SYSTEM_LIBRARIES = {"libc.so.6", "libm.so.6", "libdl.so.2", "libpthread.so
                           "libgcc_s.so.1", "ld-linux-x86-64.so.2", "ld-linux-aarch64.so.1"}
 MACOS_MINIMUM = {lief.MachO.Header.CPU_TYPE.X86_64: (10, 12), lief.MachO.Header.CPU_TYPE.ARM64: (11, 0)}
 
-# The scenarios the issue names, with the cases run under each platform.
-SCENARIO_CASES = [("s5_line", "hybrid"), ("s6_line_midmass", "compensation"), ("s4_impact", "rho1_k1e5")]
+# Every case of every scenario file (issue 16 names S5-line hybrid, S6-line-midmass
+# compensation and S4-impact rho = 1; the others cover every law's baselines too).
+SCENARIO_CASES = [(path.stem, case) for path in sorted(SCENARIOS.glob("*.toml"))
+                  for case in tomllib.loads(path.read_text())["case"]]
 
 
 def fmus(dist):

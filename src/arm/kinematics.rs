@@ -16,7 +16,10 @@ pub fn absolute_angles<T: Scalar, const N: usize>(q: &SVector<T, N>) -> SVector<
 /// Unit vectors along each link, (cos θ_i, sin θ_i).
 pub(crate) fn directions<T: Scalar, const N: usize>(q: &SVector<T, N>) -> [Vector2<T>; N] {
     let theta = absolute_angles(q);
-    std::array::from_fn(|i| Vector2::new(portable::cos(theta[i]), portable::sin(theta[i])))
+    std::array::from_fn(|i| {
+        let (sin, cos) = portable::sin_cos(theta[i]);
+        Vector2::new(cos, sin)
+    })
 }
 
 /// `v k` for a constant k: two products by an f64, which on a jet scale each part (a product

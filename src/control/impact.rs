@@ -415,7 +415,8 @@ impl<const N: usize> ImpactLaw<N> {
 
         let theta = arm::absolute_angles(q)[N - 1];
         let normal = self.unit_normal::<f64>();
-        let along = -(portable::cos(theta) * normal.x + portable::sin(theta) * normal.y);
+        let (sin, cos) = portable::sin_cos(theta);
+        let along = -(cos * normal.x + sin * normal.y);
         let contact_angle = portable::asin(along.clamp(-1.0, 1.0)).to_degrees();
 
         Ok(ImpactCommand {

@@ -117,8 +117,9 @@ impl Path {
             Path::Orbit { center, semi_axes, start_angle, direction, rate, ramp, duration, law } => {
                 let theta = travelled_phase(t, *rate, *ramp, *duration, *law);
                 let phi: [f64; 5] = std::array::from_fn(|k| if k == 0 { start_angle + direction * theta[0] } else { direction * theta[k] });
-                let cos = compose(portable::cos(phi[0]), -portable::sin(phi[0]), &phi);
-                let sin = compose(portable::sin(phi[0]), portable::cos(phi[0]), &phi);
+                let (sin_phi, cos_phi) = portable::sin_cos(phi[0]);
+                let cos = compose(cos_phi, -sin_phi, &phi);
+                let sin = compose(sin_phi, cos_phi, &phi);
                 std::array::from_fn(|k| {
                     let v = Vector2::new(semi_axes.x * cos[k], semi_axes.y * sin[k]);
                     if k == 0 { center + v } else { v }

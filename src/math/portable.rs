@@ -42,16 +42,6 @@ pub fn sin_cos<T: Scalar>(x: T) -> (T, T) {
 }
 
 #[inline]
-pub fn sin<T: Scalar>(x: T) -> T {
-    if is_plain::<T>() { T::from(libm::sin(x.re())) } else { sin_cos(x).0 }
-}
-
-#[inline]
-pub fn cos<T: Scalar>(x: T) -> T {
-    if is_plain::<T>() { T::from(libm::cos(x.re())) } else { sin_cos(x).1 }
-}
-
-#[inline]
 pub fn exp<T: Scalar>(x: T) -> T {
     let value = libm::exp(x.re());
     if is_plain::<T>() { T::from(value) } else { derivative_parts(x).exp() * value }
@@ -70,18 +60,8 @@ pub fn tanh(x: f64) -> f64 {
 }
 
 #[inline]
-pub fn atan2(y: f64, x: f64) -> f64 {
-    libm::atan2(y, x)
-}
-
-#[inline]
 pub fn asin(x: f64) -> f64 {
     libm::asin(x)
-}
-
-#[inline]
-pub fn acos(x: f64) -> f64 {
-    libm::acos(x)
 }
 
 #[cfg(test)]
@@ -95,7 +75,7 @@ mod tests {
         let close = |a: f64, b: f64| (a - b).abs() <= 4.0 * f64::EPSILON * (1.0 + b.abs());
         for x0 in [-7.3, -1.0, -1e-9, 0.0, 0.3, 1.5707963267948966, 2.9, 41.0] {
             let jet = Dual3_64::new(x0, 0.7, -1.3, 2.1);
-            for (ours, theirs) in [(super::sin(jet), jet.sin()), (super::cos(jet), jet.cos()), (super::exp(jet * 0.1), (jet * 0.1).exp())] {
+            for (ours, theirs) in [(super::sin_cos(jet).0, jet.sin()), (super::sin_cos(jet).1, jet.cos()), (super::exp(jet * 0.1), (jet * 0.1).exp())] {
                 for (a, b) in [(ours.re, theirs.re), (ours.v1, theirs.v1), (ours.v2, theirs.v2), (ours.v3, theirs.v3)] {
                     assert!(close(a, b), "{x0}: {ours:?} against {theirs:?}");
                 }
@@ -115,8 +95,6 @@ mod tests {
     #[test]
     fn plain_numbers_are_libm_values() {
         for x in [-3.0f64, -0.0, 0.0, 1e-300, 0.5, 100.0] {
-            assert_eq!(super::sin(x).to_bits(), libm::sin(x).to_bits());
-            assert_eq!(super::cos(x).to_bits(), libm::cos(x).to_bits());
             assert_eq!(super::exp(x).to_bits(), libm::exp(x).to_bits());
             assert_eq!(super::sin_cos(x).0.to_bits(), libm::sin(x).to_bits());
             assert_eq!(super::sin_cos(x).1.to_bits(), libm::cos(x).to_bits());

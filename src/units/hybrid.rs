@@ -137,8 +137,9 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
     for i in 0..n {
         theta += default_start_angle(i);
         let length = ArmRow::Length.default_value(i + 1);
-        tip[0] += length * portable::cos(theta);
-        tip[1] += length * portable::sin(theta);
+        let (sin, cos) = portable::sin_cos(theta);
+        tip[0] += length * cos;
+        tip[1] += length * sin;
     }
     let xd = ReferenceInputs::add(&mut b, tip).0;
     let measurements: Vec<u32> = q.iter().chain(&dq).chain(&qm).chain(&dqm).copied().collect();

@@ -122,8 +122,9 @@ pub fn default_tip(joints: usize) -> [f64; 2] {
     let (mut theta, mut tip) = (0.0, [0.0; 2]);
     for i in 0..joints {
         theta += default_start_angle(i);
-        tip[0] += length * portable::cos(theta);
-        tip[1] += length * portable::sin(theta);
+        let (sin, cos) = portable::sin_cos(theta);
+        tip[0] += length * cos;
+        tip[1] += length * sin;
     }
     tip
 }

@@ -62,8 +62,6 @@ struct Unit {
     path: PathBuf,
     import: Fmi2Import,
     variables: HashMap<String, Variable>,
-    /// The Real outputs, in the model description's order.
-    outputs: Vec<String>,
     start: Vec<StartValue>,
 }
 
@@ -129,12 +127,6 @@ impl Master {
         for component in &scenario.component {
             let path = dist.join(format!("{}.fmu", component.fmu));
             let import: Fmi2Import = fmi::import::from_path(&path).map_err(|source| MasterError::Import { path: path.clone(), source })?;
-            let outputs = import
-                .model_description()
-                .get_model_variables()
-                .filter(|v| v.causality == Causality::Output && matches!(v.elem, ScalarVariableElement::Real(_)))
-                .map(|v| v.name.clone())
-                .collect();
             let variables = import
                 .model_description()
                 .get_model_variables()
@@ -149,7 +141,7 @@ impl Master {
                     (v.name.clone(), Variable { value_reference: v.value_reference, kind })
                 })
                 .collect();
-            let mut unit = Unit { name: component.name.clone(), path, import, variables, outputs, start: Vec::new() };
+            let mut unit = Unit { name: component.name.clone(), path, import, variables, start: Vec::new() };
             for (name, value) in &scenario.start_values(&component.name, case)? {
                 let variable = unit.variable(name)?;
                 unit.start.push(start_value(&unit.name, name, variable, value)?);
@@ -217,9 +209,19 @@ impl Master {
         )
     }
 
-    /// Every Real output of every unit, as `unit.name`, units in evaluation order.
+    /// Every Real output of every unit, as `unit.name`: units in evaluation order, each unit's
+    /// in its model description's order.
     pub fn outputs(&self) -> Vec<String> {
-        self.units.iter().flat_map(|u| u.outputs.iter().map(move |name| format!("{}.{name}", u.name))).collect()
+        self.units
+            .iter()
+            .flat_map(|u| {
+                u.import
+                    .model_description()
+                    .get_model_variables()
+                    .filter(|v| v.causality == Causality::Output && matches!(v.elem, ScalarVariableElement::Real(_)))
+                    .map(move |v| format!("{}.{}", u.name, v.name))
+            })
+            .collect()
     }
 
     pub fn has_variable(&self, unit: &str, name: &str) -> bool {

@@ -348,7 +348,8 @@ fn llvm_tool(name: &str) -> Option<PathBuf> {
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.strip_prefix(name).and_then(|v| v.strip_prefix('-')).is_some_and(|v| v.chars().all(|c| c.is_ascii_digit()))))
         .collect();
-    versioned.sort();
+    // By version number, not as text (llvm-lipo-9 < llvm-lipo-14).
+    versioned.sort_by_key(|p| p.file_name().and_then(|n| n.to_str()).and_then(|n| n.rsplit('-').next()).and_then(|v| v.parse::<u32>().ok()));
     versioned.pop()
 }
 

@@ -19,6 +19,13 @@ pub mod fmi;
 /// Number of joints the units of this library are compiled for (`FLEXARM_JOINTS`, default 3).
 pub const JOINTS: usize = parse_joints(option_env!("FLEXARM_JOINTS"));
 
+/// The robot this library was built for (`fmu_build --urdf`, through `FLEXARM_ROBOT`), or
+/// `None` for the planar build.
+pub fn embedded_robot() -> Option<arm::spatial::RobotDescription> {
+    const BYTES: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/robot.bin"));
+    if BYTES.is_empty() { None } else { arm::spatial::RobotDescription::from_bytes(BYTES).ok() }
+}
+
 const fn parse_joints(text: Option<&str>) -> usize {
     let Some(text) = text else { return 3 };
     let bytes = text.as_bytes();

@@ -9,6 +9,7 @@ pub mod dynamics;
 pub mod contact;
 pub mod fast;
 pub mod recursive;
+pub mod spatial;
 
 pub use contact::{Contact, Surface};
 pub use dynamics::*;

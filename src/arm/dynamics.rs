@@ -183,16 +183,11 @@ impl<T: Scalar, const N: usize> DynamicsTerms<T, N> {
     }
 }
 
-/// Time constant with which a stuck motor's residual rate decays (see [`stick_slip_accelerations`]).
-/// Slow next to a 1 ms step (h/T = 0.1) so that a stuck motor is not a stiff equation.
-pub const STICK_RELAXATION_TIME: f64 = 0.01;
+pub use super::drive::STICK_RELAXATION_TIME;
 
-/// The plant's friction for a rigid joint: viscous plus Coulomb saturated linearly,
-/// `viscous·w + coulomb·clamp(w/coulomb_velocity, −1, 1)`. Unlike `tanh`, it reaches the full
-/// Coulomb torque at |w| = coulomb_velocity, so a torque below breakaway makes the joint creep
-/// at `coulomb_velocity·τ/coulomb` at most: under `coulomb_velocity` however close τ is.
+/// The plant's friction for rigid joint i ([`super::drive::JointDrive::saturated_friction`]).
 pub fn saturated_friction<const N: usize>(arm: &ArmParams<N>, i: usize, rate: f64) -> f64 {
-    arm.viscous[i] * rate + arm.coulomb[i] * (rate / arm.coulomb_velocity).clamp(-1.0, 1.0)
+    arm.drive(i).saturated_friction(rate, arm.coulomb_velocity)
 }
 
 /// Link and motor accelerations of the plant, with stick–slip friction on the motors of elastic
@@ -220,13 +215,7 @@ pub fn stick_slip_accelerations<const N: usize>(
 /// the link and stick–slip friction at the motor `rate` (see [`stick_slip_accelerations`]).
 #[inline]
 pub fn stick_slip_motor_acceleration<const N: usize>(arm: &ArmParams<N>, i: usize, tau: f64, spring: f64, rate: f64) -> f64 {
-    let driving = tau - spring - arm.viscous[i] * rate;
-    let coulomb = if rate.abs() >= arm.coulomb_velocity {
-        arm.coulomb[i] * rate.signum()
-    } else {
-        (driving + arm.motor_inertia[i] * rate / STICK_RELAXATION_TIME).clamp(-arm.coulomb[i], arm.coulomb[i])
-    };
-    (driving - coulomb) / arm.motor_inertia[i]
+    arm.drive(i).stick_slip_motor_acceleration(tau, spring, rate, arm.coulomb_velocity)
 }
 
 /// Kinetic energy of links and rotors.

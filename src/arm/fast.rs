@@ -18,8 +18,7 @@ use nalgebra::{SVector, Vector2, Vector3};
 /// Friction torque opposing `rate` (viscous + smoothed Coulomb), as in the dense model.
 #[inline]
 fn friction<const N: usize>(arm: &ArmParams<N>, i: usize, rate: f64) -> f64 {
-    let coulomb = if arm.coulomb[i] == 0.0 { 0.0 } else { arm.coulomb[i] * portable::tanh(rate / arm.coulomb_velocity) };
-    arm.viscous[i] * rate + coulomb
+    arm.drive(i).smooth_friction(rate, arm.coulomb_velocity)
 }
 
 /// A symmetric 3×3 spatial inertia, the six distinct entries (rotation r, x, y).

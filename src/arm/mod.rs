@@ -7,6 +7,7 @@
 pub mod kinematics;
 pub mod dynamics;
 pub mod contact;
+pub mod drive;
 pub mod fast;
 pub mod recursive;
 pub mod spatial;
@@ -76,6 +77,19 @@ impl<const N: usize> ArmParams<N> {
         let mut arm = Self::thesis().rigid();
         arm.motor_inertia = SVector::zeros();
         arm
+    }
+
+    /// Joint i's drive (its spring, rotor and friction).
+    #[inline]
+    pub fn drive(&self, i: usize) -> drive::JointDrive {
+        drive::JointDrive {
+            elastic: self.elastic[i],
+            stiffness: self.stiffness[i],
+            damping: self.spring_damping[i],
+            motor_inertia: self.motor_inertia[i],
+            viscous: self.viscous[i],
+            coulomb: self.coulomb[i],
+        }
     }
 
     /// Checks physical validity; the error names the offending variable in the FMU's naming,

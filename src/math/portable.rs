@@ -53,6 +53,12 @@ pub fn powf(x: f64, y: f64) -> f64 {
     libm::pow(x, y)
 }
 
+/// `atan2(y, x)` for plain numbers (roll, pitch, yaw of a rotation).
+#[inline]
+pub fn atan2(y: f64, x: f64) -> f64 {
+    libm::atan2(y, x)
+}
+
 /// `tanh x` for plain numbers (smoothed friction); jets use [`super::tanh`], built on [`exp`].
 #[inline]
 pub fn tanh(x: f64) -> f64 {

@@ -2,6 +2,7 @@
 //! numbers: the start values of the spatial plant's parameters. `fmu_build` fills it (the only
 //! code that reads URDF); the library built for that robot embeds it (`FLEXARM_ROBOT`, see
 //! `build.rs`) so that its variable table, and so its GUID, is the one `fmu_build` packs.
+pub use crate::arm::drive::JointDrive;
 use serde::{Deserialize, Serialize};
 
 /// Mass properties of one moving link, with everything rigidly fixed to it merged in, in the
@@ -13,28 +14,6 @@ pub struct LinkInertia {
     pub com: [f64; 3],
     /// Inertia tensor about the centre of mass, in the joint frame's axes: ixx, ixy, ixz, iyy, iyz, izz.
     pub inertia: [f64; 6],
-}
-
-/// The drive of one joint: rigid, or elastic with Spong's spring between motor and link, and
-/// its friction. The URDF's `<dynamics damping friction>` gives `viscous` and `coulomb`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct JointDrive {
-    pub elastic: bool,
-    /// Spring stiffness K [N·m/rad] (elastic joints).
-    pub stiffness: f64,
-    /// Damping of the spring, in parallel with it [N·m·s/rad] (elastic joints).
-    pub damping: f64,
-    /// Rotor inertia [kg·m²]: its own coordinate for an elastic joint, added to the link's for a rigid one.
-    pub motor_inertia: f64,
-    /// Viscous friction [N·m·s/rad], on the motor shaft (on the joint if rigid).
-    pub viscous: f64,
-    /// Coulomb friction torque [N·m], on the motor shaft (on the joint if rigid).
-    pub coulomb: f64,
-}
-
-impl JointDrive {
-    /// A rigid joint without rotor inertia or friction (the default of a robot file).
-    pub const RIGID: JointDrive = JointDrive { elastic: false, stiffness: 0.0, damping: 0.0, motor_inertia: 0.0, viscous: 0.0, coulomb: 0.0 };
 }
 
 /// One moving (revolute or continuous) joint of the chain and the link it moves.
@@ -73,6 +52,37 @@ pub struct RobotDescription {
 }
 
 impl RobotDescription {
+    /// A planar arm as a spatial one: joint axes along z, links along each joint frame's x, the
+    /// plane's gravity in x and y. Each link's rotational inertia becomes that of a thin disc in
+    /// the plane (I/2, I/2, I), which moves only about z here.
+    pub fn from_planar<const N: usize>(arm: &crate::arm::ArmParams<N>) -> Self {
+        let joints = (0..N)
+            .map(|i| {
+                let k = i + 1;
+                let inertia = arm.inertia[i];
+                JointDescription {
+                    name: format!("joint{k}"),
+                    link: format!("link{k}"),
+                    origin_xyz: [if i == 0 { 0.0 } else { arm.length[i - 1] }, 0.0, 0.0],
+                    origin_rpy: [0.0; 3],
+                    axis: [0.0, 0.0, 1.0],
+                    inertia: LinkInertia { mass: arm.mass[i], com: [arm.com[i], 0.0, 0.0], inertia: [0.5 * inertia, 0.0, 0.0, 0.5 * inertia, 0.0, inertia] },
+                    drive: arm.drive(i),
+                }
+            })
+            .collect();
+        RobotDescription {
+            name: "planar".into(),
+            base_link: "base".into(),
+            tip_link: format!("link{N}"),
+            joints,
+            tip_xyz: [arm.length[N - 1], 0.0, 0.0],
+            tip_rpy: [0.0; 3],
+            gravity: [arm.gravity.x, arm.gravity.y, 0.0],
+            coulomb_velocity: arm.coulomb_velocity,
+        }
+    }
+
     /// The compact binary form the library embeds (exact for every f64).
     pub fn to_bytes(&self) -> Vec<u8> {
         postcard::to_stdvec(self).expect("a robot description always serialises")

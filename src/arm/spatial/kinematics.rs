@@ -1,0 +1,145 @@
+//! Forward kinematics of the spatial arm, generic over the scalar: the joint frames in the
+//! base, the tip placement and the tip's Jacobian, and (for f64) the tip's motion and the
+//! mechanical energy.
+use super::model::{SpatialArm, SpatialJoint, axis_rotation};
+use crate::arm::ArmState;
+use crate::math::{Scalar, c, portable};
+use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
+
+/// A constant matrix or vector in the scalar `T`.
+#[inline]
+pub(crate) fn lift3<T: Scalar>(m: &Matrix3<f64>) -> Matrix3<T> {
+    m.map(c::<T>)
+}
+
+#[inline]
+pub(crate) fn lift_vector<T: Scalar>(v: &Vector3<f64>) -> Vector3<T> {
+    v.map(c::<T>)
+}
+
+/// The cross-product matrix p̂ (p̂ x = p × x).
+#[inline]
+pub fn hat<T: Scalar>(p: &Vector3<T>) -> Matrix3<T> {
+    Matrix3::new(T::zero(), -p.z, p.y, p.z, T::zero(), -p.x, -p.y, p.x, T::zero())
+}
+
+/// The joint's rotation from its frame to the previous one at angle `q`: R_origin · Rot(axis, q).
+#[inline]
+pub fn joint_rotation<T: Scalar>(joint: &SpatialJoint, q: T) -> Matrix3<T> {
+    let (sin, cos) = portable::sin_cos(q);
+    lift3::<T>(&joint.origin.rotation) * axis_rotation(&joint.axis, sin, cos)
+}
+
+/// Every joint frame in the base: rotation (the frame's axes in base coordinates) and origin.
+#[derive(Clone, Copy, Debug)]
+pub struct Frames<T: Scalar, const N: usize> {
+    pub rotation: [Matrix3<T>; N],
+    pub origin: [Vector3<T>; N],
+}
+
+impl<T: Scalar, const N: usize> Frames<T, N> {
+    pub fn new(arm: &SpatialArm<N>, q: &SVector<T, N>) -> Self {
+        let mut rotation = [Matrix3::<T>::identity(); N];
+        let mut origin = [Vector3::<T>::zeros(); N];
+        let (mut r, mut p) = (Matrix3::<T>::identity(), Vector3::<T>::zeros());
+        for i in 0..N {
+            let joint = &arm.joints[i];
+            p += r * lift_vector::<T>(&joint.origin.translation);
+            r *= joint_rotation(joint, q[i]);
+            rotation[i] = r;
+            origin[i] = p;
+        }
+        Frames { rotation, origin }
+    }
+
+    /// The tip frame in the base: (position, rotation).
+    pub fn tip(&self, arm: &SpatialArm<N>) -> (Vector3<T>, Matrix3<T>) {
+        let (r, p) = (&self.rotation[N - 1], &self.origin[N - 1]);
+        (p + r * lift_vector::<T>(&arm.tip.translation), r * lift3::<T>(&arm.tip.rotation))
+    }
+
+    /// Joint i's axis in base coordinates.
+    #[inline]
+    pub fn axis(&self, arm: &SpatialArm<N>, i: usize) -> Vector3<T> {
+        self.rotation[i] * lift_vector::<T>(&arm.joints[i].axis)
+    }
+
+    /// The tip's Jacobian in base coordinates at the tip point (Pinocchio's
+    /// LOCAL_WORLD_ALIGNED): rows 0–2 the tip point's velocity, rows 3–5 the angular velocity.
+    pub fn tip_jacobian(&self, arm: &SpatialArm<N>) -> SMatrix<T, 6, N> {
+        let (tip, _) = self.tip(arm);
+        let mut jacobian = SMatrix::<T, 6, N>::zeros();
+        for i in 0..N {
+            let axis = self.axis(arm, i);
+            let linear = axis.cross(&(tip - self.origin[i]));
+            for k in 0..3 {
+                jacobian[(k, i)] = linear[k];
+                jacobian[(k + 3, i)] = axis[k];
+            }
+        }
+        jacobian
+    }
+}
+
+/// The tip's motion: position, orientation (unit quaternion, w ≥ 0), velocity and angular
+/// velocity, all in base coordinates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TipMotion {
+    pub position: Vector3<f64>,
+    pub orientation: UnitQuaternion<f64>,
+    pub velocity: Vector3<f64>,
+    pub angular_velocity: Vector3<f64>,
+}
+
+/// Position and velocity of the tip point alone (the contact force needs them at every stage).
+pub fn tip_point_motion<const N: usize>(arm: &SpatialArm<N>, q: &SVector<f64, N>, dq: &SVector<f64, N>) -> (Vector3<f64>, Vector3<f64>) {
+    let motion = tip_motion(arm, q, dq);
+    (motion.position, motion.velocity)
+}
+
+/// See [`TipMotion`]. One outward pass: each frame's angular velocity and origin velocity.
+pub fn tip_motion<const N: usize>(arm: &SpatialArm<N>, q: &SVector<f64, N>, dq: &SVector<f64, N>) -> TipMotion {
+    let (mut r, mut p) = (Matrix3::<f64>::identity(), Vector3::<f64>::zeros());
+    let (mut omega, mut velocity) = (Vector3::<f64>::zeros(), Vector3::<f64>::zeros());
+    for i in 0..N {
+        let joint = &arm.joints[i];
+        let offset = r * joint.origin.translation;
+        velocity += omega.cross(&offset);
+        p += offset;
+        r *= joint_rotation(joint, q[i]);
+        omega += r * (joint.axis * dq[i]);
+    }
+    let offset = r * arm.tip.translation;
+    let rotation = r * arm.tip.rotation;
+    let mut orientation = UnitQuaternion::from_matrix(&rotation);
+    if orientation.w < 0.0 {
+        orientation = UnitQuaternion::new_unchecked(-orientation.into_inner());
+    }
+    TipMotion { position: p + offset, orientation, velocity: velocity + omega.cross(&offset), angular_velocity: omega }
+}
+
+/// Mechanical energy: kinetic (links and rotors), gravity potential and springs.
+pub fn energy<const N: usize>(arm: &SpatialArm<N>, state: &ArmState<f64, N>) -> f64 {
+    let (mut omega, mut velocity) = (Vector3::<f64>::zeros(), Vector3::<f64>::zeros()); // body frame
+    let (mut r, mut p) = (Matrix3::<f64>::identity(), Vector3::<f64>::zeros());
+    let mut energy = 0.0;
+    for i in 0..N {
+        let joint = &arm.joints[i];
+        let rotation = joint_rotation(joint, state.q[i]);
+        velocity = rotation.tr_mul(&(velocity + omega.cross(&joint.origin.translation)));
+        omega = rotation.tr_mul(&omega) + joint.axis * state.dq[i];
+        p += r * joint.origin.translation;
+        r *= rotation;
+        let body = &joint.body;
+        // ½ vᵀ I v with I = [[I_O, ĥ], [ĥᵀ, m]]: ½ ωᵀ I_O ω + ω·(h × v) + ½ m |v|².
+        energy += 0.5 * omega.dot(&(body.rotational * omega)) + omega.dot(&body.first_moment.cross(&velocity)) + 0.5 * body.mass * velocity.norm_squared();
+        energy -= arm.gravity.dot(&(p * body.mass + r * body.first_moment));
+        let drive = &joint.drive;
+        if drive.elastic {
+            energy += 0.5 * (drive.motor_inertia * state.dqm[i] * state.dqm[i] + drive.stiffness * (state.qm[i] - state.q[i]).powi(2));
+        } else {
+            energy += 0.5 * drive.motor_inertia * state.dq[i] * state.dq[i];
+        }
+    }
+    energy
+}

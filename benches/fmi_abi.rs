@@ -34,7 +34,7 @@ fn main() {
     run(Command::new("cc").args(["-O2", "-o"]).arg(&harness).arg(root.join("benches/abi/harness.c")).args(["-ldl", "-lm"]));
 
     let layout = plant::layout(3);
-    let mut flexarm_vrs: Vec<u32> = layout.dq_start.clone();
+    let mut flexarm_vrs: Vec<u32> = layout.start.dq_start.clone();
     flexarm_vrs.extend(&layout.tau);
     for outputs in [&layout.q, &layout.dq, &layout.qm, &layout.dqm] {
         flexarm_vrs.extend(outputs);

@@ -24,11 +24,11 @@ fn started(rigid: bool, rtol: f64, atol: f64) -> (Plant<3>, Values, PlantLayout)
         if rigid {
             values.set(layout.arm.elastic[i], 0.0);
         }
-        values.set(layout.dq_start[i], rates[i]);
+        values.set(layout.start.dq_start[i], rates[i]);
         values.set(layout.tau[i], TAU[i]);
     }
-    values.set(layout.rtol, rtol);
-    values.set(layout.atol, atol);
+    values.set(layout.solver.rtol, rtol);
+    values.set(layout.solver.atol, atol);
     plant.initialize(&mut values, 0.0, &mut Vec::new()).expect("initialize");
     (plant, values, layout)
 }

@@ -81,8 +81,8 @@ fn run_with(master: Master, delay: i32, t_end: f64, h: f64, setup: impl FnOnce(&
     let (_, tl) = trajectory::build(3);
     let (_, cl) = hybrid::build(3);
     let mut plant = Slave::<Plant<3>>::new(|v| {
-        v.set(pl.rtol, 1e-11);
-        v.set(pl.atol, 1e-13);
+        v.set(pl.solver.rtol, 1e-11);
+        v.set(pl.solver.atol, 1e-13);
     });
     let mut traj = Slave::<CartesianTrajectory>::new(|_| {});
     let mut ctrl = Slave::<HybridCartesianJoint<3>>::new(|v| v.set(cl.input_delay_steps, delay as f64));

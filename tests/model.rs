@@ -104,12 +104,12 @@ fn set_arm<const N: usize>(values: &mut Values, l: &PlantLayout, arm: &ArmParams
 }
 
 fn set_start<const N: usize>(values: &mut Values, l: &PlantLayout, state: &ArmState<f64, N>) {
-    values.set(l.qm_start_relaxed, 0.0);
+    values.set(l.start.qm_start_relaxed, 0.0);
     for i in 0..N {
-        values.set(l.q_start[i], state.q[i]);
-        values.set(l.dq_start[i], state.dq[i]);
-        values.set(l.qm_start[i], state.qm[i]);
-        values.set(l.dqm_start[i], state.dqm[i]);
+        values.set(l.start.q_start[i], state.q[i]);
+        values.set(l.start.dq_start[i], state.dq[i]);
+        values.set(l.start.qm_start[i], state.qm[i]);
+        values.set(l.start.dqm_start[i], state.dqm[i]);
     }
 }
 
@@ -650,10 +650,10 @@ fn torque_driven_rigid_arm_integrates_as_rk4_does() {
     let start = ArmState { q, dq, qm: q, dqm: dq };
     let (mut plant, mut values) = initialised::<3>(|values, l| {
         set_arm(values, l, &arm);
-        values.set(l.qm_start_relaxed, 1.0);
+        values.set(l.start.qm_start_relaxed, 1.0);
         for i in 0..3 {
-            values.set(l.q_start[i], q[i]);
-            values.set(l.dq_start[i], dq[i]);
+            values.set(l.start.q_start[i], q[i]);
+            values.set(l.start.dq_start[i], dq[i]);
         }
         set_tau(values, l, &tau);
     });
@@ -778,22 +778,22 @@ fn initialization_writes_outputs_and_rejects_bad_values() {
     };
     assert_eq!(error_of(&|v, l| v.set(l.arm.length[1], -1.0)), "link[2].length = -1 is invalid: it must be finite and > 0");
     assert!(error_of(&|v, l| v.set(l.arm.stiffness[0], 0.0)).starts_with("joint[1].stiffness = 0"));
-    assert!(error_of(&|v, l| v.set(l.q_start[2], f64::NAN)).starts_with("q_start[3] = NaN"));
-    assert!(error_of(&|v, l| v.set(l.dq_start[0], f64::INFINITY)).starts_with("dq_start[1] = inf"));
+    assert!(error_of(&|v, l| v.set(l.start.q_start[2], f64::NAN)).starts_with("q_start[3] = NaN"));
+    assert!(error_of(&|v, l| v.set(l.start.dq_start[0], f64::INFINITY)).starts_with("dq_start[1] = inf"));
     assert!(error_of(&|v, l| {
-        v.set(l.qm_start_relaxed, 0.0);
-        v.set(l.qm_start[1], f64::NAN)
+        v.set(l.start.qm_start_relaxed, 0.0);
+        v.set(l.start.qm_start[1], f64::NAN)
     })
     .starts_with("qm_start[2] = NaN"));
-    assert!(error_of(&|v, l| v.set(l.rtol, -1.0)).starts_with("solver.rtol"));
-    assert!(error_of(&|v, l| v.set(l.max_steps, 0.0)).starts_with("solver.max_steps"));
+    assert!(error_of(&|v, l| v.set(l.solver.rtol, -1.0)).starts_with("solver.rtol"));
+    assert!(error_of(&|v, l| v.set(l.solver.max_steps, 0.0)).starts_with("solver.max_steps"));
     assert!(error_of(&|v, l| v.set(l.arm.gravity.unwrap()[1], f64::NAN)).starts_with("gravity[2]"));
     // qm_start of a rigid joint is ignored.
     let (plant, _) = initialised::<3>(|v, l| {
-        v.set(l.qm_start_relaxed, 0.0);
+        v.set(l.start.qm_start_relaxed, 0.0);
         v.set(l.arm.elastic[1], 0.0);
-        v.set(l.qm_start[1], f64::NAN);
-        v.set(l.qm_start[0], 1.0);
+        v.set(l.start.qm_start[1], f64::NAN);
+        v.set(l.start.qm_start[0], 1.0);
     });
     assert_eq!(plant.state().qm[1], plant.state().q[1]);
     assert_eq!(plant.state().qm[0], 1.0);
@@ -822,7 +822,7 @@ fn failed_steps_leave_the_unit_unchanged() {
 
     // A step the integrator cannot finish within solver.max_steps: Discard, nothing changed.
     let (mut plant, mut values) = initialised::<3>(|v, l| {
-        v.set(l.max_steps, 5.0);
+        v.set(l.solver.max_steps, 5.0);
         v.set(l.tau[0], 2.0);
     });
     let before = postcard::to_allocvec(&plant).unwrap();
@@ -957,7 +957,7 @@ fn ignored_motor_start_values_are_reported() {
     plant.initialize(&mut values, 0.0, &mut log).unwrap();
     assert!(log.is_empty(), "{log:?}");
 
-    values.set(layout.qm_start[1], 0.3);
+    values.set(layout.start.qm_start[1], 0.3);
     plant.initialize(&mut values, 0.0, &mut log).unwrap();
     assert_eq!(log.len(), 1, "{log:?}");
     assert_eq!(log[0].category, "logStatusWarning");
@@ -966,7 +966,7 @@ fn ignored_motor_start_values_are_reported() {
     assert_eq!(values.get(layout.qm[1]), values.get(layout.q[1]));
 
     log.clear();
-    values.set(layout.qm_start_relaxed, 0.0);
+    values.set(layout.start.qm_start_relaxed, 0.0);
     plant.initialize(&mut values, 0.0, &mut log).unwrap();
     assert!(log.is_empty());
     assert_eq!(values.get(layout.qm[1]), 0.3);
@@ -979,7 +979,7 @@ fn ignored_motor_start_values_are_reported() {
 fn reusing_the_last_stage_changes_no_bit() {
     let setup = |values: &mut Values, l: &PlantLayout| {
         for (i, rate) in [0.3, -0.4, 0.5].into_iter().enumerate() {
-            values.set(l.dq_start[i], rate);
+            values.set(l.start.dq_start[i], rate);
         }
     };
     let (mut reusing, mut values) = initialised::<3>(setup);

@@ -5,6 +5,7 @@ pub mod checks;
 pub mod arm_table;
 pub mod input_delay;
 pub mod singular;
+pub mod plant_parts;
 pub mod plant;
 pub mod trajectory;
 pub mod hybrid;

@@ -13,12 +13,14 @@
 //! joint the derivative of (q_m, q̇_m) is copied from the link's, so they stay bit-identical.
 use crate::math::portable;
 use super::arm_table::{ArmRole, ArmTable, PLANT_ROWS};
-use super::checks::{finite_nonneg, finite_positive, invalid};
 use super::table::{DefaultExperiment, ModelSpec, TableBuilder, UnitDoc, Values, standard_log_categories};
 use super::{LogEntry, Unit, UnitError};
 use crate::arm::{self, ArmParams, ArmState, Contact, Surface};
-use crate::solver::{Dopri5, EventDirection, RhsError, SolverOptions, State};
-use nalgebra::{SVector, Vector2};
+pub use super::plant_parts::{pack, unpack};
+use super::plant_parts::{Advanced, ContactWatch, LastStage, SolverLayout, StartLayout, SurfaceLayout, advance, packed_derivative};
+use crate::arm::drive::JointDrive;
+use crate::solver::{Dopri5, RhsError, SolverOptions, State};
+use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
 /// Value references of every variable of the plant for a given number of joints; index i of a
@@ -30,17 +32,9 @@ pub struct PlantLayout {
     pub variable_count: usize,
     /// Every row of the arm parameters, unprefixed.
     pub arm: ArmTable,
-    pub q_start: Vec<u32>,
-    pub dq_start: Vec<u32>,
-    pub qm_start_relaxed: u32,
-    pub qm_start_static: u32,
-    pub qm_start: Vec<u32>,
-    pub dqm_start: Vec<u32>,
-    pub rtol: u32,
-    pub atol: u32,
-    pub max_steps: u32,
-    pub max_step: u32,
-    pub surface: SurfaceLayout,
+    pub start: StartLayout,
+    pub solver: SolverLayout,
+    pub surface: SurfaceLayout<2>,
     pub tau: Vec<u32>,
     pub q: Vec<u32>,
     pub dq: Vec<u32>,
@@ -54,54 +48,6 @@ pub struct PlantLayout {
     pub peak_contact_force: u32,
     pub penetration: u32,
     pub in_contact: u32,
-}
-
-/// Value references of the workpiece surface's parameters.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct SurfaceLayout {
-    pub enabled: u32,
-    pub point: [u32; 2],
-    pub normal: [u32; 2],
-    pub stiffness: u32,
-    pub damping: u32,
-    pub friction: u32,
-    pub friction_velocity: u32,
-}
-
-impl SurfaceLayout {
-    fn add(b: &mut TableBuilder) -> Self {
-        let xy = |b: &mut TableBuilder, name: &str, start: [f64; 2], unit: &'static str, what: &str| -> [u32; 2] {
-            std::array::from_fn(|k| b.parameter(format!("surface.{name}[{}]", k + 1), Some(unit), start[k], format!("{what}, {} component", ["x", "y"][k])).vr())
-        };
-        SurfaceLayout {
-            enabled: b.boolean_parameter("surface.enabled", false, "A workpiece surface (half-plane) that the tip can touch (thesis ch. 4)").vr(),
-            point: xy(b, "point", [0.0, 0.0], "m", "A point on the surface"),
-            normal: xy(b, "normal", [0.0, 1.0], "1", "Unit normal of the surface, pointing out of the material into free space (default: the floor y <= 0)"),
-            stiffness: b.parameter("surface.stiffness", Some("N/m"), 1e5, "Contact stiffness k of Hunt-Crossley's F_n = k d (1 + c d')").min(0.0).vr(),
-            damping: b.parameter("surface.damping", Some("s/m"), 0.2, "Hunt-Crossley damping c; F_n is clamped at >= 0, so the surface never pulls").min(0.0).vr(),
-            friction: b.parameter("surface.friction", Some("1"), 0.0, "Coulomb friction coefficient along the surface").min(0.0).vr(),
-            friction_velocity: b
-                .parameter("surface.friction_velocity", Some("m/s"), 1e-3, "Tangential speed of the tanh smoothing of the surface friction")
-                .min(0.0)
-                .vr(),
-        }
-    }
-
-    /// The surface, `None` if disabled. Its parameters are validated either way: a forbidden
-    /// value is an error whether or not the surface is used.
-    fn read(&self, values: &Values) -> Result<Option<Surface>, UnitError> {
-        let xy = |vrs: &[u32; 2]| Vector2::new(values.get(vrs[0]), values.get(vrs[1]));
-        let surface = Surface {
-            point: xy(&self.point),
-            normal: xy(&self.normal),
-            stiffness: values.get(self.stiffness),
-            damping: values.get(self.damping),
-            friction: values.get(self.friction),
-            friction_velocity: values.get(self.friction_velocity),
-        };
-        surface.validate("surface.").map_err(UnitError::Error)?;
-        Ok(values.flag(self.enabled).then_some(surface))
-    }
 }
 
 /// Default relative joint angles: the thesis start [60°, −120°, 60°] for three joints; in
@@ -129,14 +75,7 @@ pub fn default_tip(joints: usize) -> [f64; 2] {
     tip
 }
 
-/// Defaults of the solver parameters.
-pub const DEFAULT_RTOL: f64 = 1e-10;
-pub const DEFAULT_ATOL: f64 = 1e-12;
-pub const DEFAULT_MAX_STEPS: i32 = 100_000;
-/// Large enough not to cost anything in free motion at the usual communication steps.
-pub const DEFAULT_MAX_STEP: f64 = 1e-3;
-/// Most contact events located in one doStep before it is discarded (chattering).
-const MAX_EVENTS_PER_STEP: usize = 1000;
+pub use super::plant_parts::{DEFAULT_ATOL, DEFAULT_MAX_STEP, DEFAULT_MAX_STEPS, DEFAULT_RTOL};
 
 /// The plant's table and the layout of its value references, from one builder run.
 pub fn table(joints: usize) -> (ModelSpec, PlantLayout) {
@@ -146,55 +85,9 @@ pub fn table(joints: usize) -> (ModelSpec, PlantLayout) {
 
     let arm = ArmTable::add(&mut b, n, "", ArmRole::Plant, PLANT_ROWS);
 
-    // Start values.
-    let q_start = per_joint(&mut b, &|b, k| {
-        b.parameter(format!("q_start[{k}]"), Some("rad"), default_start_angle(k - 1), format!("Initial angle of link {k} (relative to link {}, or to the x axis for link 1)", k - 1))
-            .display_unit("deg")
-            .vr()
-    });
-    let dq_start = per_joint(&mut b, &|b, k| b.parameter(format!("dq_start[{k}]"), Some("rad/s"), 0.0, format!("Initial rate of joint {k} (link side)")).display_unit("deg/s").vr());
-    let qm_start_relaxed = b
-        .boolean_parameter(
-            "qm_start_relaxed",
-            true,
-            "true: every elastic joint starts with its spring relaxed (motor angle and rate equal to the link's; qm_start and dqm_start are ignored); false: the motors start at qm_start, dqm_start",
-        )
-        .vr();
-    let qm_start_static = b
-        .boolean_parameter(
-            "qm_start_static",
-            false,
-            "true: every elastic joint's motor starts where its spring holds the link still under gravity, qm = q + G_i(q)/K_i, at the link's rate (overrides qm_start_relaxed and qm_start); the static start for an arm with gravity",
-        )
-        .vr();
-    let qm_start = per_joint(&mut b, &|b, k| {
-        b.parameter(format!("qm_start[{k}]"), Some("rad"), default_start_angle(k - 1), format!("Initial motor angle of joint {k} (elastic joint, qm_start_relaxed = false)"))
-            .display_unit("deg")
-            .vr()
-    });
-    let dqm_start = per_joint(&mut b, &|b, k| {
-        b.parameter(format!("dqm_start[{k}]"), Some("rad/s"), 0.0, format!("Initial motor rate of joint {k} (elastic joint, qm_start_relaxed = false)"))
-            .display_unit("deg/s")
-            .vr()
-    });
-
-    // Integrator.
-    let rtol = b.parameter("solver.rtol", Some("1"), DEFAULT_RTOL, "Relative tolerance of the DOPRI5 integrator inside doStep").min(0.0).vr();
-    let atol = b.parameter("solver.atol", Some("1"), DEFAULT_ATOL, "Absolute tolerance of the integrator (on angles in rad and rates in rad/s alike)").min(0.0).vr();
-    let max_steps = b
-        .integer_parameter("solver.max_steps", DEFAULT_MAX_STEPS, "Most integrator steps (accepted + rejected) in one doStep; more makes the step fail (fmi2Discard)")
-        .min(1.0)
-        .vr();
-    let max_step = b
-        .parameter(
-            "solver.max_step",
-            Some("s"),
-            DEFAULT_MAX_STEP,
-            "Largest internal step: bounds how far the integrator looks between two checks of the contact, so that a touch and a release within one step are not missed",
-        )
-        .min(0.0)
-        .vr();
-    let surface = SurfaceLayout::add(&mut b);
+    let start = StartLayout::add(&mut b, n, &default_start_angle, &|k| format!("Initial angle of link {k} (relative to link {}, or to the x axis for link 1)", k - 1));
+    let solver = SolverLayout::add(&mut b);
+    let surface = SurfaceLayout::<2>::add(&mut b);
 
     // Inputs.
     let tau = per_joint(&mut b, &|b, k| b.input(format!("tau[{k}]"), Some("N.m"), 0.0, format!("Torque of motor {k} (on the link directly if joint {k} is rigid)")).vr());
@@ -229,16 +122,8 @@ pub fn table(joints: usize) -> (ModelSpec, PlantLayout) {
         joints,
         variable_count: variables.len(),
         arm,
-        q_start,
-        dq_start,
-        qm_start_relaxed,
-        qm_start_static,
-        qm_start,
-        dqm_start,
-        rtol,
-        atol,
-        max_steps,
-        max_step,
+        start,
+        solver,
         surface,
         tau,
         q,
@@ -265,7 +150,7 @@ pub fn table(joints: usize) -> (ModelSpec, PlantLayout) {
         variables,
         default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 10.0, tolerance: DEFAULT_RTOL, step_size: 1e-3 },
         log_categories: standard_log_categories(true),
-        tolerance_parameter: Some(rtol),
+        tolerance_parameter: Some(solver.rtol),
         doc: documentation(joints),
     };
     (spec, layout)
@@ -360,7 +245,7 @@ pub struct Plant<const N: usize> {
     /// the next doStep's first stage if the torques are the same bit for bit. A cache of a pure
     /// function of the state, so a restored FMU state simply starts without it.
     #[serde(skip)]
-    last_stage: Option<(SVector<f64, N>, State<N, 4>)>,
+    last_stage: LastStage<N>,
     #[serde(skip)]
     layout: Layout<N>,
 }
@@ -383,33 +268,8 @@ pub fn state_derivative<const N: usize>(arm: &ArmParams<N>, surface: Option<&Sur
     let tip_force = contact(arm, surface, &state).force;
     let (link_acceleration, motor_acceleration) =
         arm::fast::plant_accelerations(arm, &state, tau, &tip_force).ok_or(RhsError("the inertia matrix is not positive definite"))?;
-    let mut derivative = State::<N, 4>::zeros();
-    for i in 0..N {
-        derivative[(i, 0)] = state.dq[i];
-        derivative[(i, 1)] = link_acceleration[i];
-        if arm.elastic[i] {
-            derivative[(i, 2)] = state.dqm[i];
-            derivative[(i, 3)] = motor_acceleration[i];
-        } else {
-            // Mirror the link exactly so that q_m = q, q̇_m = q̇ hold bit for bit.
-            derivative[(i, 2)] = state.dq[i];
-            derivative[(i, 3)] = link_acceleration[i];
-        }
-    }
+    let derivative = packed_derivative(&state, |i| arm.elastic[i], &link_acceleration, &motor_acceleration);
     Ok(derivative)
-}
-
-pub fn pack<const N: usize>(state: &ArmState<f64, N>) -> State<N, 4> {
-    let mut y = State::<N, 4>::zeros();
-    y.set_column(0, &state.q);
-    y.set_column(1, &state.dq);
-    y.set_column(2, &state.qm);
-    y.set_column(3, &state.dqm);
-    y
-}
-
-pub fn unpack<const N: usize>(y: &State<N, 4>) -> ArmState<f64, N> {
-    ArmState { q: y.column(0).into_owned(), dq: y.column(1).into_owned(), qm: y.column(2).into_owned(), dqm: y.column(3).into_owned() }
 }
 
 impl<const N: usize> Plant<N> {
@@ -433,26 +293,6 @@ impl<const N: usize> Plant<N> {
         &self.solver
     }
 
-    /// A motor start value set while `qm_start_relaxed` is true has no effect: say so rather
-    /// than let the user believe the spring starts deflected.
-    fn warn_ignored_motor_start(&self, values: &Values, arm: &ArmParams<N>, log: &mut Vec<LogEntry>) {
-        let l = &self.layout.0;
-        if !values.flag(l.qm_start_relaxed) && !values.flag(l.qm_start_static) {
-            return;
-        }
-        for i in (0..N).filter(|&i| arm.elastic[i]) {
-            if values.get(l.qm_start[i]) != default_start_angle(i) || values.get(l.dqm_start[i]) != 0.0 {
-                log.push(LogEntry {
-                    category: "logStatusWarning",
-                    message: format!(
-                        "qm_start[{k}] / dqm_start[{k}] are ignored because qm_start_relaxed or qm_start_static is true: motor {k} starts from the link's angle and rate",
-                        k = i + 1
-                    ),
-                });
-            }
-        }
-    }
-
     fn check_table(&self, values: &Values) -> Result<(), UnitError> {
         if values.0.len() != self.layout.0.variable_count {
             return Err(UnitError::Error(format!(
@@ -466,47 +306,7 @@ impl<const N: usize> Plant<N> {
 
     fn read_params(&self, values: &Values) -> Result<(ArmParams<N>, Option<Surface>, SolverOptions), UnitError> {
         let l = &self.layout.0;
-        let arm = l.arm.read::<N>(values)?;
-        let surface = l.surface.read(values)?;
-        let max_step = finite_positive(values, l.max_step, "solver.max_step")?;
-        let rtol = finite_nonneg(values, l.rtol, "solver.rtol")?;
-        let atol = finite_nonneg(values, l.atol, "solver.atol")?;
-        let max_steps = values.get(l.max_steps);
-        if rtol == 0.0 && atol == 0.0 {
-            return Err(invalid("solver.atol", atol, "> 0 when solver.rtol = 0"));
-        }
-        if !(max_steps >= 1.0 && max_steps.fract() == 0.0 && max_steps <= i32::MAX as f64) {
-            return Err(invalid("solver.max_steps", max_steps, "an integer >= 1"));
-        }
-        let options = SolverOptions { rtol, atol, max_steps: max_steps as usize, max_step, ..SolverOptions::default() };
-        Ok((arm, surface, options))
-    }
-
-    fn read_start(&self, values: &Values, arm: &ArmParams<N>) -> Result<ArmState<f64, N>, UnitError> {
-        let l = &self.layout.0;
-        let read = |vrs: &[u32], name: &str, needed: &dyn Fn(usize) -> bool| -> Result<SVector<f64, N>, UnitError> {
-            let mut v = SVector::<f64, N>::zeros();
-            for i in 0..N {
-                v[i] = values.get(vrs[i]);
-                if needed(i) && !v[i].is_finite() {
-                    return Err(invalid(&format!("{name}[{}]", i + 1), v[i], "finite"));
-                }
-            }
-            Ok(v)
-        };
-        let q = read(&l.q_start, "q_start", &|_| true)?;
-        let dq = read(&l.dq_start, "dq_start", &|_| true)?;
-        let static_start = values.flag(l.qm_start_static);
-        let relaxed = values.flag(l.qm_start_relaxed) || static_start;
-        let given = |i: usize| !relaxed && arm.elastic[i];
-        let qm_given = read(&l.qm_start, "qm_start", &given)?;
-        let dqm_given = read(&l.dqm_start, "dqm_start", &given)?;
-        // At rest the link side reads K (q_m − q) = G(q) for an elastic joint (a rigid one
-        // needs its motor torque, which only a controller can supply).
-        let hold = if static_start { arm::gravity_forces(arm, &q) } else { SVector::zeros() };
-        let qm = SVector::from_fn(|i, _| if given(i) { qm_given[i] } else if arm.elastic[i] { q[i] + hold[i] / arm.stiffness[i] } else { q[i] });
-        let dqm = SVector::from_fn(|i, _| if given(i) { dqm_given[i] } else { dq[i] });
-        Ok(ArmState { q, dq, qm, dqm })
+        Ok((l.arm.read::<N>(values)?, l.surface.read(values)?, l.solver.read(values)?))
     }
 
     fn write_outputs(&self, values: &mut Values) {
@@ -566,8 +366,10 @@ impl<const N: usize> Unit for Plant<N> {
     fn initialize(&mut self, values: &mut Values, start_time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         self.check_table(values)?;
         let (arm, surface, options) = self.read_params(values)?;
-        let state = self.read_start(values, &arm)?;
-        self.warn_ignored_motor_start(values, &arm, log);
+        let drives: [JointDrive; N] = std::array::from_fn(|i| arm.drive(i));
+        let start = &self.layout.0.start;
+        let state = start.read(values, &drives, |q| arm::gravity_forces(&arm, q))?;
+        start.warn_ignored_motor_start(values, &drives, &default_start_angle, log);
         // The inertia matrix must be invertible at the start (it is for valid parameters).
         arm::mass_matrix(&arm, &state.q)
             .cholesky()
@@ -602,61 +404,12 @@ impl<const N: usize> Unit for Plant<N> {
             }
         }
         let (arm, surface) = (&self.arm, self.surface.as_ref());
-        let end = time + step_size;
-        let failed = |e: crate::solver::SolverError| UnitError::Discard(format!("the step from t = {} to {} failed: {e}", absolute(time), absolute(end)));
         let rhs = |_t: f64, y: &State<N, 4>| state_derivative(arm, surface, y, &tau);
-        // Work on copies: a failed step leaves the state, the contact flag and the step-size
-        // memory untouched.
-        let mut solver = self.solver.clone();
-        let mut y = pack(&self.state);
-        let mut in_contact = self.in_contact;
-        let mut peak = 0.0f64;
-        let mut last_stage = None;
-        match surface {
-            None => {
-                let same_torques = |held: &SVector<f64, N>| held.iter().zip(tau.iter()).all(|(a, b)| a.to_bits() == b.to_bits());
-                let mut derivative = self.last_stage.filter(|(held, _)| same_torques(held)).map(|(_, k)| k);
-                solver.integrate_with_derivative(rhs, time, &mut y, end, &mut derivative).map_err(failed)?;
-                last_stage = derivative.map(|k| (tau, k));
-            }
-            Some(surface) => {
-                let penetration = |_t: f64, y: &State<N, 4>| surface.penetration(&arm::tip(arm, &y.column(0).into_owned()));
-                // The event function is evaluated at the end of every accepted internal step:
-                // there the peak force is tracked too, at the integrator's own resolution.
-                let mut peak_force = self.contact_magnitude(&y);
-                let mut watch = |t: f64, y: &State<N, 4>| {
-                    let d = penetration(t, y);
-                    if d > 0.0 {
-                        peak_force = peak_force.max(self.contact_magnitude(y));
-                    }
-                    d
-                };
-                let mut t = time;
-                let mut events = 0;
-                while t < end {
-                    let report = solver.integrate_until_event(rhs, &mut watch, EventDirection::Either, t, &mut y, end).map_err(failed)?;
-                    let Some(at) = report.event else { break };
-                    events += 1;
-                    if events > MAX_EVENTS_PER_STEP {
-                        return Err(UnitError::Discard(format!(
-                            "more than {MAX_EVENTS_PER_STEP} contact events between t = {} and {} (chattering contact)",
-                            absolute(time),
-                            absolute(end)
-                        )));
-                    }
-                    let d = penetration(at, &y);
-                    in_contact = if d != 0.0 { d > 0.0 } else { !in_contact };
-                    log.push(LogEntry {
-                        category: "logEvents",
-                        message: format!("t = {:.12}: contact {} (penetration {d:.3e} m)", absolute(at), if in_contact { "onset" } else { "separation" }),
-                    });
-                    // The force law changes its form at the crossing: restart the step control.
-                    solver.reset();
-                    t = at;
-                }
-                peak = peak_force;
-            }
-        }
+        let penetration = |y: &State<N, 4>| surface.map_or(0.0, |surface| surface.penetration(&arm::tip(arm, &y.column(0).into_owned())));
+        let force_magnitude = |y: &State<N, 4>| self.contact_magnitude(y);
+        let watch = surface.map(|_| ContactWatch { penetration: &penetration, force_magnitude: &force_magnitude });
+        let Advanced { y, solver, in_contact, peak_force: peak, last_stage } =
+            advance(&self.solver, &pack(&self.state), self.in_contact, &self.last_stage, &tau, (time, time + step_size, self.start_time), rhs, watch, log)?;
         self.solver = solver;
         self.last_stage = last_stage;
         self.state = unpack(&y);

@@ -180,13 +180,21 @@ impl ArmTable {
     /// Adds the rows of `groups` in order; within a group, instance by instance (joint 1 of
     /// every row, then joint 2, …), as the published tables have them.
     pub fn add(b: &mut TableBuilder, joints: usize, prefix: &str, role: ArmRole, groups: &[&[ArmRow]]) -> Self {
+        Self::add_with_starts(b, joints, prefix, role, groups, &|_, _| None)
+    }
+
+    /// As [`Self::add`], with start values of a robot's own where `start(row, k)` gives one.
+    pub fn add_with_starts(b: &mut TableBuilder, joints: usize, prefix: &str, role: ArmRole, groups: &[&[ArmRow]], start: &dyn Fn(ArmRow, usize) -> Option<f64>) -> Self {
         // Indexed by `ArmRow as usize`, destructured below in the same order.
         let mut vrs: [Vec<u32>; 12] = Default::default();
         for group in groups {
             let instances = group.iter().map(|row| row.count(joints)).max().unwrap_or(0);
             for k in 1..=instances {
                 for &row in group.iter().filter(|row| k <= row.count(joints)) {
-                    let t = text(row, k);
+                    let mut t = text(row, k);
+                    if let Some(value) = start(row, k) {
+                        t.start = value;
+                    }
                     let name = format!("{prefix}{}", t.name);
                     let description = match role {
                         ArmRole::Plant => t.plant,

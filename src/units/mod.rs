@@ -7,6 +7,7 @@ pub mod input_delay;
 pub mod singular;
 pub mod plant_parts;
 pub mod plant;
+pub mod spatial_plant;
 pub mod trajectory;
 pub mod hybrid;
 pub mod impact;

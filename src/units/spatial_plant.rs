@@ -1,0 +1,445 @@
+//! FlexArm in space: the serial arm of a robot description (a URDF and its robot file, read by
+//! `fmu_build --urdf`), with the planar plant's physics: Spong's elastic or rigid joints in any
+//! pattern, viscous and stick–slip friction, gravity as a vector, a compliant plane surface
+//! with event-located contact, torques held over each communication step and the adaptive
+//! DOPRI5 integration inside doStep (all shared with [`super::plant`] through
+//! [`super::plant_parts`]).
+//!
+//! Every number of the description (joint placements and axes, masses, centres of mass, full
+//! inertia tensors, drives, tip frame, gravity) is the start value of a parameter, so a user
+//! can still edit them; the description only decides the defaults and the words.
+use super::arm_table::{ArmRole, ArmRow, ArmTable};
+use super::plant_parts::{Advanced, ContactWatch, LastStage, SolverLayout, StartLayout, SurfaceLayout, advance, pack, packed_derivative, unpack};
+use super::table::{DefaultExperiment, ModelSpec, TableBuilder, UnitDoc, Values, standard_log_categories};
+use super::{LogEntry, Unit, UnitError};
+use crate::arm::drive::JointDrive;
+use crate::arm::fast::FrictionLaw;
+use crate::arm::spatial::kinematics::{self, tip_motion, tip_point_motion};
+use crate::arm::spatial::{JointDescription, LinkInertia, RobotDescription, SpatialArm, aba, rnea};
+use crate::arm::{ArmParams, ArmState, Contact, Surface};
+use crate::solver::{Dopri5, RhsError, SolverOptions, State};
+use nalgebra::{SVector, Vector3};
+use serde::{Deserialize, Serialize};
+
+const AXES: [&str; 3] = ["x", "y", "z"];
+const INERTIA_ENTRIES: [&str; 6] = ["ixx", "ixy", "ixz", "iyy", "iyz", "izz"];
+/// The drive rows, from the planar plant's arm table (same names, words and checks).
+const DRIVE_ROWS: &[&[ArmRow]] = {
+    use ArmRow::*;
+    &[&[Elastic, Stiffness, Damping, MotorInertia, Viscous, Coulomb], &[CoulombVelocity]]
+};
+
+/// Value references of one joint's geometry and its link's inertia.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct JointLayout {
+    pub origin_xyz: [u32; 3],
+    pub origin_rpy: [u32; 3],
+    pub axis: [u32; 3],
+    pub mass: u32,
+    pub com: [u32; 3],
+    pub inertia: [u32; 6],
+}
+
+/// Value references of every variable of the spatial plant.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpatialLayout {
+    pub joints: Vec<JointLayout>,
+    /// The drive rows (`joint[k].elastic`, …, `friction.coulomb_velocity`).
+    pub drives: ArmTable,
+    pub gravity: [u32; 3],
+    pub tip_xyz: [u32; 3],
+    pub tip_rpy: [u32; 3],
+    pub start: StartLayout,
+    pub solver: SolverLayout,
+    pub surface: SurfaceLayout<3>,
+    pub tau: Vec<u32>,
+    pub q: Vec<u32>,
+    pub dq: Vec<u32>,
+    pub qm: Vec<u32>,
+    pub dqm: Vec<u32>,
+    pub tip: [u32; 3],
+    pub tip_velocity: [u32; 3],
+    /// Unit quaternion (w, x, y, z) of the tip frame in the base.
+    pub tip_orientation: [u32; 4],
+    pub tip_angular_velocity: [u32; 3],
+    pub spring_torque: Vec<u32>,
+    pub energy: u32,
+    pub contact_force: [u32; 3],
+    pub peak_contact_force: u32,
+    pub penetration: u32,
+    pub in_contact: u32,
+    pub variable_count: usize,
+    /// The description the table was built from (names for messages; the numbers are read
+    /// back from the parameters).
+    pub robot: RobotDescription,
+}
+
+/// The robot of this library (`FLEXARM_ROBOT`), or, without one, the thesis arm of `joints`
+/// joints as a spatial arm.
+pub fn default_robot(joints: usize) -> RobotDescription {
+    match crate::embedded_robot() {
+        Some(robot) if robot.joints.len() == joints => robot,
+        _ => {
+            let thesis = ArmParams::<1>::thesis();
+            let mut robot = RobotDescription::from_planar(&thesis);
+            let joint = robot.joints[0].clone();
+            robot.joints = (0..joints)
+                .map(|i| JointDescription {
+                    name: format!("joint{}", i + 1),
+                    link: format!("link{}", i + 1),
+                    origin_xyz: [if i == 0 { 0.0 } else { thesis.length[0] }, 0.0, 0.0],
+                    ..joint.clone()
+                })
+                .collect();
+            robot.tip_link = format!("link{joints}");
+            robot
+        }
+    }
+}
+
+/// The spatial plant's table for `robot`, and its layout.
+pub fn table(robot: &RobotDescription) -> (ModelSpec, SpatialLayout) {
+    let n = robot.joints.len();
+    let mut b = TableBuilder::new();
+    let vector3 = |b: &mut TableBuilder, name: &str, unit: &'static str, start: [f64; 3], what: &str| -> [u32; 3] {
+        std::array::from_fn(|k| b.parameter(format!("{name}[{}]", k + 1), Some(unit), start[k], format!("{what}, {}", AXES[k])).vr())
+    };
+    let mut joints = Vec::with_capacity(n);
+    for (i, joint) in robot.joints.iter().enumerate() {
+        let k = i + 1;
+        let previous = if i == 0 { format!("the base ({})", robot.base_link) } else { format!("joint {i}'s frame") };
+        let JointDescription { name, link, origin_xyz, origin_rpy, axis, inertia: LinkInertia { mass, com, inertia }, .. } = joint;
+        joints.push(JointLayout {
+            origin_xyz: vector3(&mut b, &format!("joint[{k}].origin.xyz"), "m", *origin_xyz, &format!("Origin of joint {k} (URDF {name}) in {previous} at zero angle")),
+            origin_rpy: vector3(&mut b, &format!("joint[{k}].origin.rpy"), "rad", *origin_rpy, &format!("Orientation of joint {k}'s frame in {previous}, roll-pitch-yaw (URDF convention R = Rz Ry Rx)")),
+            axis: vector3(&mut b, &format!("joint[{k}].axis"), "1", *axis, &format!("Rotation axis of joint {k} in its own frame (normalised)")),
+            mass: b.parameter(format!("link[{k}].mass"), Some("kg"), *mass, format!("Mass of link {k} (URDF {link}, with everything rigidly fixed to it)")).min(0.0).vr(),
+            com: vector3(&mut b, &format!("link[{k}].com"), "m", *com, &format!("Centre of mass of link {k} in joint {k}'s frame")),
+            inertia: std::array::from_fn(|e| {
+                b.parameter(format!("link[{k}].inertia.{}", INERTIA_ENTRIES[e]), Some("kg.m2"), inertia[e], format!("Inertia tensor of link {k} about its centre of mass, in joint {k}'s axes: {}", INERTIA_ENTRIES[e]))
+                    .vr()
+            }),
+        });
+    }
+    let drive_start = |row: ArmRow, k: usize| -> Option<f64> {
+        let d = robot.joints.get(k.wrapping_sub(1)).map(|j| j.drive);
+        match (row, d) {
+            (ArmRow::CoulombVelocity, _) => Some(robot.coulomb_velocity),
+            (ArmRow::Elastic, Some(d)) => Some(if d.elastic { 1.0 } else { 0.0 }),
+            (ArmRow::Stiffness, Some(d)) => Some(d.stiffness),
+            (ArmRow::Damping, Some(d)) => Some(d.damping),
+            (ArmRow::MotorInertia, Some(d)) => Some(d.motor_inertia),
+            (ArmRow::Viscous, Some(d)) => Some(d.viscous),
+            (ArmRow::Coulomb, Some(d)) => Some(d.coulomb),
+            _ => None,
+        }
+    };
+    let drives = ArmTable::add_with_starts(&mut b, n, "", ArmRole::Plant, DRIVE_ROWS, &drive_start);
+    let gravity = vector3(&mut b, "gravity", "m/s2", robot.gravity, "Gravity acceleration in the base frame");
+    let tip_link = &robot.tip_link;
+    let tip_xyz = vector3(&mut b, "tip.origin.xyz", "m", robot.tip_xyz, &format!("Origin of the tip frame (URDF {tip_link}, with the tip offset) in joint {n}'s frame"));
+    let tip_rpy = vector3(&mut b, "tip.origin.rpy", "rad", robot.tip_rpy, &format!("Orientation of the tip frame in joint {n}'s frame, roll-pitch-yaw"));
+    let start = StartLayout::add(&mut b, n, &|_| 0.0, &|k| format!("Initial angle of joint {k} (URDF {})", robot.joints[k - 1].name));
+    let solver = SolverLayout::add(&mut b);
+    let surface = SurfaceLayout::<3>::add(&mut b);
+
+    let per_joint = |b: &mut TableBuilder, add: &dyn Fn(&mut TableBuilder, usize) -> u32| -> Vec<u32> { (1..=n).map(|k| add(b, k)).collect() };
+    let tau = per_joint(&mut b, &|b, k| b.input(format!("tau[{k}]"), Some("N.m"), 0.0, format!("Torque of motor {k} (on the link directly if joint {k} is rigid)")).vr());
+    let q = per_joint(&mut b, &|b, k| b.output(format!("q[{k}]"), Some("rad"), format!("Angle of joint {k}")).display_unit("deg").vr());
+    let dq = per_joint(&mut b, &|b, k| b.output(format!("dq[{k}]"), Some("rad/s"), format!("Rate of joint {k} (link side)")).display_unit("deg/s").vr());
+    let qm = per_joint(&mut b, &|b, k| b.output(format!("qm[{k}]"), Some("rad"), format!("Motor angle of joint {k} (equals q[{k}] if rigid)")).display_unit("deg").vr());
+    let dqm = per_joint(&mut b, &|b, k| b.output(format!("dqm[{k}]"), Some("rad/s"), format!("Motor rate of joint {k} (equals dq[{k}] if rigid)")).display_unit("deg/s").vr());
+    let output3 = |b: &mut TableBuilder, name: &str, unit: &'static str, what: &str| -> [u32; 3] {
+        std::array::from_fn(|k| b.output(format!("{name}[{}]", k + 1), Some(unit), format!("{what}, {}", AXES[k])).vr())
+    };
+    let tip = output3(&mut b, "tip", "m", "Tip position in the base frame");
+    let tip_velocity = output3(&mut b, "tip_velocity", "m/s", "Tip velocity in the base frame");
+    let tip_orientation = std::array::from_fn(|k| {
+        b.output(format!("tip_orientation[{}]", k + 1), Some("1"), format!("Orientation of the tip frame in the base as a unit quaternion (w >= 0), {}", ["w", "x", "y", "z"][k])).vr()
+    });
+    let tip_angular_velocity = output3(&mut b, "tip_angular_velocity", "rad/s", "Angular velocity of the tip frame in the base frame");
+    let spring_torque = per_joint(&mut b, &|b, k| {
+        b.output(format!("spring_torque[{k}]"), Some("N.m"), format!("Torque of the spring-damper of joint {k} on its link, K(qm - q) + d(dqm - dq); 0 if rigid")).vr()
+    });
+    let energy = b.output("energy", Some("J"), "Mechanical energy: kinetic (links and rotors) + gravity potential + springs + surface compression").vr();
+    let contact_force = output3(&mut b, "contact_force", "N", "Force of the surface on the tip");
+    let peak_contact_force = b
+        .output("peak_contact_force", Some("N"), "Largest magnitude of the contact force during the last communication step, at the integrator's internal steps and located events")
+        .vr();
+    let penetration = b.output("penetration", Some("m"), "Depth d of the tip inside the surface (negative: distance above it; 0 without a surface)").vr();
+    let in_contact = b.boolean_output("in_contact", "The tip is inside the surface (d > 0)").vr();
+
+    let variables = b.finish();
+    let layout = SpatialLayout {
+        joints,
+        drives,
+        gravity,
+        tip_xyz,
+        tip_rpy,
+        start,
+        solver,
+        surface,
+        tau,
+        q,
+        dq,
+        qm,
+        dqm,
+        tip,
+        tip_velocity,
+        tip_orientation,
+        tip_angular_velocity,
+        spring_torque,
+        energy,
+        contact_force,
+        peak_contact_force,
+        penetration,
+        in_contact,
+        variable_count: variables.len(),
+        robot: robot.clone(),
+    };
+    let spec = ModelSpec {
+        model_identifier: "FlexArm".into(),
+        model_name: format!("FlexArm ({})", robot.name),
+        description: format!(
+            "The {n}-joint serial chain of the robot {} from {} to {}, in space, with elastic (Spong model) or rigid joints, \
+             viscous and stick-slip Coulomb friction, gravity and a compliant plane surface, driven by motor torques \
+             (zero-order hold), integrated by an adaptive Dormand-Prince 5(4) solver inside doStep",
+            robot.name, robot.base_link, robot.tip_link
+        ),
+        variables,
+        default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 5.0, tolerance: super::plant_parts::DEFAULT_RTOL, step_size: 1e-3 },
+        log_categories: standard_log_categories(true),
+        tolerance_parameter: Some(solver.rtol),
+        doc: documentation(robot),
+    };
+    (spec, layout)
+}
+
+fn documentation(robot: &RobotDescription) -> UnitDoc {
+    let eq = |label: &str, formula: &str, text: &str| (label.to_string(), formula.to_string(), text.to_string());
+    let names: Vec<String> = robot.joints.iter().enumerate().map(|(i, j)| format!("q[{}] = {}", i + 1, j.name)).collect();
+    UnitDoc {
+        summary: format!(
+            "FlexArm for the robot {}: the serial chain from {} to {} ({}), in space. Each joint is elastic (a torsional \
+             spring-damper between rotor and link, Spong's model) or rigid (the rotor's inertia added to the link's). \
+             Links beyond the tip and fixed joints are merged into the moving links as rigid mass. Every geometric and \
+             inertial number of the URDF is a parameter (joint[k].origin.*, joint[k].axis, link[k].*), as are the drives \
+             (robot file). Inputs are the motor torques, held over each communication step; doStep integrates with an \
+             adaptive Dormand-Prince 5(4) method and Featherstone's articulated-body algorithm.",
+            robot.name,
+            robot.base_link,
+            robot.tip_link,
+            names.join(", ")
+        ),
+        equations: vec![
+            eq("3.2.1", "M(q) q'' + C(q, q') + G(q) = tau_link + J(q)^T F_tip", "Link dynamics in space, solved in O(N) by the articulated-body algorithm; J is the tip point's Jacobian, F_tip the surface's force."),
+            eq("3.5.2", "D_m qm'' + K (qm - q) + d (qm' - q') + F_f(qm') = tau", "Motor dynamics of an elastic joint; its link torque is K (qm - q) + d (qm' - q'). A rigid joint's link torque is tau - F_f(q')."),
+            eq("energy", "E = 1/2 q'^T M q' + 1/2 sum D_m qm'^2 - sum_i m_i g . c_i + 1/2 sum K (qm - q)^2", "Mechanical energy (output energy); constant without torques, friction and damping."),
+        ],
+        example: concat!(
+            "from fmpy import simulate_fmu\n",
+            "result = simulate_fmu('FlexArm.fmu', stop_time=1.0, output_interval=1e-3,\n",
+            "                      start_values={'qm_start_static': True},\n",
+            "                      output=['q[1]', 'tip[1]', 'tip[2]', 'tip[3]', 'energy'])\n",
+        )
+        .to_string(),
+    }
+}
+
+/// The layout, recomputed for a deserialised unit (it is not part of the FMU state).
+#[derive(Clone, Debug)]
+struct Layout<const N: usize>(Box<SpatialLayout>);
+
+impl<const N: usize> Default for Layout<N> {
+    fn default() -> Self {
+        Self(Box::new(table(&default_robot(N)).1))
+    }
+}
+
+/// The spatial FlexArm for N joints.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct SpatialPlant<const N: usize> {
+    arm: SpatialArm<N>,
+    surface: Option<Surface<3>>,
+    state: ArmState<f64, N>,
+    in_contact: bool,
+    solver: Dopri5,
+    initialized: bool,
+    start_time: f64,
+    #[serde(skip)]
+    last_stage: LastStage<N>,
+    #[serde(skip)]
+    layout: Layout<N>,
+}
+
+/// The surface's force on the tip of the arm in `state`.
+pub fn contact<const N: usize>(arm: &SpatialArm<N>, surface: Option<&Surface<3>>, state: &ArmState<f64, N>) -> Contact<3> {
+    match surface {
+        None => Contact::default(),
+        Some(surface) => {
+            let (tip, tip_velocity) = tip_point_motion(arm, &state.q, &state.dq);
+            surface.contact(&tip, &tip_velocity)
+        }
+    }
+}
+
+/// The derivative of the packed state (columns q, q̇, q_m, q̇_m).
+pub fn state_derivative<const N: usize>(arm: &SpatialArm<N>, surface: Option<&Surface<3>>, y: &State<N, 4>, tau: &SVector<f64, N>) -> Result<State<N, 4>, RhsError> {
+    let state = unpack(y);
+    let tip_force = contact(arm, surface, &state).force;
+    let (link_acceleration, motor_acceleration) =
+        aba::accelerations(arm, &state, tau, &tip_force, FrictionLaw::StickSlip).ok_or(RhsError("the inertia matrix is not positive definite"))?;
+    Ok(packed_derivative(&state, |i| arm.joints[i].drive.elastic, &link_acceleration, &motor_acceleration))
+}
+
+impl<const N: usize> SpatialPlant<N> {
+    pub fn layout(&self) -> &SpatialLayout {
+        &self.layout.0
+    }
+
+    /// The model read at initialization.
+    pub fn model(&self) -> &SpatialArm<N> {
+        &self.arm
+    }
+
+    pub fn state(&self) -> &ArmState<f64, N> {
+        &self.state
+    }
+
+    /// The description the parameters now say (names from the table's robot).
+    fn read_robot(&self, values: &Values) -> Result<RobotDescription, UnitError> {
+        let l = &self.layout.0;
+        let vector3 = |vrs: &[u32; 3]| vrs.map(|vr| values.get(vr));
+        let drives: ArmParams<N> = l.drives.read(values)?;
+        let mut robot = l.robot.clone();
+        for (i, (joint, jl)) in robot.joints.iter_mut().zip(&l.joints).enumerate() {
+            joint.origin_xyz = vector3(&jl.origin_xyz);
+            joint.origin_rpy = vector3(&jl.origin_rpy);
+            joint.axis = vector3(&jl.axis);
+            joint.inertia = LinkInertia { mass: values.get(jl.mass), com: vector3(&jl.com), inertia: jl.inertia.map(|vr| values.get(vr)) };
+            joint.drive = drives.drive(i);
+        }
+        robot.coulomb_velocity = drives.coulomb_velocity;
+        robot.gravity = vector3(&l.gravity);
+        robot.tip_xyz = vector3(&l.tip_xyz);
+        robot.tip_rpy = vector3(&l.tip_rpy);
+        Ok(robot)
+    }
+
+    fn read_params(&self, values: &Values) -> Result<(SpatialArm<N>, Option<Surface<3>>, SolverOptions), UnitError> {
+        let l = &self.layout.0;
+        let arm = SpatialArm::<N>::from_description(&self.read_robot(values)?).map_err(UnitError::Error)?;
+        Ok((arm, l.surface.read(values)?, l.solver.read(values)?))
+    }
+
+    fn write_outputs(&self, values: &mut Values) {
+        let l = &self.layout.0;
+        let s = &self.state;
+        for i in 0..N {
+            values.set(l.q[i], s.q[i]);
+            values.set(l.dq[i], s.dq[i]);
+            values.set(l.qm[i], s.qm[i]);
+            values.set(l.dqm[i], s.dqm[i]);
+            let d = &self.arm.joints[i].drive;
+            values.set(l.spring_torque[i], d.spring_torque(s.q[i], s.dq[i], s.qm[i], s.dqm[i]));
+        }
+        let motion = tip_motion(&self.arm, &s.q, &s.dq);
+        let quaternion = motion.orientation.into_inner();
+        for k in 0..3 {
+            values.set(l.tip[k], motion.position[k]);
+            values.set(l.tip_velocity[k], motion.velocity[k]);
+            values.set(l.tip_angular_velocity[k], motion.angular_velocity[k]);
+        }
+        for (vr, value) in l.tip_orientation.iter().zip([quaternion.w, quaternion.i, quaternion.j, quaternion.k]) {
+            values.set(*vr, value);
+        }
+        let contact = self.surface.map_or_else(Contact::default, |surface| surface.contact(&motion.position, &motion.velocity));
+        let surface_energy = self.surface.map_or(0.0, |surface| surface.energy(&motion.position));
+        values.set(l.energy, kinematics::energy(&self.arm, s) + surface_energy);
+        for k in 0..3 {
+            values.set(l.contact_force[k], contact.force[k]);
+        }
+        values.set(l.peak_contact_force, contact.force.norm());
+        values.set(l.penetration, if self.surface.is_some() { contact.penetration } else { 0.0 });
+        values.set(l.in_contact, if self.in_contact { 1.0 } else { 0.0 });
+    }
+}
+
+impl<const N: usize> Unit for SpatialPlant<N> {
+    fn spec_for(joints: usize) -> ModelSpec {
+        table(&default_robot(joints)).0
+    }
+
+    fn new() -> Self {
+        let layout = Layout::<N>::default();
+        // `fmu_build` checked the embedded robot, and the thesis arm is valid.
+        let arm = SpatialArm::<N>::from_description(&layout.0.robot).expect("the default robot is valid");
+        Self {
+            arm,
+            surface: None,
+            state: ArmState { q: SVector::zeros(), dq: SVector::zeros(), qm: SVector::zeros(), dqm: SVector::zeros() },
+            in_contact: false,
+            solver: Dopri5::new(SolverOptions::default()),
+            initialized: false,
+            start_time: 0.0,
+            last_stage: None,
+            layout,
+        }
+    }
+
+    fn initialize(&mut self, values: &mut Values, start_time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+        if values.0.len() != self.layout.0.variable_count {
+            return Err(UnitError::Error(format!("the value table has {} entries, the spatial FlexArm has {}", values.0.len(), self.layout.0.variable_count)));
+        }
+        let (arm, surface, options) = self.read_params(values)?;
+        let drives: [JointDrive; N] = std::array::from_fn(|i| arm.joints[i].drive);
+        let start = &self.layout.0.start;
+        let state = start.read(values, &drives, |q| rnea::gravity_torques(&arm, q))?;
+        start.warn_ignored_motor_start(values, &drives, &|_| 0.0, log);
+        if aba::accelerations(&arm, &state, &SVector::zeros(), &Vector3::zeros(), FrictionLaw::StickSlip).is_none() {
+            return Err(UnitError::Error("the inertia matrix is not positive definite at the start configuration".into()));
+        }
+        self.in_contact = surface.is_some_and(|surface| surface.penetration(&tip_point_motion(&arm, &state.q, &state.dq).0) > 0.0);
+        self.arm = arm;
+        self.surface = surface;
+        self.state = state;
+        self.solver = Dopri5::new(options);
+        self.initialized = true;
+        self.start_time = start_time;
+        self.last_stage = None;
+        self.write_outputs(values);
+        Ok(())
+    }
+
+    fn step(&mut self, values: &mut Values, time: f64, step_size: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+        if !self.initialized {
+            return Err(UnitError::Error("doStep before initialization".into()));
+        }
+        if !(step_size >= 0.0 && step_size.is_finite() && time.is_finite()) {
+            return Err(UnitError::Error(format!("invalid communication step: t = {}, h = {step_size}", self.start_time + time)));
+        }
+        let l = &self.layout.0;
+        let mut tau = SVector::<f64, N>::zeros();
+        for i in 0..N {
+            tau[i] = values.get(l.tau[i]);
+            if !tau[i].is_finite() {
+                return Err(UnitError::Error(format!("tau[{}] = {} is invalid: it must be finite", i + 1, tau[i])));
+            }
+        }
+        let (arm, surface) = (&self.arm, self.surface.as_ref());
+        let rhs = |_t: f64, y: &State<N, 4>| state_derivative(arm, surface, y, &tau);
+        let penetration = |y: &State<N, 4>| surface.map_or(0.0, |surface| surface.penetration(&tip_point_motion(arm, &y.column(0).into_owned(), &y.column(1).into_owned()).0));
+        let force_magnitude = |y: &State<N, 4>| contact(arm, surface, &unpack(y)).force.norm();
+        let watch = surface.map(|_| ContactWatch { penetration: &penetration, force_magnitude: &force_magnitude });
+        let Advanced { y, solver, in_contact, peak_force, last_stage } =
+            advance(&self.solver, &pack(&self.state), self.in_contact, &self.last_stage, &tau, (time, time + step_size, self.start_time), rhs, watch, log)?;
+        self.solver = solver;
+        self.last_stage = last_stage;
+        self.state = unpack(&y);
+        self.in_contact = in_contact;
+        self.write_outputs(values);
+        let l = &self.layout.0;
+        values.set(l.peak_contact_force, peak_force.max(values.get(l.peak_contact_force)));
+        Ok(())
+    }
+}

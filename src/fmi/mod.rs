@@ -37,7 +37,7 @@ fn constructors() -> Vec<fn() -> Entry> {
             vec![$(Entry::of::<$unit> as fn() -> Entry),*]
         };
     }
-    crate::with_units!(entries, crate::JOINTS)
+    if crate::embedded_robot().is_some() { crate::with_spatial_units!(entries, crate::JOINTS) } else { crate::with_units!(entries, crate::JOINTS) }
 }
 
 /// A unit compiled into the library, with everything derived from its spec computed once.

@@ -97,8 +97,31 @@ macro_rules! with_units {
     };
 }
 
-/// The table of every unit for `joints` joints (what `fmu_build` packages).
+/// The units of a library built for a robot description (`fmu_build --urdf`): the spatial
+/// plant and the trajectory in space.
+#[macro_export]
+macro_rules! with_spatial_units {
+    ($then:ident, $N:expr) => {
+        $then![$crate::units::spatial_plant::SpatialPlant<{ $N }>, $crate::units::trajectory::CartesianTrajectory,]
+    };
+}
+
+/// The table of every unit of this library for `joints` joints: the spatial units if it was
+/// built for a robot, else the planar ones.
 pub fn catalog(joints: usize) -> Vec<ModelSpec> {
+    catalog_for(joints, crate::embedded_robot().as_ref())
+}
+
+/// The table of every unit `fmu_build` packs for `joints` joints and, for a URDF build, the
+/// robot: the same tables the library built with that robot embedded reports.
+pub fn catalog_for(joints: usize, robot: Option<&crate::arm::spatial::RobotDescription>) -> Vec<ModelSpec> {
+    match robot {
+        Some(robot) => vec![spatial_plant::table(robot).0, <trajectory::CartesianTrajectory as Unit>::spec_for(joints)],
+        None => planar_catalog(joints),
+    }
+}
+
+fn planar_catalog(joints: usize) -> Vec<ModelSpec> {
     macro_rules! specs {
         ($($unit:ty),* $(,)?) => {
             vec![$(<$unit as Unit>::spec_for(joints)),*]

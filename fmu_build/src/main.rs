@@ -108,19 +108,13 @@ fn pack(path: &Path, spec: &flexarm::units::ModelSpec, libraries: &[(Platform, V
     Ok(())
 }
 
-/// A file-name-safe form of a robot's name: ASCII letters, digits, `-` and `_`, the rest `_`.
-fn file_name_of(name: &str) -> String {
-    let safe: String = name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
-    if safe.is_empty() { "robot".into() } else { safe }
-}
-
 /// `<root>/target/robots/<robot name>-<joints>.bin`: the description the library build embeds
 /// (`FLEXARM_ROBOT`, see build.rs), written only when its bytes change (cargo then does not
 /// rebuild the library for nothing).
 fn write_robot_bin(root: &Path, robot: &flexarm::arm::spatial::RobotDescription) -> Result<PathBuf, String> {
     let dir = root.join("target").join("robots");
     std::fs::create_dir_all(&dir).map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
-    let path = dir.join(format!("{}-{}.bin", file_name_of(&robot.name), robot.joints.len()));
+    let path = dir.join(format!("{}-{}.bin", platforms::file_name_of(&robot.name), robot.joints.len()));
     let bytes = robot.to_bytes();
     if std::fs::read(&path).ok().as_deref() != Some(bytes.as_slice()) {
         std::fs::write(&path, &bytes).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
@@ -155,16 +149,25 @@ fn run_robot(args: &Args, urdf_path: &Path, root: &Path) -> Result<(), String> {
 }
 
 /// TO BE COMPLETED (spatial plant): builds the library for `robot` on each of `args.platforms`
-/// (cargo with `FLEXARM_ROBOT=<bin_path>` and `FLEXARM_JOINTS=<n>`) and packs each `ModelSpec`
-/// of `flexarm::units::catalog_for(n, Some(robot))` with those libraries into `args.out`
-/// (default `<workspace>/dist`), as `run` does for the planar arm.
+/// and packs its FMUs into `args.out` (default `<workspace>/dist`).
+///
+/// What it is to do: for each platform
+/// `tools.build(platform, n, false, None, Some(&robot_build))` with
+/// `robot_build = platforms::RobotBuild::new(&robot.name, bin_path)` (that sets
+/// `FLEXARM_ROBOT=<bin_path>` and `FLEXARM_JOINTS=<n>` for the cargo build, in its own target
+/// directory `target/robot-<name>-<n>`), then, as `run` does for the planar arm, [`pack`] each
+/// `ModelSpec` of `flexarm::units::catalog_for(n, Some(robot))` with those libraries.
 fn build_robot_fmus(_tools: &platforms::Tools, args: &Args, robot: &flexarm::arm::spatial::RobotDescription, bin_path: &Path) -> Result<(), String> {
-    let out = args.out.clone().unwrap_or_else(|| workspace_root().join("dist"));
+    let root = workspace_root();
+    let joints = robot.joints.len();
+    let robot_build = platforms::RobotBuild::new(&robot.name, bin_path);
+    let out = args.out.clone().unwrap_or_else(|| root.join("dist"));
     Err(format!(
-        "spatial FMU packing not implemented in this branch: the description of {:?} ({} joints) is in {}; its FMUs would go to {}",
+        "spatial FMU packing not implemented in this branch: the description of {:?} ({joints} joints) is in {}; \
+         its libraries would build in {} and its FMUs go to {}",
         robot.name,
-        robot.joints.len(),
         bin_path.display(),
+        platforms::target_base(&root, joints, false, Some(&robot_build)).display(),
         out.display()
     ))
 }
@@ -202,7 +205,7 @@ fn run(args: Args) -> Result<(), String> {
     let default_joints = args.joints == DEFAULT_JOINTS;
     if let Some(example) = &args.example {
         for &platform in &args.platforms {
-            let program = tools.build(platform, args.joints, default_joints, Some(example))?;
+            let program = tools.build(platform, args.joints, default_joints, Some(example), None)?;
             println!("{} {}", platform.folder(), program.display());
         }
         return Ok(());
@@ -210,7 +213,7 @@ fn run(args: Args) -> Result<(), String> {
     let mut libraries = Vec::new();
     for &platform in &args.platforms {
         let clock = std::time::Instant::now();
-        let path = tools.build(platform, args.joints, default_joints, None)?;
+        let path = tools.build(platform, args.joints, default_joints, None, None)?;
         let bytes = std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
         eprintln!("built {} in {:.0} s: {} bytes", platform.folder(), clock.elapsed().as_secs_f64(), bytes.len());
         libraries.push((platform, bytes));
@@ -319,5 +322,7 @@ mod tests {
         let bin = write_robot_bin(&root, &robot).unwrap();
         assert_eq!(bin, root.join("target").join("robots").join("two_link_arm-2.bin"));
         assert_eq!(flexarm::arm::spatial::RobotDescription::from_bytes(&std::fs::read(&bin).unwrap()).unwrap(), robot);
+        let build = platforms::RobotBuild::new(&robot.name, &bin);
+        assert_eq!(platforms::target_base(&root, 2, false, Some(&build)), root.join("target").join("robot-two_link_arm-2"));
     }
 }

@@ -110,6 +110,27 @@ impl Platform {
     }
 }
 
+/// A library build for a robot read from a URDF (`fmu_build --urdf`): the file of its
+/// description (`RobotDescription::to_bytes`), which the build embeds through `FLEXARM_ROBOT`.
+#[derive(Debug, Clone)]
+pub struct RobotBuild {
+    /// The robot's name, file-name-safe (its target directory's name).
+    pub name: String,
+    pub bin: PathBuf,
+}
+
+impl RobotBuild {
+    pub fn new(name: &str, bin: &Path) -> Self {
+        Self { name: file_name_of(name), bin: bin.to_path_buf() }
+    }
+}
+
+/// A file-name-safe form of a robot's name: ASCII letters, digits, `-` and `_`, the rest `_`.
+pub fn file_name_of(name: &str) -> String {
+    let safe: String = name.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' { c } else { '_' }).collect();
+    if safe.is_empty() { "robot".into() } else { safe }
+}
+
 /// Where the build tools are: the project venv (cargo-zigbuild, zig) and Debian's packages.
 pub struct Tools {
     root: PathBuf,
@@ -174,20 +195,22 @@ impl Tools {
         if missing.is_empty() { Ok(()) } else { Err(format!("missing build tools: {}; {}", missing.join(", "), setup_hint())) }
     }
 
-    /// Builds the FMU library (or the example program `example`) for `platform` and `joints`;
-    /// returns the file (for darwin64 the universal binary).
-    pub fn build(&self, platform: Platform, joints: usize, default_joints: bool, example: Option<&str>) -> Result<PathBuf, String> {
-        let base = target_base(&self.root, joints, default_joints);
+    /// Builds the FMU library (or the example program `example`) for `platform` and `joints`,
+    /// and for `robot` if given (the spatial build); returns the file (for darwin64 the
+    /// universal binary).
+    pub fn build(&self, platform: Platform, joints: usize, default_joints: bool, example: Option<&str>, robot: Option<&RobotBuild>) -> Result<PathBuf, String> {
+        let base = target_base(&self.root, joints, default_joints, robot);
         let target_dir = if platform == Platform::Linux64 { base } else { base.join("cross") };
         let mut outputs = Vec::new();
         for slice in platform.slices() {
-            let mut command = self.cargo(platform, slice, &target_dir, joints, default_joints)?;
+            let mut command = self.cargo(platform, slice, &target_dir, joints, default_joints, robot)?;
             match example {
                 Some(name) => command.args(["--example", name]),
                 None => command.arg("--lib"),
             };
             let what = example.map_or("libflexarm".to_string(), |e| format!("example {e}"));
-            eprintln!("building {what} for {joints} joints, {} ({}), in {}", platform.folder(), slice.target, target_dir.display());
+            let robot_name = robot.map_or(String::new(), |r| format!(" of robot {}", r.name));
+            eprintln!("building {what} for {joints} joints{robot_name}, {} ({}), in {}", platform.folder(), slice.target, target_dir.display());
             let status = command.status().map_err(|e| format!("cannot run the build of {}: {e}", slice.target))?;
             if !status.success() {
                 return Err(format!("the build for {} failed ({status})", slice.target));
@@ -219,7 +242,7 @@ impl Tools {
     }
 
     /// The cargo invocation of one slice, with everything but `--lib`/`--example`.
-    fn cargo(&self, platform: Platform, slice: &Slice, target_dir: &Path, joints: usize, default_joints: bool) -> Result<Command, String> {
+    fn cargo(&self, platform: Platform, slice: &Slice, target_dir: &Path, joints: usize, default_joints: bool, robot: Option<&RobotBuild>) -> Result<Command, String> {
         let manifest = self.root.join("Cargo.toml");
         let python = self.venv_bin.join("python");
         let mut command = if platform == Platform::Win64 {
@@ -240,11 +263,14 @@ impl Tools {
         // feature unification: the library's dependencies get the features the host rlib has.
         command.args(["--release", "-p", "flexarm", "-p", "fmu_build", "--target", slice.target]).arg("--manifest-path").arg(&manifest);
         command.env("CARGO_TARGET_DIR", target_dir);
-        if default_joints {
+        if let Some(robot) = robot {
+            // Its own target directory: FLEXARM_JOINTS set even to 3 costs no rebuild there.
+            command.env("FLEXARM_ROBOT", &robot.bin).env("FLEXARM_JOINTS", joints.to_string());
+        } else if default_joints {
             // Leave FLEXARM_JOINTS unset: setting it, even to 3, would rebuild the default target.
-            command.env_remove("FLEXARM_JOINTS");
+            command.env_remove("FLEXARM_JOINTS").env_remove("FLEXARM_ROBOT");
         } else {
-            command.env("FLEXARM_JOINTS", joints.to_string());
+            command.env("FLEXARM_JOINTS", joints.to_string()).env_remove("FLEXARM_ROBOT");
         }
         if platform == Platform::Linux64 {
             return Ok(command);
@@ -324,9 +350,12 @@ impl Tools {
 }
 
 /// The target directory of a joint count: the ordinary one for the default count, so that
-/// `cargo test` and fmu_build share it, and `target/joints-N` for the others.
-fn target_base(root: &Path, joints: usize, default_joints: bool) -> PathBuf {
-    let dir = if default_joints {
+/// `cargo test` and fmu_build share it, and `target/joints-N` for the others; for a robot
+/// `target/robot-<name>-N`, so that builds of different robots do not invalidate each other.
+pub fn target_base(root: &Path, joints: usize, default_joints: bool, robot: Option<&RobotBuild>) -> PathBuf {
+    let dir = if let Some(robot) = robot {
+        root.join("target").join(format!("robot-{}-{joints}", robot.name))
+    } else if default_joints {
         std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| root.join("target"))
     } else {
         root.join("target").join(format!("joints-{joints}"))
@@ -362,4 +391,31 @@ fn clang_resource_dir() -> Option<PathBuf> {
     let output = Command::new(find_program("clang")?).arg("-print-resource-dir").output().ok()?;
     let dir = PathBuf::from(String::from_utf8(output.stdout).ok()?.trim());
     dir.join("include").join("stddef.h").is_file().then_some(dir)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn env_of(command: &Command, name: &str) -> Option<Option<String>> {
+        command.get_envs().find(|(key, _)| *key == name).map(|(_, value)| value.map(|v| v.to_string_lossy().into_owned()))
+    }
+
+    #[test]
+    fn a_robot_build_gets_its_description_and_its_own_target_directory() {
+        let root = Path::new("/flexarm");
+        let tools = Tools { root: root.to_path_buf(), venv_bin: root.join(".venv").join("bin") };
+        let slice = &Platform::Linux64.slices()[0];
+        let robot = RobotBuild::new("my robot", Path::new("/flexarm/target/robots/my_robot-7.bin"));
+        assert_eq!(target_base(root, 7, false, Some(&robot)), root.join("target").join("robot-my_robot-7"));
+        let command = tools.cargo(Platform::Linux64, slice, Path::new("/t"), 7, false, Some(&robot)).unwrap();
+        assert_eq!(env_of(&command, "FLEXARM_ROBOT"), Some(Some("/flexarm/target/robots/my_robot-7.bin".into())));
+        assert_eq!(env_of(&command, "FLEXARM_JOINTS"), Some(Some("7".into())));
+        // The planar builds never embed a robot, whatever the caller's environment says.
+        for (joints, default) in [(3, true), (5, false)] {
+            let command = tools.cargo(Platform::Linux64, slice, Path::new("/t"), joints, default, None).unwrap();
+            assert_eq!(env_of(&command, "FLEXARM_ROBOT"), Some(None), "{joints} joints");
+        }
+        assert_eq!(target_base(root, 5, false, None), root.join("target").join("joints-5"));
+    }
 }

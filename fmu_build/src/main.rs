@@ -127,6 +127,8 @@ fn write_robot_bin(root: &Path, robot: &flexarm::arm::spatial::RobotDescription)
 fn run_robot(args: &Args, urdf_path: &Path, root: &Path) -> Result<(), String> {
     let tip = args.tip.as_deref().ok_or("--urdf needs --tip LINK")?;
     let robot = urdf::read_robot(urdf_path, tip, args.base.as_deref(), args.tip_offset.unwrap_or([0.0; 3]), args.robot.as_deref())?;
+    // The library's own checks too: the plant it builds must accept its start values.
+    robot.validate().map_err(|e| format!("{}: {e}", urdf_path.display()))?;
     let robot_file = robot_file::resolve(urdf_path, args.robot.as_deref())?;
     let elastic = robot.joints.iter().filter(|j| j.drive.elastic).count();
     eprintln!(
@@ -148,28 +150,48 @@ fn run_robot(args: &Args, urdf_path: &Path, root: &Path) -> Result<(), String> {
     build_robot_fmus(&tools, args, &robot, &bin)
 }
 
-/// TO BE COMPLETED (spatial plant): builds the library for `robot` on each of `args.platforms`
-/// and packs its FMUs into `args.out` (default `<workspace>/dist`).
-///
-/// What it is to do: for each platform
-/// `tools.build(platform, n, false, None, Some(&robot_build))` with
-/// `robot_build = platforms::RobotBuild::new(&robot.name, bin_path)` (that sets
-/// `FLEXARM_ROBOT=<bin_path>` and `FLEXARM_JOINTS=<n>` for the cargo build, in its own target
-/// directory `target/robot-<name>-<n>`), then, as `run` does for the planar arm, [`pack`] each
-/// `ModelSpec` of `flexarm::units::catalog_for(n, Some(robot))` with those libraries.
-fn build_robot_fmus(_tools: &platforms::Tools, args: &Args, robot: &flexarm::arm::spatial::RobotDescription, bin_path: &Path) -> Result<(), String> {
-    let root = workspace_root();
+/// Builds the library for `robot` on each of `args.platforms` (with `FLEXARM_ROBOT` and
+/// `FLEXARM_JOINTS` set, in its own target directory) and packs the spatial catalog into
+/// `args.out` (default `<workspace>/dist`).
+fn build_robot_fmus(tools: &platforms::Tools, args: &Args, robot: &flexarm::arm::spatial::RobotDescription, bin_path: &Path) -> Result<(), String> {
     let joints = robot.joints.len();
     let robot_build = platforms::RobotBuild::new(&robot.name, bin_path);
-    let out = args.out.clone().unwrap_or_else(|| root.join("dist"));
-    Err(format!(
-        "spatial FMU packing not implemented in this branch: the description of {:?} ({joints} joints) is in {}; \
-         its libraries would build in {} and its FMUs go to {}",
-        robot.name,
-        bin_path.display(),
-        platforms::target_base(&root, joints, false, Some(&robot_build)).display(),
-        out.display()
-    ))
+    let out = args.out.clone().unwrap_or_else(|| workspace_root().join("dist"));
+    build_and_pack(tools, &args.platforms, joints, false, Some(&robot_build), &flexarm::units::catalog_for(joints, Some(robot)), &out)
+}
+
+/// Builds the library on each platform and packs one FMU per spec into `out`.
+fn build_and_pack(
+    tools: &platforms::Tools,
+    platforms: &[Platform],
+    joints: usize,
+    default_joints: bool,
+    robot: Option<&platforms::RobotBuild>,
+    specs: &[flexarm::units::ModelSpec],
+    out: &Path,
+) -> Result<(), String> {
+    let mut libraries = Vec::new();
+    for &platform in platforms {
+        let clock = std::time::Instant::now();
+        let path = tools.build(platform, joints, default_joints, None, robot)?;
+        let bytes = std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        eprintln!("built {} in {:.0} s: {} bytes", platform.folder(), clock.elapsed().as_secs_f64(), bytes.len());
+        libraries.push((platform, bytes));
+    }
+    let folders: Vec<&str> = platforms.iter().map(|p| p.folder()).collect();
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    for spec in specs {
+        let path = out.join(format!("{}.fmu", spec.model_identifier));
+        pack(&path, spec, &libraries)?;
+        println!(
+            "wrote {} ({joints} joints, {}, GUID {}, {} variables)",
+            path.display(),
+            folders.join(" "),
+            flexarm::fmi::guid(spec),
+            spec.variables.len()
+        );
+    }
+    Ok(())
 }
 
 fn run(args: Args) -> Result<(), String> {
@@ -210,29 +232,8 @@ fn run(args: Args) -> Result<(), String> {
         }
         return Ok(());
     }
-    let mut libraries = Vec::new();
-    for &platform in &args.platforms {
-        let clock = std::time::Instant::now();
-        let path = tools.build(platform, args.joints, default_joints, None, None)?;
-        let bytes = std::fs::read(&path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-        eprintln!("built {} in {:.0} s: {} bytes", platform.folder(), clock.elapsed().as_secs_f64(), bytes.len());
-        libraries.push((platform, bytes));
-    }
-    let folders: Vec<&str> = args.platforms.iter().map(|p| p.folder()).collect();
     let out = args.out.unwrap_or_else(|| root.join("dist"));
-    std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
-    for spec in flexarm::units::catalog(args.joints) {
-        let path = out.join(format!("{}.fmu", spec.model_identifier));
-        pack(&path, &spec, &libraries)?;
-        println!(
-            "wrote {} ({} joints, {}, GUID {}, {} variables)",
-            path.display(),
-            args.joints,
-            folders.join(" "),
-            flexarm::fmi::guid(&spec),
-            spec.variables.len()
-        );
-    }
+    build_and_pack(&tools, &args.platforms, args.joints, default_joints, None, &flexarm::units::catalog(args.joints), &out)?;
     for path in ssp::write_all(&root.join("examples").join("scenarios"), &out)? {
         println!("wrote {}", path.display());
     }

@@ -110,39 +110,51 @@ impl<const N: usize> SpatialArm<N> {
         if robot.joints.len() != N {
             return Err(format!("the robot {} has {} moving joints, this library is built for {N}", robot.name, robot.joints.len()));
         }
-        let check = |ok: bool, name: String, rule: &str| if ok { Ok(()) } else { Err(format!("{name} is invalid: it must be {rule}")) };
-        let finite = |values: &[f64]| values.iter().all(|v| v.is_finite());
-        let mut joints = [SpatialJoint { origin: Placement::IDENTITY, axis: Vector3::z(), body: RigidInertia::from_com(1.0, Vector3::zeros(), Matrix3::zeros()), drive: JointDrive::RIGID }; N];
-        for (i, (joint, description)) in joints.iter_mut().zip(&robot.joints).enumerate() {
-            let k = i + 1;
-            let j = description;
-            check(finite(&j.origin_xyz) && finite(&j.origin_rpy), format!("joint[{k}].origin ({:?}, {:?})", j.origin_xyz, j.origin_rpy), "finite")?;
-            let axis = Vector3::from(j.axis);
-            check(finite(&j.axis) && axis.norm() > 0.0, format!("joint[{k}].axis = {:?}", j.axis), "finite and not zero")?;
-            let m = &j.inertia;
-            check(m.mass.is_finite() && m.mass > 0.0, format!("link[{k}].mass = {}", m.mass), "finite and > 0")?;
-            check(finite(&m.com), format!("link[{k}].com = {:?}", m.com), "finite")?;
-            let [xx, xy, xz, yy, yz, zz] = m.inertia;
-            let tensor = Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz);
-            check(finite(&m.inertia) && is_physical_inertia(&tensor), format!("link[{k}].inertia = {:?}", m.inertia), "positive semi-definite with principal moments obeying the triangle inequality")?;
-            check_drive(&j.drive, k)?;
-            *joint = SpatialJoint {
-                origin: Placement::from_xyz_rpy(j.origin_xyz, j.origin_rpy),
-                axis: axis / axis.norm(),
-                body: RigidInertia::from_com(m.mass, Vector3::from(m.com), tensor),
-                drive: j.drive,
-            };
-        }
-        check(finite(&robot.tip_xyz) && finite(&robot.tip_rpy), format!("tip.origin ({:?}, {:?})", robot.tip_xyz, robot.tip_rpy), "finite")?;
-        check(finite(&robot.gravity), format!("gravity = {:?}", robot.gravity), "finite")?;
-        check(robot.coulomb_velocity.is_finite() && robot.coulomb_velocity > 0.0, format!("friction.coulomb_velocity = {}", robot.coulomb_velocity), "finite and > 0")?;
+        let (joints, tip) = checked_model(robot)?;
         Ok(SpatialArm {
-            joints,
-            tip: Placement::from_xyz_rpy(robot.tip_xyz, robot.tip_rpy),
+            joints: joints.try_into().map_err(|_| "one joint per joint".to_string())?,
+            tip,
             gravity: Vector3::from(robot.gravity),
             coulomb_velocity: robot.coulomb_velocity,
         })
     }
+}
+
+impl RobotDescription {
+    /// Checks what [`SpatialArm::from_description`] checks, for any number of joints.
+    pub fn validate(&self) -> Result<(), String> {
+        checked_model(self).map(|_| ())
+    }
+}
+
+/// The joints and the tip frame of a description, every number checked.
+fn checked_model(robot: &RobotDescription) -> Result<(Vec<SpatialJoint>, Placement), String> {
+    let check = |ok: bool, name: String, rule: &str| if ok { Ok(()) } else { Err(format!("{name} is invalid: it must be {rule}")) };
+    let finite = |values: &[f64]| values.iter().all(|v| v.is_finite());
+    let mut joints = Vec::with_capacity(robot.joints.len());
+    for (i, j) in robot.joints.iter().enumerate() {
+        let k = i + 1;
+        check(finite(&j.origin_xyz) && finite(&j.origin_rpy), format!("joint[{k}].origin ({:?}, {:?})", j.origin_xyz, j.origin_rpy), "finite")?;
+        let axis = Vector3::from(j.axis);
+        check(finite(&j.axis) && axis.norm() > 0.0, format!("joint[{k}].axis = {:?}", j.axis), "finite and not zero")?;
+        let m = &j.inertia;
+        check(m.mass.is_finite() && m.mass > 0.0, format!("link[{k}].mass = {}", m.mass), "finite and > 0")?;
+        check(finite(&m.com), format!("link[{k}].com = {:?}", m.com), "finite")?;
+        let [xx, xy, xz, yy, yz, zz] = m.inertia;
+        let tensor = Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz);
+        check(finite(&m.inertia) && is_physical_inertia(&tensor), format!("link[{k}].inertia = {:?}", m.inertia), "positive semi-definite with principal moments obeying the triangle inequality")?;
+        check_drive(&j.drive, k)?;
+        joints.push(SpatialJoint {
+            origin: Placement::from_xyz_rpy(j.origin_xyz, j.origin_rpy),
+            axis: axis / axis.norm(),
+            body: RigidInertia::from_com(m.mass, Vector3::from(m.com), tensor),
+            drive: j.drive,
+        });
+    }
+    check(finite(&robot.tip_xyz) && finite(&robot.tip_rpy), format!("tip.origin ({:?}, {:?})", robot.tip_xyz, robot.tip_rpy), "finite")?;
+    check(finite(&robot.gravity), format!("gravity = {:?}", robot.gravity), "finite")?;
+    check(robot.coulomb_velocity.is_finite() && robot.coulomb_velocity > 0.0, format!("friction.coulomb_velocity = {}", robot.coulomb_velocity), "finite and > 0")?;
+    Ok((joints, Placement::from_xyz_rpy(robot.tip_xyz, robot.tip_rpy)))
 }
 
 /// The drive's numbers, as the planar arm checks them (`ArmParams::validate`).

@@ -157,7 +157,12 @@ fn build_robot_fmus(tools: &platforms::Tools, args: &Args, robot: &flexarm::arm:
     let joints = robot.joints.len();
     let robot_build = platforms::RobotBuild::new(&robot.name, bin_path);
     let out = args.out.clone().unwrap_or_else(|| workspace_root().join("dist"));
-    build_and_pack(tools, &args.platforms, joints, false, Some(&robot_build), &flexarm::units::catalog_for(joints, Some(robot)), &out)
+    build_and_pack(tools, &args.platforms, joints, false, Some(&robot_build), &flexarm::units::catalog_for(joints, Some(robot)), &out)?;
+    // The description beside the FMUs, for tools that check them (examples/spatial_terms.rs).
+    let copy = out.join("robot.bin");
+    std::fs::copy(bin_path, &copy).map_err(|e| format!("cannot write {}: {e}", copy.display()))?;
+    println!("wrote {}", copy.display());
+    Ok(())
 }
 
 /// Builds the library on each platform and packs one FMU per spec into `out`.

@@ -835,7 +835,7 @@ mod tests {
         CompensationLaw { model: model.clone(), gains: Gains::THESIS, options: Options { compensation, motor_law, ..Options::default() } }
     }
 
-    fn s6_path() -> Path {
+    fn s6_path() -> Path<2> {
         Path::Line { start: Vector2::new(2.0, 0.0), end: Vector2::new(0.0, -1.0), duration: 4.0, law: TimingLaw::Nonic }
     }
 
@@ -901,7 +901,7 @@ mod tests {
 
     /// Master loop of scenarios.md: the plant at rest on the path, the torque read at t_k and
     /// held over [t_k, t_k + h] (plant: 4 RK4 substeps), then the controller advanced.
-    fn run_zoh<const N: usize>(law: &CompensationLaw<N>, plant: &ArmParams<N>, path: &Path, q0: &SVector<f64, N>, t_end: f64, h: f64) -> Figures<N> {
+    fn run_zoh<const N: usize>(law: &CompensationLaw<N>, plant: &ArmParams<N>, path: &Path<2>, q0: &SVector<f64, N>, t_end: f64, h: f64) -> Figures<N> {
         let mut s = ArmState { q: *q0, dq: SVector::zeros(), qm: *q0, dqm: SVector::zeros() };
         let mut state = law.initial_state(q0).unwrap();
         let steps = (t_end / h).round() as usize;
@@ -944,7 +944,7 @@ mod tests {
     }
 
     /// The plant and controller states after running the ZOH loop to `t0`.
-    fn state_at<const N: usize>(law: &CompensationLaw<N>, path: &Path, q0: &SVector<f64, N>, t0: f64, h: f64) -> (ArmState<f64, N>, CompensationState<N>) {
+    fn state_at<const N: usize>(law: &CompensationLaw<N>, path: &Path<2>, q0: &SVector<f64, N>, t0: f64, h: f64) -> (ArmState<f64, N>, CompensationState<N>) {
         let mut s = ArmState { q: *q0, dq: SVector::zeros(), qm: *q0, dqm: SVector::zeros() };
         let mut state = law.initial_state(q0).unwrap();
         for k in 0..(t0 / h).round() as usize {
@@ -964,7 +964,7 @@ mod tests {
     /// errors for the two steps δ (the second half the first) with the quantities' names.
     fn central_difference_errors<const N: usize>(
         law: &CompensationLaw<N>,
-        path: &Path,
+        path: &Path<2>,
         s0: &ArmState<f64, N>,
         c0: &CompensationState<N>,
         t0: f64,
@@ -1061,7 +1061,7 @@ mod tests {
     }
 
     /// Its path: from q = [60, −90, 30, −60]° (tip (2.866, −0.5)) straight to (1.0, −1.5), nonic over 4 s.
-    fn four_joint_path() -> (SVector<f64, 4>, Path) {
+    fn four_joint_path() -> (SVector<f64, 4>, Path<2>) {
         let q0 = deg([60.0, -90.0, 30.0, -60.0]);
         let start = arm::tip(&four_joint_arm(), &q0);
         (q0, Path::Line { start, end: Vector2::new(1.0, -1.5), duration: 4.0, law: TimingLaw::Nonic })

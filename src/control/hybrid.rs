@@ -372,7 +372,7 @@ pub(crate) mod tests {
     /// `compensate` the controller predicts those inputs to t_k (its model under the torque it
     /// output for [t_{k−1}, t_k]; the reference's Taylor polynomial), as input_delay_steps = 1
     /// does. At t_0 the inputs are current (the master's initialization transfers them).
-    pub fn run_jacobi(law: &HybridLaw<3>, path: &Path, t_end: f64, h: f64, plant_substeps: usize, compensate: bool) -> Run {
+    pub fn run_jacobi(law: &HybridLaw<3>, path: &Path<2>, t_end: f64, h: f64, plant_substeps: usize, compensate: bool) -> Run {
         use crate::control::delay::predict_arm;
         let arm = ArmParams::<3>::thesis();
         let q0 = deg([60.0, -120.0, 60.0]);
@@ -409,7 +409,7 @@ pub(crate) mod tests {
     }
 
     /// Master loop of scenarios.md with a zero-order hold of τ over the communication step h.
-    pub fn run_zoh(law: &HybridLaw<3>, path: &Path, t_end: f64, h: f64, plant_substeps: usize) -> Run {
+    pub fn run_zoh(law: &HybridLaw<3>, path: &Path<2>, t_end: f64, h: f64, plant_substeps: usize) -> Run {
         let arm = ArmParams::<3>::thesis();
         let q0 = deg([60.0, -120.0, 60.0]);
         let mut s = ArmState { q: q0, dq: Vector3::zeros(), qm: q0, dqm: Vector3::zeros() };
@@ -435,7 +435,7 @@ pub(crate) mod tests {
         run
     }
 
-    fn s5_line() -> Path {
+    fn s5_line() -> Path<2> {
         Path::Line { start: Vector2::new(2.0, 0.0), end: Vector2::new(1.0, 0.5), duration: 4.0, law: TimingLaw::Nonic }
     }
 
@@ -601,7 +601,7 @@ pub(crate) mod tests {
         assert!(rh.max_ex <= 1e-4 && rn.max_ex <= 1e-4);
     }
 
-    fn s5_ellipse() -> Path {
+    fn s5_ellipse() -> Path<2> {
         Path::ellipse(Vector2::new(1.6, 0.0), Vector2::new(0.4, 0.25), 0.0, true, 2.0, 10.0, 1.0, TimingLaw::Nonic)
     }
 

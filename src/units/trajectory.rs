@@ -133,11 +133,11 @@ pub struct CartesianTrajectory {
     /// Derived from the table, so never part of a saved state.
     #[serde(skip, default = "default_layout")]
     layout: Layout,
-    path: Option<Path>,
+    path: Option<Path<2>>,
 }
 
 impl CartesianTrajectory {
-    fn read_path(&self, values: &Values) -> Result<Path, UnitError> {
+    fn read_path(&self, values: &Values) -> Result<Path<2>, UnitError> {
         let l = &self.layout;
         let v2 = |vrs: &[u32; 2]| Vector2::new(values.get(vrs[0]), values.get(vrs[1]));
         let law = match item(values, l.timing_law, "timing_law", &timing_law())? {
@@ -190,7 +190,7 @@ impl CartesianTrajectory {
         Ok(path)
     }
 
-    fn write(&self, values: &mut Values, jet: &PathJet) {
+    fn write(&self, values: &mut Values, jet: &PathJet<2>) {
         for d in 0..5 {
             for k in 0..2 {
                 values.set(self.layout.outputs[d][k], jet[d][k]);

@@ -76,15 +76,15 @@ struct Trace {
 
 /// A scenario for `t_end` at step `h` with the controller's input_delay_steps = `delay`, after
 /// `setup` edited the trajectory's and the controller's start values.
-fn run_with(master: Master, delay: i32, t_end: f64, h: f64, setup: impl FnOnce(&mut Values, &trajectory::Layout, &mut Values, &hybrid::Layout)) -> Trace {
+fn run_with(master: Master, delay: i32, t_end: f64, h: f64, setup: impl FnOnce(&mut Values, &trajectory::Layout<2>, &mut Values, &hybrid::Layout)) -> Trace {
     let pl = plant::layout(3);
-    let (_, tl) = trajectory::build(3);
+    let (_, tl) = trajectory::build::<2>(3);
     let (_, cl) = hybrid::build(3);
     let mut plant = Slave::<Plant<3>>::new(|v| {
         v.set(pl.rtol, 1e-11);
         v.set(pl.atol, 1e-13);
     });
-    let mut traj = Slave::<CartesianTrajectory>::new(|_| {});
+    let mut traj = Slave::<CartesianTrajectory<2>>::new(|_| {});
     let mut ctrl = Slave::<HybridCartesianJoint<3>>::new(|v| v.set(cl.input_delay_steps, delay as f64));
     setup(&mut traj.values, &tl, &mut ctrl.values, &cl);
 

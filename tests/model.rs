@@ -930,8 +930,8 @@ fn controller_and_trajectory_steps_do_not_allocate() {
     // A moving reference and a deflected motor so that the law does real work.
     values.set(layout.xd[1][0], -0.2);
     values.set(layout.qm[1], values.get(layout.qm[1]) + 0.01);
-    let mut trajectory = CartesianTrajectory::new();
-    let mut path_values = CartesianTrajectory::spec_for(3).start_values();
+    let mut trajectory = CartesianTrajectory::<2>::new();
+    let mut path_values = CartesianTrajectory::<2>::spec_for(3).start_values();
     trajectory.initialize(&mut path_values, 0.0, &mut log).unwrap();
 
     let before = allocations();

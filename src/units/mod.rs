@@ -87,7 +87,7 @@ macro_rules! with_units {
     ($then:ident, $N:expr) => {
         $then![
             $crate::units::plant::Plant<{ $N }>,
-            $crate::units::trajectory::CartesianTrajectory,
+            $crate::units::trajectory::CartesianTrajectory<2>,
             $crate::units::hybrid::HybridCartesianJoint<{ $N }>,
             $crate::units::compensation::FlexCompensation<{ $N }>,
             $crate::units::impact::ImpactImpedance<{ $N }>,

@@ -350,16 +350,23 @@ mod tests {
         assert_eq!(escape("a<b & \"c\""), "a&lt;b &amp; &quot;c&quot;");
     }
 
+    /// Every unit's table, and the trajectory's for a spatial robot (D = 3).
+    fn every_table() -> Vec<ModelSpec> {
+        let mut specs = crate::units::catalog(3);
+        specs.push(crate::units::trajectory::spec::<3>(3));
+        specs
+    }
+
     #[test]
     fn every_unit_is_defined() {
-        for spec in crate::units::catalog(3) {
+        for spec in every_table() {
             assert_eq!(undefined_units(&spec), Vec::<String>::new(), "{}", spec.model_identifier);
         }
     }
 
     #[test]
     fn deterministic_and_well_formed() {
-        for spec in crate::units::catalog(3) {
+        for spec in every_table() {
             let a = model_description_xml(&spec);
             assert_eq!(a, model_description_xml(&spec.clone()));
             assert!(!a.contains("<!--"));

@@ -130,7 +130,7 @@ pub fn build<const D: usize>(_joints: usize) -> (ModelSpec, Layout<D>) {
                 "circle_3d.start_direction",
                 "1",
                 [1.0, 0.0, 0.0],
-                "Circle in space: direction from the centre to the start point, of which the part u orthogonal to n is used; x = c + r(u cos φ + v sin φ), v = n × u",
+                "Circle in space: direction from the centre to the start point (its unit part u orthogonal to n is used: x = c + r(u cos φ + v sin φ), v = n × u)",
             ),
             loops: b.parameter("circle_3d.loops", Some("1"), 1.0, "Circle in space: number of turns within the duration").min(0.0).vr(),
             ramp: b.parameter("circle_3d.ramp", Some("s"), 1.0, "Circle in space: the phase rate ramps up over this time and down over the last (timing law), constant between").min(0.0).vr(),

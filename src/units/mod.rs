@@ -102,7 +102,7 @@ macro_rules! with_units {
 #[macro_export]
 macro_rules! with_spatial_units {
     ($then:ident, $N:expr) => {
-        $then![$crate::units::spatial_plant::SpatialPlant<{ $N }>, $crate::units::trajectory::CartesianTrajectory,]
+        $then![$crate::units::spatial_plant::SpatialPlant<{ $N }>, $crate::units::trajectory::CartesianTrajectory<3>,]
     };
 }
 
@@ -116,7 +116,7 @@ pub fn catalog(joints: usize) -> Vec<ModelSpec> {
 /// robot: the same tables the library built with that robot embedded reports.
 pub fn catalog_for(joints: usize, robot: Option<&crate::arm::spatial::RobotDescription>) -> Vec<ModelSpec> {
     match robot {
-        Some(robot) => vec![spatial_plant::table(robot).0, <trajectory::CartesianTrajectory as Unit>::spec_for(joints)],
+        Some(robot) => vec![spatial_plant::table(robot).0, <trajectory::CartesianTrajectory<3> as Unit>::spec_for(joints)],
         None => planar_catalog(joints),
     }
 }

@@ -47,7 +47,29 @@ fn pinocchio(dump: &std::path::Path) -> Result<(f64, Vec<[SVector<f64, 7>; 4]>),
     Ok((ns, states))
 }
 
+/// The thesis arm (N = 3, every joint elastic, gravity in its plane) through the planar kernel and
+/// through the spatial one: what moving the planar FMUs onto the spatial code would cost.
+fn planar_against_spatial() {
+    use flexarm::arm::{ArmParams, fast};
+    let mut arm = ArmParams::<3>::thesis();
+    arm.gravity = nalgebra::Vector2::new(0.0, -9.81);
+    let spatial = SpatialArm::<3>::from_description(&RobotDescription::from_planar(&arm)).expect("the thesis arm");
+    let q = Vector3::new(1.0, -2.0, 1.0);
+    let state = ArmState { q, dq: Vector3::new(0.2, -0.1, 0.3), qm: q.add_scalar(0.01), dqm: SVector::repeat(0.1) };
+    let tau = Vector3::new(1.0, 0.5, -0.2);
+    let (planar, _) = common::time_ns(201, 2000, || {
+        black_box(fast::accelerations_with(black_box(&arm), black_box(&state), &tau, &nalgebra::Vector2::zeros(), FrictionLaw::StickSlip));
+    });
+    let (space, _) = common::time_ns(201, 2000, || {
+        black_box(aba::accelerations(black_box(&spatial), black_box(&state), &tau, &Vector3::zeros(), FrictionLaw::StickSlip));
+    });
+    println!("## The thesis arm (N = 3) through the planar and the spatial kernel (load {})", common::load());
+    println!("planar kernel {planar:.0} ns, spatial kernel {space:.0} ns: spatial / planar {:.2}× per evaluation", space / planar);
+    println!();
+}
+
 fn main() {
+    planar_against_spatial();
     let dist = PathBuf::from(std::env::var("FLEXARM_DIST").unwrap_or_else(|_| "dist".into()));
     let bytes = match std::fs::read(dist.join("panda/robot.bin")) {
         Ok(bytes) => bytes,

@@ -11,6 +11,7 @@ an independent rigid-body library, on the Panda and xArm7 URDFs of PyPI's exampl
 """
 import pathlib
 import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -163,3 +164,13 @@ def test_a_pd_loop_is_the_same_in_fmpy_and_the_rust_master(name, robots, spatial
 def test_urdf_built_fmus_validate(name, robots):
     for fmu in sorted(robots[name].glob("*.fmu")):
         assert validate_fmu(str(fmu)) == [], fmu
+
+
+def test_the_free_fall_example_plots_a_falling_arm(robots, tmp_path):
+    run = subprocess.run([sys.executable, str(ROOT / "examples" / "spatial_free.py"), "--fmu", str(robots["panda"] / "FlexArm.fmu"), "--out", str(tmp_path), "--t-end", "1"],
+                         capture_output=True, text=True, check=True)
+    data = np.genfromtxt(tmp_path / "free_fall.csv", delimiter=",", names=True)
+    assert (tmp_path / "free_fall.png").stat().st_size > 10_000
+    assert data["tip3"][-1] < data["tip3"][0] - 0.2, "the tip falls"
+    # Friction and spring damping (examples/robots/panda.toml) only take energy out.
+    assert np.all(np.diff(data["energy"]) <= 1e-9), run.stdout

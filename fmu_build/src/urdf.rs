@@ -411,37 +411,9 @@ impl Frame {
     }
 }
 
-/// URDF's rotation of roll, pitch, yaw: R = Rz(yaw)·Ry(pitch)·Rx(roll).
-pub fn rotation_rpy([roll, pitch, yaw]: [f64; 3]) -> Matrix3<f64> {
-    let (sr, cr) = roll.sin_cos();
-    let (sp, cp) = pitch.sin_cos();
-    let (sy, cy) = yaw.sin_cos();
-    Matrix3::new(
-        cy * cp,
-        cy * sp * sr - sy * cr,
-        cy * sp * cr + sy * sr,
-        sy * cp,
-        sy * sp * sr + cy * cr,
-        sy * sp * cr - cy * sr,
-        -sp,
-        cp * sr,
-        cp * cr,
-    )
-}
-
-/// Roll, pitch, yaw of a rotation (the inverse of [`rotation_rpy`], pitch in [-π/2, π/2]; at
-/// pitch ±π/2, where only yaw ∓ roll is defined, roll is 0).
-pub fn rpy_of(r: &Matrix3<f64>) -> [f64; 3] {
-    let pitch = (-r[(2, 0)]).atan2(r[(0, 0)].hypot(r[(1, 0)]));
-    // cos(pitch): below 1e-8 roll and yaw apart drown in rounding (1e-16 / cos), and taking
-    // roll 0 misplaces R by at most about cos(pitch).
-    if r[(0, 0)].hypot(r[(1, 0)]) < 1e-8 {
-        // Gimbal lock: only yaw ∓ roll is defined; with roll 0, R01 = -sin(yaw), R11 = cos(yaw).
-        let yaw = (-r[(0, 1)]).atan2(r[(1, 1)]);
-        return [0.0, pitch, yaw];
-    }
-    [r[(2, 1)].atan2(r[(2, 2)]), pitch, r[(1, 0)].atan2(r[(0, 0)])]
-}
+/// URDF's rotation of roll, pitch, yaw, R = Rz(yaw)·Ry(pitch)·Rx(roll), and back: the library's,
+/// so that the plant rebuilds from the written angles the rotation computed here.
+pub use flexarm::arm::spatial::model::{rotation_from_rpy as rotation_rpy, rpy_from_rotation as rpy_of};
 
 #[cfg(test)]
 mod tests {

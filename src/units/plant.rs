@@ -17,7 +17,7 @@ use super::table::{DefaultExperiment, ModelSpec, TableBuilder, UnitDoc, Values, 
 use super::{LogEntry, Unit, UnitError};
 use crate::arm::{self, ArmParams, ArmState, Contact, Surface};
 pub use super::plant_parts::{pack, unpack};
-use super::plant_parts::{Advanced, ContactWatch, LastStage, SolverLayout, StartLayout, SurfaceLayout, advance, packed_derivative};
+use super::plant_parts::{step_torques, Advanced, ContactWatch, LastStage, SolverLayout, StartLayout, SurfaceLayout, advance, packed_derivative};
 use crate::arm::drive::JointDrive;
 use crate::solver::{Dopri5, RhsError, SolverOptions, State};
 use nalgebra::SVector;
@@ -387,22 +387,7 @@ impl<const N: usize> Unit for Plant<N> {
     }
 
     fn step(&mut self, values: &mut Values, time: f64, step_size: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
-        if !self.initialized {
-            return Err(UnitError::Error("doStep before initialization".into()));
-        }
-        // Messages name the master's (absolute) times.
-        let absolute = |t: f64| self.start_time + t;
-        if !(step_size >= 0.0 && step_size.is_finite() && time.is_finite()) {
-            return Err(UnitError::Error(format!("invalid communication step: t = {}, h = {step_size}", absolute(time))));
-        }
-        let l = &self.layout.0;
-        let mut tau = SVector::<f64, N>::zeros();
-        for i in 0..N {
-            tau[i] = values.get(l.tau[i]);
-            if !tau[i].is_finite() {
-                return Err(UnitError::Error(format!("tau[{}] = {} is invalid: it must be finite", i + 1, tau[i])));
-            }
-        }
+        let tau = step_torques::<N>(self.initialized, values, &self.layout.0.tau, (time, step_size, self.start_time))?;
         let (arm, surface) = (&self.arm, self.surface.as_ref());
         let rhs = |_t: f64, y: &State<N, 4>| state_derivative(arm, surface, y, &tau);
         let penetration = |y: &State<N, 4>| surface.map_or(0.0, |surface| surface.penetration(&arm::tip(arm, &y.column(0).into_owned())));

@@ -205,6 +205,25 @@ impl<const D: usize> SurfaceLayout<D> {
     }
 }
 
+/// The checks a plant's doStep makes before it moves: initialized, a valid step, finite torques
+/// (`tau[i]`, read from `vrs`); the torques.
+pub fn step_torques<const N: usize>(initialized: bool, values: &Values, vrs: &[u32], (time, step_size, start_time): (f64, f64, f64)) -> Result<SVector<f64, N>, UnitError> {
+    if !initialized {
+        return Err(UnitError::Error("doStep before initialization".into()));
+    }
+    if !(step_size >= 0.0 && step_size.is_finite() && time.is_finite()) {
+        return Err(UnitError::Error(format!("invalid communication step: t = {}, h = {step_size}", start_time + time)));
+    }
+    let mut tau = SVector::<f64, N>::zeros();
+    for i in 0..N {
+        tau[i] = values.get(vrs[i]);
+        if !tau[i].is_finite() {
+            return Err(UnitError::Error(format!("tau[{}] = {} is invalid: it must be finite", i + 1, tau[i])));
+        }
+    }
+    Ok(tau)
+}
+
 /// The derivative of the state at the end of the last doStep under its torques (DOPRI5's last
 /// stage), reused as the next step's first stage when the torques are the same bit for bit.
 pub type LastStage<const N: usize> = Option<(SVector<f64, N>, State<N, 4>)>;

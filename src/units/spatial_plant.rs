@@ -9,7 +9,7 @@
 //! inertia tensors, drives, tip frame, gravity) is the start value of a parameter, so a user
 //! can still edit them; the description only decides the defaults and the words.
 use super::arm_table::{ArmRole, ArmRow, ArmTable};
-use super::plant_parts::{Advanced, ContactWatch, LastStage, SolverLayout, StartLayout, SurfaceLayout, advance, pack, packed_derivative, unpack};
+use super::plant_parts::{step_torques, Advanced, ContactWatch, LastStage, SolverLayout, StartLayout, SurfaceLayout, advance, pack, packed_derivative, unpack};
 use super::table::{DefaultExperiment, ModelSpec, TableBuilder, UnitDoc, Values, standard_log_categories};
 use super::{LogEntry, Unit, UnitError};
 use crate::arm::drive::JointDrive;
@@ -412,20 +412,7 @@ impl<const N: usize> Unit for SpatialPlant<N> {
     }
 
     fn step(&mut self, values: &mut Values, time: f64, step_size: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
-        if !self.initialized {
-            return Err(UnitError::Error("doStep before initialization".into()));
-        }
-        if !(step_size >= 0.0 && step_size.is_finite() && time.is_finite()) {
-            return Err(UnitError::Error(format!("invalid communication step: t = {}, h = {step_size}", self.start_time + time)));
-        }
-        let l = &self.layout.0;
-        let mut tau = SVector::<f64, N>::zeros();
-        for i in 0..N {
-            tau[i] = values.get(l.tau[i]);
-            if !tau[i].is_finite() {
-                return Err(UnitError::Error(format!("tau[{}] = {} is invalid: it must be finite", i + 1, tau[i])));
-            }
-        }
+        let tau = step_torques::<N>(self.initialized, values, &self.layout.0.tau, (time, step_size, self.start_time))?;
         let (arm, surface) = (&self.arm, self.surface.as_ref());
         let rhs = |_t: f64, y: &State<N, 4>| state_derivative(arm, surface, y, &tau);
         let penetration = |y: &State<N, 4>| surface.map_or(0.0, |surface| surface.penetration(&tip_point_motion(arm, &y.column(0).into_owned(), &y.column(1).into_owned()).0));

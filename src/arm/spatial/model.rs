@@ -51,15 +51,18 @@ pub fn rotation_from_rpy([roll, pitch, yaw]: [f64; 3]) -> Matrix3<f64> {
     )
 }
 
-/// Roll, pitch, yaw of a rotation (the inverse of [`rotation_from_rpy`], pitch in [−π/2, π/2]).
+/// Roll, pitch, yaw of a rotation (the inverse of [`rotation_from_rpy`], pitch in [−π/2, π/2];
+/// at pitch ±π/2, where only yaw ∓ roll is defined, roll is 0).
 pub fn rpy_from_rotation(r: &Matrix3<f64>) -> [f64; 3] {
-    let pitch = portable::asin((-r[(2, 0)]).clamp(-1.0, 1.0));
-    if r[(2, 0)].abs() < 1.0 - 1e-12 {
-        [portable::atan2(r[(2, 1)], r[(2, 2)]), pitch, portable::atan2(r[(1, 0)], r[(0, 0)])]
-    } else {
-        // Gimbal lock: yaw and roll turn about the same axis; put it all in yaw.
-        [0.0, pitch, portable::atan2(-r[(0, 1)], r[(1, 1)])]
+    let cos_pitch = (r[(0, 0)] * r[(0, 0)] + r[(1, 0)] * r[(1, 0)]).sqrt();
+    let pitch = portable::atan2(-r[(2, 0)], cos_pitch);
+    // Below 1e-8 roll and yaw apart drown in rounding (1e-16 / cos pitch), and taking roll 0
+    // misplaces R by at most about cos pitch.
+    if cos_pitch < 1e-8 {
+        // With roll 0: R01 = −sin yaw, R11 = cos yaw.
+        return [0.0, pitch, portable::atan2(-r[(0, 1)], r[(1, 1)])];
     }
+    [portable::atan2(r[(2, 1)], r[(2, 2)]), pitch, portable::atan2(r[(1, 0)], r[(0, 0)])]
 }
 
 /// The inertia of a rigid body in a frame: mass, first moment h = m·c (c: centre of mass) and

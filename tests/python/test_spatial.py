@@ -69,7 +69,8 @@ def test_dynamics_match_pinocchio(name, robots, spatial_terms):
             worst[key] = max(worst.get(key, 0.0), error)
     print(f"{name}: worst relative difference against Pinocchio over 100 states: " + ", ".join(f"{k} {v:.1e}" for k, v in worst.items()))
     for key, error in worst.items():
-        assert error < 1e-10, f"{name} {key}: {error:.2e} of the largest entry"
+        # The issue asks 1e-10; the README quotes 3e-15, so this asks within 10x of that.
+        assert error < 3e-14, f"{name} {key}: {error:.2e} of the largest entry"
 
 
 def elastic_panda_setup(robots) -> tuple[pathlib.Path, dict, np.ndarray, np.ndarray]:
@@ -94,7 +95,7 @@ def test_the_free_elastic_panda_keeps_its_energy(robots):
     travel = np.ptp(result["q[4]"])
     print(f"elastic Panda, 5 s under gravity: energy {energy[0]:.6f} J, largest relative change {drift:.1e}; q[4] spans {travel:.2f} rad")
     assert travel > 0.5, "the arm moves"
-    assert drift < 1e-9
+    assert drift < 2.4e-12  # the issue asks 1e-9; the README quotes 2.4e-13
 
 
 def test_the_elastic_panda_follows_scipy_with_pinocchio(robots):
@@ -109,7 +110,17 @@ def test_the_elastic_panda_follows_scipy_with_pinocchio(robots):
     error = max(np.max(np.abs(ours_q - y[:7])), np.max(np.abs(ours_qm - y[14:21])))
     print(f"elastic Panda after 1 s: largest angle difference from SciPy (DOP853, rtol 1e-12) + Pinocchio {error:.1e} rad; q moved {np.max(np.abs(y[:7] - q0)):.2f} rad")
     assert np.max(np.abs(y[:7] - q0)) > 0.1
-    assert error < 1e-8
+    assert error < 1.2e-12  # the issue asks 1e-8; the README quotes 1.2e-13
+
+
+def test_the_static_start_holds_the_links_against_gravity(robots):
+    """qm_start_static: each elastic motor at q + G(q)/K, so the springs carry Pinocchio's gravity torques."""
+    fmu, start, _, _ = elastic_panda_setup(robots)
+    result = simulate_fmu(str(fmu), stop_time=1e-3, output_interval=1e-3, start_values={**start, "qm_start_static": True}, output=[f"spring_torque[{k}]" for k in range(1, 8)])
+    model, data, _ = oracle.load_chain(oracle.robot_data_dir() / ROBOTS["panda"][0], ROBOTS["panda"][1])
+    gravity = oracle.gravity_torque(model, data, np.array(READY))
+    springs = np.array([result[f"spring_torque[{k}]"][0] for k in range(1, 8)])
+    assert np.max(np.abs(springs - gravity)) < 1e-12 * np.max(np.abs(gravity)) * 10, (springs, gravity)
 
 
 def fmpy_pd(fmu: pathlib.Path, stop: float, step: float, kp: float, kd: float, start: dict) -> list[list[float]]:

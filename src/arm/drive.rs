@@ -1,6 +1,6 @@
 //! The drive of one joint, planar or spatial: rigid, or elastic with Spong's spring between
 //! motor and link, and the friction laws on its driven shaft.
-use crate::math::portable;
+use crate::math::{Scalar, c, portable, tanh};
 use serde::{Deserialize, Serialize};
 
 /// Time constant with which a stuck motor's residual rate decays (see
@@ -56,6 +56,19 @@ impl JointDrive {
             (driving + self.motor_inertia * rate / STICK_RELAXATION_TIME).clamp(-self.coulomb, self.coulomb)
         };
         (driving - coulomb) / self.motor_inertia
+    }
+
+    /// [`Self::smooth_friction`] on any scalar (the laws' jets), with the jet-safe tanh.
+    #[inline]
+    pub fn smooth_friction_of<T: Scalar>(&self, rate: T, coulomb_velocity: f64) -> T {
+        let coulomb = if self.coulomb == 0.0 { T::zero() } else { tanh(rate / c::<T>(coulomb_velocity)) * self.coulomb };
+        rate * self.viscous + coulomb
+    }
+
+    /// [`Self::spring_torque`] on any scalar.
+    #[inline]
+    pub fn spring_torque_of<T: Scalar>(&self, q: T, dq: T, qm: T, dqm: T) -> T {
+        if self.elastic { (qm - q) * self.stiffness + (dqm - dq) * self.damping } else { T::zero() }
     }
 
     /// Torque of the spring-damper on the link, K(q_m − q) + d(q̇_m − q̇); 0 if rigid.

@@ -6,9 +6,10 @@
 //! where `τ_link,i = K_i (q_m,i − q_i) + d_i (q̇_m,i − q̇_i)` for an elastic joint and
 //! `τ_i − F_f,i(q̇_i)` for a rigid one, whose rotor inertia is added to `D_ii` (thesis 6.3.1).
 //! `D`, `C` and `G` come from the Newton–Euler form Σ m Jᵀ a: `C = Σ m_i J_ciᵀ J̇_ci q̇`.
+use super::drive::JointDrive;
 use super::{ArmParams, ArmState, kinematics::*};
 use crate::math::linalg::cholesky_solve;
-use crate::math::{Scalar, c, tanh};
+use crate::math::{Scalar, c};
 use nalgebra::{SMatrix, SVector, Vector2};
 
 /// The inertia the link coordinates see: D(q) plus the rotor inertia of each rigid joint.
@@ -91,21 +92,12 @@ impl<T: Scalar, const N: usize> Pose<T, N> {
 
 /// Viscous + smoothed Coulomb friction torque opposing `rate`, joint by joint.
 pub fn friction<T: Scalar, const N: usize>(arm: &ArmParams<N>, rate: &SVector<T, N>) -> SVector<T, N> {
-    SVector::from_fn(|i, _| {
-        let coulomb = if arm.coulomb[i] == 0.0 { T::zero() } else { tanh(rate[i] / c::<T>(arm.coulomb_velocity)) * arm.coulomb[i] };
-        rate[i] * arm.viscous[i] + coulomb
-    })
+    SVector::from_fn(|i, _| arm.drive(i).smooth_friction_of(rate[i], arm.coulomb_velocity))
 }
 
 /// Torque of each elastic joint's spring-damper on its link, K(q_m − q) + d(q̇_m − q̇); 0 if rigid.
 pub fn spring_torques<T: Scalar, const N: usize>(arm: &ArmParams<N>, state: &ArmState<T, N>) -> SVector<T, N> {
-    SVector::from_fn(|i, _| {
-        if arm.elastic[i] {
-            (state.qm[i] - state.q[i]) * arm.stiffness[i] + (state.dqm[i] - state.dq[i]) * arm.spring_damping[i]
-        } else {
-            T::zero()
-        }
-    })
+    SVector::from_fn(|i, _| arm.drive(i).spring_torque_of(state.q[i], state.dq[i], state.qm[i], state.dqm[i]))
 }
 
 /// Link acceleration q̈ = D⁻¹(τ_link − C − G + Jᵀ F_tip) for a given link-side torque.
@@ -158,17 +150,25 @@ impl<T: Scalar, const N: usize> DynamicsTerms<T, N> {
         tau: &SVector<T, N>,
         tip_torque: Option<&SVector<T, N>>,
     ) -> Option<(SVector<T, N>, SVector<T, N>)> {
-        let spring = spring_torques(arm, state);
-        let joint_friction = friction(arm, &state.dq);
-        let motor_friction = friction(arm, &state.dqm);
-        let link_torque = SVector::from_fn(|i, _| if arm.elastic[i] { spring[i] } else { tau[i] - joint_friction[i] });
+        let drives: [JointDrive; N] = std::array::from_fn(|i| arm.drive(i));
+        self.accelerations_with(&drives, arm.coulomb_velocity, state, tau, tip_torque)
+    }
+
+    /// [`Self::accelerations`] for any arm, from its joints' drives and the Coulomb stick band.
+    pub fn accelerations_with(
+        &self,
+        drives: &[JointDrive; N],
+        coulomb_velocity: f64,
+        state: &ArmState<T, N>,
+        tau: &SVector<T, N>,
+        tip_torque: Option<&SVector<T, N>>,
+    ) -> Option<(SVector<T, N>, SVector<T, N>)> {
+        let spring = SVector::<T, N>::from_fn(|i, _| drives[i].spring_torque_of(state.q[i], state.dq[i], state.qm[i], state.dqm[i]));
+        let link_torque = SVector::from_fn(|i, _| if drives[i].elastic { spring[i] } else { tau[i] - drives[i].smooth_friction_of(state.dq[i], coulomb_velocity) });
         let ddq = self.link_acceleration(&link_torque, tip_torque)?;
         let ddqm = SVector::from_fn(|i, _| {
-            if arm.elastic[i] {
-                (tau[i] - spring[i] - motor_friction[i]) / c::<T>(arm.motor_inertia[i])
-            } else {
-                ddq[i]
-            }
+            let d = &drives[i];
+            if d.elastic { (tau[i] - spring[i] - d.smooth_friction_of(state.dqm[i], coulomb_velocity)) / c::<T>(d.motor_inertia) } else { ddq[i] }
         });
         Some((ddq, ddqm))
     }

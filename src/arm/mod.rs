@@ -11,6 +11,7 @@ pub mod drive;
 pub mod fast;
 pub mod recursive;
 pub mod spatial;
+pub mod task;
 
 pub use contact::{Contact, Surface};
 pub use dynamics::*;

@@ -1,0 +1,204 @@
+//! What a control law needs of its arm model, planar or spatial, generic over the scalar: the
+//! tip task x = Λ(q) of dimension M (2 for the planar arm, 3 for a spatial arm's tip position),
+//! its Jacobian and velocity-product acceleration J̇q̇, the dynamics terms D (with the rigid
+//! joints' rotors), C and G, and each joint's drive. The laws are written once against this
+//! trait; [`ArmParams`] (M = 2) and [`SpatialArm`] (M = 3) implement it.
+use super::drive::JointDrive;
+use super::spatial::kinematics::Frames;
+use super::spatial::{SpatialArm, crba, rnea};
+use super::{ArmParams, ArmState, DynamicsTerms, Pose};
+use crate::math::Scalar;
+use nalgebra::{SMatrix, SVector, Vector3};
+
+/// An arm model as a law sees it.
+pub trait TaskArm<const N: usize, const M: usize>: Clone + std::fmt::Debug + PartialEq + Send + Sync + 'static {
+    /// What the model computes once per configuration and reuses (frames, link directions).
+    type Pose<T: Scalar>;
+    fn pose<T: Scalar>(&self, q: &SVector<T, N>) -> Self::Pose<T>;
+    /// Λ(q).
+    fn tip<T: Scalar>(&self, pose: &Self::Pose<T>) -> SVector<T, M>;
+    /// J(q) = ∂Λ/∂q.
+    fn jacobian<T: Scalar>(&self, pose: &Self::Pose<T>) -> SMatrix<T, M, N>;
+    /// J̇(q, q̇) q̇.
+    fn tip_bias_acceleration<T: Scalar>(&self, pose: &Self::Pose<T>, dq: &SVector<T, N>) -> SVector<T, M>;
+    /// D (with the rigid joints' rotors), C(q, q̇) and G(q).
+    fn terms<T: Scalar>(&self, pose: &Self::Pose<T>, dq: &SVector<T, N>) -> DynamicsTerms<T, N>;
+    fn drive(&self, i: usize) -> JointDrive;
+    /// The stick band of the smoothed Coulomb friction.
+    fn coulomb_velocity(&self) -> f64;
+
+    /// Link and motor accelerations under the motor torques `tau` (no tip force), with the
+    /// smooth friction of the laws' models ([`DynamicsTerms::accelerations_with`]).
+    fn accelerations<T: Scalar>(&self, pose: &Self::Pose<T>, state: &ArmState<T, N>, tau: &SVector<T, N>) -> Option<(SVector<T, N>, SVector<T, N>)> {
+        let drives: [JointDrive; N] = std::array::from_fn(|i| self.drive(i));
+        self.terms(pose, &state.dq).accelerations_with(&drives, self.coulomb_velocity(), state, tau, None)
+    }
+}
+
+impl<const N: usize> TaskArm<N, 2> for ArmParams<N> {
+    type Pose<T: Scalar> = Pose<T, N>;
+
+    fn pose<T: Scalar>(&self, q: &SVector<T, N>) -> Pose<T, N> {
+        Pose::new(q)
+    }
+
+    fn tip<T: Scalar>(&self, pose: &Pose<T, N>) -> SVector<T, 2> {
+        pose.tip(self)
+    }
+
+    fn jacobian<T: Scalar>(&self, pose: &Pose<T, N>) -> SMatrix<T, 2, N> {
+        pose.jacobian(self)
+    }
+
+    fn tip_bias_acceleration<T: Scalar>(&self, pose: &Pose<T, N>, dq: &SVector<T, N>) -> SVector<T, 2> {
+        pose.tip_bias_acceleration(self, dq)
+    }
+
+    fn terms<T: Scalar>(&self, pose: &Pose<T, N>, dq: &SVector<T, N>) -> DynamicsTerms<T, N> {
+        pose.recursive_terms(self, dq)
+    }
+
+    fn drive(&self, i: usize) -> JointDrive {
+        ArmParams::drive(self, i)
+    }
+
+    fn coulomb_velocity(&self) -> f64 {
+        self.coulomb_velocity
+    }
+}
+
+/// A spatial arm's configuration: its joint frames, and the angles the recursions start from.
+#[derive(Clone, Copy, Debug)]
+pub struct SpatialPose<T: Scalar, const N: usize> {
+    pub frames: Frames<T, N>,
+    pub q: SVector<T, N>,
+}
+
+impl<const N: usize> TaskArm<N, 3> for SpatialArm<N> {
+    type Pose<T: Scalar> = SpatialPose<T, N>;
+
+    fn pose<T: Scalar>(&self, q: &SVector<T, N>) -> SpatialPose<T, N> {
+        SpatialPose { frames: Frames::new(self, q), q: *q }
+    }
+
+    fn tip<T: Scalar>(&self, pose: &SpatialPose<T, N>) -> Vector3<T> {
+        pose.frames.tip(self).0
+    }
+
+    fn jacobian<T: Scalar>(&self, pose: &SpatialPose<T, N>) -> SMatrix<T, 3, N> {
+        pose.frames.tip_jacobian(self).fixed_rows::<3>(0).into_owned()
+    }
+
+    /// `Σ_j q̇_j [ż_j × (p − o_j) + z_j × (ṗ − ȯ_j)]`, with z_j joint j's axis in the base
+    /// (ż_j = ω_j × z_j), o_j its origin and p the tip point, from one outward pass of the
+    /// frames' angular and origin velocities.
+    fn tip_bias_acceleration<T: Scalar>(&self, pose: &SpatialPose<T, N>, dq: &SVector<T, N>) -> Vector3<T> {
+        let frames = &pose.frames;
+        let (tip, _) = frames.tip(self);
+        let mut omega = [Vector3::<T>::zeros(); N];
+        let mut origin_velocity = [Vector3::<T>::zeros(); N];
+        let (mut w, mut v) = (Vector3::<T>::zeros(), Vector3::<T>::zeros());
+        for j in 0..N {
+            if j > 0 {
+                v += w.cross(&(frames.origin[j] - frames.origin[j - 1]));
+            }
+            w += frames.axis(self, j) * dq[j];
+            omega[j] = w;
+            origin_velocity[j] = v;
+        }
+        let tip_velocity = v + w.cross(&(tip - frames.origin[N - 1]));
+        let mut acceleration = Vector3::<T>::zeros();
+        for j in 0..N {
+            let axis = frames.axis(self, j);
+            let axis_rate = omega[j].cross(&axis);
+            acceleration += (axis_rate.cross(&(tip - frames.origin[j])) + axis.cross(&(tip_velocity - origin_velocity[j]))) * dq[j];
+        }
+        acceleration
+    }
+
+    fn terms<T: Scalar>(&self, pose: &SpatialPose<T, N>, dq: &SVector<T, N>) -> DynamicsTerms<T, N> {
+        let mut mass = crba::mass_matrix(self, &pose.q);
+        for i in (0..N).filter(|&i| !self.joints[i].drive.elastic) {
+            mass[(i, i)] += T::from(self.joints[i].drive.motor_inertia);
+        }
+        let gravity = rnea::gravity_torques(self, &pose.q);
+        let bias = rnea::bias_torques(self, &pose.q, dq) - gravity;
+        DynamicsTerms { mass, bias, gravity }
+    }
+
+    fn drive(&self, i: usize) -> JointDrive {
+        self.joints[i].drive
+    }
+
+    fn coulomb_velocity(&self) -> f64 {
+        self.coulomb_velocity
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::arm::spatial::RobotDescription;
+    use crate::math::test_sequence;
+    use nalgebra::Vector2;
+    use num_dual::Dual64;
+
+    /// The thesis arm seen through both models: the same task, Jacobian, J̇q̇ and D, C, G.
+    #[test]
+    fn the_planar_and_the_spatial_model_agree_on_a_planar_arm() {
+        let mut next = test_sequence(23);
+        let mut planar = ArmParams::<4>::thesis();
+        planar.gravity = Vector2::new(1.0, -9.81);
+        planar.elastic[1] = false;
+        planar.motor_inertia[1] = 0.3;
+        planar.inertia = SVector::repeat(0.2);
+        planar.com = SVector::repeat(0.4);
+        let spatial = SpatialArm::<4>::from_description(&RobotDescription::from_planar(&planar)).unwrap();
+        for _ in 0..50 {
+            let q = SVector::<f64, 4>::from_fn(|_, _| 3.0 * next());
+            let dq = SVector::<f64, 4>::from_fn(|_, _| 2.0 * next());
+            let (p, s) = (planar.pose(&q), spatial.pose(&q));
+            let close = |a: f64, b: f64, what: &str| assert!((a - b).abs() < 1e-12 * (1.0 + a.abs()), "{what}: {a} against {b}");
+            let (tp, ts) = (planar.tip(&p), spatial.tip(&s));
+            let (jp, js) = (planar.jacobian(&p), spatial.jacobian(&s));
+            let (bp, bs) = (planar.tip_bias_acceleration(&p, &dq), spatial.tip_bias_acceleration(&s, &dq));
+            for k in 0..2 {
+                close(tp[k], ts[k], "tip");
+                close(bp[k], bs[k], "J̇q̇");
+                for i in 0..4 {
+                    close(jp[(k, i)], js[(k, i)], "J");
+                }
+            }
+            assert!(ts.z.abs() < 1e-15 && bs.z.abs() < 1e-12 && js.row(2).amax() < 1e-15);
+            let (dp, ds) = (planar.terms(&p, &dq), spatial.terms(&s, &dq));
+            for i in 0..4 {
+                close(dp.bias[i], ds.bias[i], "C");
+                close(dp.gravity[i], ds.gravity[i], "G");
+                for j in 0..4 {
+                    close(dp.mass[(i, j)], ds.mass[(i, j)], "D");
+                }
+            }
+        }
+    }
+
+    /// J̇q̇ of a 3-D arm is the time derivative of J along q + t q̇, times q̇ (jets).
+    #[test]
+    fn the_spatial_bias_acceleration_is_the_rate_of_the_jacobian() {
+        let mut next = test_sequence(29);
+        let mut robot = RobotDescription::from_planar(&ArmParams::<5>::thesis());
+        for joint in &mut robot.joints {
+            joint.axis = [next(), next(), 1.0];
+            joint.origin_rpy = [next(), next(), next()];
+        }
+        let arm = SpatialArm::<5>::from_description(&robot).unwrap();
+        let q = SVector::<f64, 5>::from_fn(|_, _| 2.0 * next());
+        let dq = SVector::<f64, 5>::from_fn(|_, _| next());
+        let jet = SVector::<Dual64, 5>::from_fn(|i, _| Dual64::new(q[i], dq[i]));
+        let rate = arm.jacobian(&arm.pose(&jet)).map(|x| x.eps) * dq;
+        let bias = arm.tip_bias_acceleration(&arm.pose(&q), &dq);
+        assert!((rate - bias).amax() < 1e-12 * (1.0 + bias.amax()), "{rate} against {bias}");
+        // And on jets itself, as the laws take it: its real part is the f64 value.
+        let on_jets = arm.tip_bias_acceleration(&arm.pose(&jet), &dq.map(|v| Dual64::new(v, 0.0)));
+        assert!((on_jets.map(|x| x.re) - bias).amax() < 1e-14);
+    }
+}

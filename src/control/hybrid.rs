@@ -44,12 +44,13 @@
 //! whirling (0.15 rad/s 3 s after the reference stopped); the self-motion damping brings it to
 //! rest and |τ| below 200 N·m. The thesis runs stay above h₀ (h ≥ 1.44 on S5-line and
 //! S5-ellipse), where the law is unchanged.
-use crate::arm::{ArmParams, ArmState, Pose};
+use crate::arm::task::TaskArm;
+use crate::arm::{ArmParams, ArmState};
 use crate::math::jets::taylor_shift;
 use crate::math::linalg::{AutomaticDamping, automatic_damping, null_space_projector};
 use crate::math::{Scalar, c};
 use crate::solver::{RhsError, rk4_with_first_slope};
-use nalgebra::{SMatrix, SVector, Vector2};
+use nalgebra::{SMatrix, SVector};
 use num_dual::{Dual2_64, Dual64};
 use serde::{Deserialize, Serialize};
 
@@ -85,10 +86,11 @@ pub enum Mode {
     Naive,
 }
 
-/// The law with its own copy of the arm model.
+/// The law with its own copy of the arm model: planar (`A = ArmParams<N>`, a task of M = 2) or
+/// spatial (`SpatialArm<N>`, the tip position, M = 3); the formulas are the same.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct HybridLaw<const N: usize> {
-    pub model: ArmParams<N>,
+pub struct HybridLaw<const N: usize, const M: usize = 2, A = ArmParams<N>> {
+    pub model: A,
     pub gains: Gains,
     pub criterion: Criterion,
     pub mode: Mode,
@@ -110,9 +112,9 @@ pub const DEFAULT_SELF_MOTION_DAMPING: f64 = 20.0;
 
 /// What the law produces at one instant.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Command<const N: usize> {
+pub struct Command<const N: usize, const M: usize = 2> {
     pub tau: SVector<f64, N>,
-    pub e_x: Vector2<f64>,
+    pub e_x: SVector<f64, M>,
     pub q_md: SVector<f64, N>,
     pub dq_md: SVector<f64, N>,
     pub d2q_md: SVector<f64, N>,
@@ -129,7 +131,14 @@ pub struct Command<const N: usize> {
 
 impl<const N: usize> HybridLaw<N> {
     pub fn thesis() -> Self {
-        Self { model: ArmParams::thesis(), gains: Gains::THESIS, criterion: Criterion::MinimumAcceleration, mode: Mode::Hybrid, damping: DEFAULT_DAMPING, self_motion_damping: DEFAULT_SELF_MOTION_DAMPING }
+        Self::with_model(ArmParams::thesis())
+    }
+}
+
+impl<const N: usize, const M: usize, A: TaskArm<N, M>> HybridLaw<N, M, A> {
+    /// The thesis' gains and defaults on `model`.
+    pub fn with_model(model: A) -> Self {
+        Self { model, gains: Gains::THESIS, criterion: Criterion::MinimumAcceleration, mode: Mode::Hybrid, damping: DEFAULT_DAMPING, self_motion_damping: DEFAULT_SELF_MOTION_DAMPING }
     }
 
     /// ξ(q).
@@ -144,17 +153,17 @@ impl<const N: usize> HybridLaw<N> {
     /// shared by the generator (at q_ld) and the link level (at q_l). `xd = [x_d, ẋ_d, ẍ_d]`.
     /// Also returns the manipulability at q; below `damping.h0`, J⁺ was the damped inverse and
     /// ξ had the self-motion damping.
-    pub fn resolved_acceleration<T: Scalar>(&self, q: &SVector<T, N>, dq: &SVector<T, N>, xd: &[Vector2<T>; 3]) -> Option<(SVector<T, N>, f64)> {
-        self.resolved_acceleration_at(&Pose::new(q), q, dq, xd)
+    pub fn resolved_acceleration<T: Scalar>(&self, q: &SVector<T, N>, dq: &SVector<T, N>, xd: &[SVector<T, M>; 3]) -> Option<(SVector<T, N>, f64)> {
+        self.resolved_acceleration_at(&self.model.pose(q), q, dq, xd)
     }
 
     /// [`Self::resolved_acceleration`] at the pose of q.
-    fn resolved_acceleration_at<T: Scalar>(&self, pose: &Pose<T, N>, q: &SVector<T, N>, dq: &SVector<T, N>, xd: &[Vector2<T>; 3]) -> Option<(SVector<T, N>, f64)> {
-        let jac = pose.jacobian(&self.model);
+    fn resolved_acceleration_at<T: Scalar>(&self, pose: &A::Pose<T>, q: &SVector<T, N>, dq: &SVector<T, N>, xd: &[SVector<T, M>; 3]) -> Option<(SVector<T, N>, f64)> {
+        let jac = self.model.jacobian(pose);
         let (pinv, manipulability) = self.damping.inverse(&jac)?;
-        let e = xd[0] - pose.tip(&self.model);
+        let e = xd[0] - self.model.tip(pose);
         let de = xd[1] - jac * dq;
-        let task = xd[2] + de * c::<T>(self.gains.beta_v) + e * c::<T>(self.gains.beta_p) - pose.tip_bias_acceleration(&self.model, dq);
+        let task = xd[2] + de * c::<T>(self.gains.beta_v) + e * c::<T>(self.gains.beta_p) - self.model.tip_bias_acceleration(pose, dq);
         let accel = pinv * task;
         // (1 − h/h₀) inside the region, 0 outside: the weight of 2.3.14 with α₀ = 1.
         let self_motion = self.self_motion_damping * automatic_damping(manipulability, 1.0, self.damping.h0);
@@ -170,7 +179,7 @@ impl<const N: usize> HybridLaw<N> {
     }
 
     /// Generator (5.5.4): q̈_ld.
-    pub fn generator<T: Scalar>(&self, q_ld: &SVector<T, N>, dq_ld: &SVector<T, N>, xd: &[Vector2<T>; 3]) -> Option<SVector<T, N>> {
+    pub fn generator<T: Scalar>(&self, q_ld: &SVector<T, N>, dq_ld: &SVector<T, N>, xd: &[SVector<T, M>; 3]) -> Option<SVector<T, N>> {
         self.resolved_acceleration(q_ld, dq_ld, xd).map(|(accel, _)| accel)
     }
 
@@ -181,7 +190,7 @@ impl<const N: usize> HybridLaw<N> {
         dq: &SVector<T, N>,
         q_ld: &SVector<T, N>,
         dq_ld: &SVector<T, N>,
-        xd: &[Vector2<T>; 3],
+        xd: &[SVector<T, M>; 3],
     ) -> Option<SVector<T, N>> {
         self.desired_motor_conditioned(q, dq, q_ld, dq_ld, xd).map(|(q_md, _)| q_md)
     }
@@ -193,35 +202,35 @@ impl<const N: usize> HybridLaw<N> {
         dq: &SVector<T, N>,
         q_ld: &SVector<T, N>,
         dq_ld: &SVector<T, N>,
-        xd: &[Vector2<T>; 3],
+        xd: &[SVector<T, M>; 3],
     ) -> Option<(SVector<T, N>, f64)> {
-        let pose = Pose::new(q);
+        let pose = self.model.pose(q);
         let (mut accel, manipulability) = self.resolved_acceleration_at(&pose, q, dq, xd)?;
         if self.mode == Mode::Hybrid {
             accel += (dq_ld - dq) * c::<T>(self.gains.kappa_v) + (q_ld - q) * c::<T>(self.gains.kappa_p);
         }
-        let terms = pose.recursive_terms(&self.model, dq);
+        let terms = self.model.terms(&pose, dq);
         let rhs = terms.mass * accel + terms.bias + terms.gravity;
-        Some((SVector::from_fn(|i, _| rhs[i] / c::<T>(self.model.stiffness[i]) + q[i]), manipulability))
+        Some((SVector::from_fn(|i, _| rhs[i] / c::<T>(self.model.drive(i).stiffness) + q[i]), manipulability))
     }
 
     /// Model link acceleration (5.7.4) `q̈_l = D⁻¹(K(q_m − q_l) − C − G)` through the arm's
     /// forward dynamics (motor torques and tip force zero: they do not enter the link side).
     pub fn link_acceleration<T: Scalar>(&self, q: &SVector<T, N>, dq: &SVector<T, N>, qm: &SVector<T, N>, dqm: &SVector<T, N>) -> Option<SVector<T, N>> {
-        self.link_acceleration_at(&Pose::new(q), q, dq, qm, dqm)
+        self.link_acceleration_at(&self.model.pose(q), q, dq, qm, dqm)
     }
 
     /// [`Self::link_acceleration`] at the pose of q.
-    fn link_acceleration_at<T: Scalar>(&self, pose: &Pose<T, N>, q: &SVector<T, N>, dq: &SVector<T, N>, qm: &SVector<T, N>, dqm: &SVector<T, N>) -> Option<SVector<T, N>> {
+    fn link_acceleration_at<T: Scalar>(&self, pose: &A::Pose<T>, q: &SVector<T, N>, dq: &SVector<T, N>, qm: &SVector<T, N>, dqm: &SVector<T, N>) -> Option<SVector<T, N>> {
         let state = ArmState { q: *q, dq: *dq, qm: *qm, dqm: *dqm };
-        pose.recursive_accelerations(&self.model, &state, &SVector::zeros(), None).map(|(ddq, _)| ddq)
+        self.model.accelerations(pose, &state, &SVector::zeros()).map(|(ddq, _)| ddq)
     }
 
     /// The whole law at one instant: measured state, controller state (q_ld, q̇_ld) and the
     /// reference `xd = [x_d, ẋ_d, ẍ_d, x_d⁽³⁾, x_d⁽⁴⁾]`. `None` at a singularity.
-    pub fn command(&self, meas: &ArmState<f64, N>, q_ld: &SVector<f64, N>, dq_ld: &SVector<f64, N>, xd: &[Vector2<f64>; 5]) -> Option<Command<N>> {
+    pub fn command(&self, meas: &ArmState<f64, N>, q_ld: &SVector<f64, N>, dq_ld: &SVector<f64, N>, xd: &[SVector<f64, M>; 5]) -> Option<Command<N, M>> {
         // 5.7.4 and 5.7.5: q̈_l on f64, q_l⁽³⁾ on the jet (q_l + q̇_l ε, q̇_l + q̈_l ε, q_m + q̇_m ε).
-        let pose = Pose::new(&meas.q);
+        let pose = self.model.pose(&meas.q);
         let ddq = self.link_acceleration_at(&pose, &meas.q, &meas.dq, &meas.qm, &meas.dqm)?;
         let j1 = |v: &SVector<f64, N>, r: &SVector<f64, N>| SVector::<Dual64, N>::from_fn(|i, _| Dual64::new(v[i], r[i]));
         let zero = SVector::<f64, N>::zeros();
@@ -230,12 +239,12 @@ impl<const N: usize> HybridLaw<N> {
         // Generator and its rate.
         let xd3 = [xd[0], xd[1], xd[2]];
         let (ddq_ld, manipulability_ld) = self.resolved_acceleration(q_ld, dq_ld, &xd3)?;
-        let x1 = |k: usize| Vector2::new(Dual64::new(xd[k].x, xd[k + 1].x), Dual64::new(xd[k].y, xd[k + 1].y));
+        let x1 = |k: usize| SVector::<Dual64, M>::from_fn(|a, _| Dual64::new(xd[k][a], xd[k + 1][a]));
         let d3q_ld = self.generator(&j1(q_ld, dq_ld), &j1(dq_ld, &ddq_ld), &[x1(0), x1(1), x1(2)])?.map(|x| x.eps);
 
         // q_md on second-order jets: (q_md, q̇_md, q̈_md).
         let j2 = |a: &SVector<f64, N>, b: &SVector<f64, N>, cc: &SVector<f64, N>| SVector::<Dual2_64, N>::from_fn(|i, _| Dual2_64::new(a[i], b[i], cc[i]));
-        let x2 = |k: usize| Vector2::new(Dual2_64::new(xd[k].x, xd[k + 1].x, xd[k + 2].x), Dual2_64::new(xd[k].y, xd[k + 1].y, xd[k + 2].y));
+        let x2 = |k: usize| SVector::<Dual2_64, M>::from_fn(|a, _| Dual2_64::new(xd[k][a], xd[k + 1][a], xd[k + 2][a]));
         let (q_md, manipulability) = self.desired_motor_conditioned(
             &j2(&meas.q, &meas.dq, &ddq),
             &j2(&meas.dq, &ddq, &d3q),
@@ -247,10 +256,10 @@ impl<const N: usize> HybridLaw<N> {
 
         let g = &self.gains;
         let tau = SVector::from_fn(|i, _| {
-            self.model.motor_inertia[i] * (d2q_md[i] + g.k_vm * (dq_md[i] - meas.dqm[i]) + g.k_pm * (q_md[i] - meas.qm[i]))
-                + self.model.stiffness[i] * (meas.qm[i] - meas.q[i])
+            let drive = self.model.drive(i);
+            drive.motor_inertia * (d2q_md[i] + g.k_vm * (dq_md[i] - meas.dqm[i]) + g.k_pm * (q_md[i] - meas.qm[i])) + drive.stiffness * (meas.qm[i] - meas.q[i])
         });
-        let e_x = xd[0] - pose.tip(&self.model);
+        let e_x = xd[0] - self.model.tip(&pose);
         Some(Command { tau, e_x, q_md, dq_md, d2q_md, ddq_ld, ddq_l: ddq, d3q_l: d3q, manipulability, manipulability_ld })
     }
 }
@@ -258,7 +267,7 @@ impl<const N: usize> HybridLaw<N> {
 /// The reference at `time + dt` from its jet at `time`: the Taylor polynomial of x_d up to x_d⁽⁴⁾
 /// (x_d error O(dt⁵), ẋ_d O(dt⁴), ẍ_d O(dt³)). Used inside a communication step, where the
 /// inputs are only known at its start.
-pub fn extrapolate(xd: &[Vector2<f64>; 5], dt: f64) -> [Vector2<f64>; 3] {
+pub fn extrapolate<const M: usize>(xd: &[SVector<f64, M>; 5], dt: f64) -> [SVector<f64, M>; 3] {
     let shifted = taylor_shift(xd, dt);
     [shifted[0], shifted[1], shifted[2]]
 }
@@ -278,11 +287,11 @@ pub struct GeneratorStep<const N: usize> {
 /// [`HybridLaw::resolved_acceleration`] at (q_ld, q̇_ld, x_d … ẍ_d) — the command at the step's
 /// start has just evaluated it (its `ddq_ld`, `manipulability_ld`), so the first RK4 stage need
 /// not. `None` if the generator cannot be evaluated (non-finite values).
-pub fn integrate_generator<const N: usize>(
-    law: &HybridLaw<N>,
+pub fn integrate_generator<const N: usize, const M: usize, A: TaskArm<N, M>>(
+    law: &HybridLaw<N, M, A>,
     q_ld: &SVector<f64, N>,
     dq_ld: &SVector<f64, N>,
-    xd: &[Vector2<f64>; 5],
+    xd: &[SVector<f64, M>; 5],
     dt: f64,
     substeps: usize,
     start: Option<(SVector<f64, N>, f64)>,

@@ -128,6 +128,45 @@ pub fn manipulability<T: Scalar, const N: usize>(jac: &SMatrix<T, 2, N>) -> T {
     if det > T::zero() { det.sqrt() } else { T::zero() }
 }
 
+/// The determinant of a small square matrix, for any fixed size without nalgebra's dimension
+/// bounds: nalgebra's own closed forms for 1 to 3 (the same operations, so the same bits), and
+/// Gaussian elimination with partial pivoting beyond.
+pub fn determinant<const M: usize>(m: &SMatrix<f64, M, M>) -> f64 {
+    match M {
+        0 => 1.0,
+        1 => m[(0, 0)],
+        2 => m[(0, 0)] * m[(1, 1)] - m[(1, 0)] * m[(0, 1)],
+        3 => {
+            let minor_m12_m23 = m[(1, 1)] * m[(2, 2)] - m[(2, 1)] * m[(1, 2)];
+            let minor_m11_m23 = m[(1, 0)] * m[(2, 2)] - m[(2, 0)] * m[(1, 2)];
+            let minor_m11_m22 = m[(1, 0)] * m[(2, 1)] - m[(2, 0)] * m[(1, 1)];
+            m[(0, 0)] * minor_m12_m23 - m[(0, 1)] * minor_m11_m23 + m[(0, 2)] * minor_m11_m22
+        }
+        _ => {
+            let mut a = *m;
+            let mut det = 1.0;
+            for k in 0..M {
+                let pivot = (k..M).max_by(|&i, &j| a[(i, k)].abs().total_cmp(&a[(j, k)].abs())).unwrap_or(k);
+                if a[(pivot, k)] == 0.0 {
+                    return 0.0;
+                }
+                if pivot != k {
+                    a.swap_rows(pivot, k);
+                    det = -det;
+                }
+                det *= a[(k, k)];
+                for i in k + 1..M {
+                    let factor = a[(i, k)] / a[(k, k)];
+                    for j in k..M {
+                        a[(i, j)] -= factor * a[(k, j)];
+                    }
+                }
+            }
+            det
+        }
+    }
+}
+
 /// Automatic damping (2.3.14): `α₀(1 − h/h₀)` inside the singular region h < h₀, else 0.
 pub fn automatic_damping<T: Scalar>(h: T, alpha0: f64, h0: f64) -> T {
     if h < T::from(h0) { (T::one() - h / T::from(h0)) * T::from(alpha0) } else { T::zero() }
@@ -148,16 +187,16 @@ impl AutomaticDamping {
     /// make the jets jump there and at h = h₀; without it the result is continuous in J
     /// everywhere, and its jets are exact outside the region. `None` only if the matrix to
     /// invert is singular (h₀ = 0 or α₀ = 0 at an exact singularity) or not finite.
-    pub fn inverse<T: Scalar, const N: usize>(&self, jac: &SMatrix<T, 2, N>) -> Option<(SMatrix<T, N, 2>, f64)> {
+    pub fn inverse<T: Scalar, const M: usize, const N: usize>(&self, jac: &SMatrix<T, M, N>) -> Option<(SMatrix<T, N, M>, f64)> {
         // J Jᵀ once for h and the inverse: its real part is the product of J's real part (the
         // same operations), so h is `manipulability(J.re)` and the inverses those of
         // `pseudo_inverse` and `damped_least_squares`.
         let jt = jac.transpose();
         let mut jjt = jac * jt;
-        let det = jjt.map(|x| x.re()).determinant();
+        let det = determinant(&jjt.map(|x| x.re()));
         let h = if det > 0.0 { det.sqrt() } else { 0.0 };
         if h < self.h0 {
-            jjt += SMatrix::<T, 2, 2>::identity() * T::from(automatic_damping(h, self.alpha0, self.h0));
+            jjt += SMatrix::<T, M, M>::identity() * T::from(automatic_damping(h, self.alpha0, self.h0));
         }
         jjt.try_inverse().map(|inv| (jt * inv, h))
     }
@@ -558,6 +597,20 @@ mod tests {
 
     fn sample() -> Matrix2x3<f64> {
         Matrix2x3::new(-0.3, 0.8, 1.1, 1.7, -0.2, 0.4)
+    }
+
+    /// Our determinant is nalgebra's, bit for bit up to 3×3 (its closed forms), and close beyond.
+    #[test]
+    fn the_determinant_is_nalgebras() {
+        let mut next = crate::math::test_sequence(31);
+        for _ in 0..100 {
+            let m2 = nalgebra::Matrix2::<f64>::from_fn(|_, _| next());
+            let m3 = nalgebra::Matrix3::<f64>::from_fn(|_, _| next());
+            let m5 = nalgebra::SMatrix::<f64, 5, 5>::from_fn(|_, _| next());
+            assert_eq!(super::determinant(&m2).to_bits(), m2.determinant().to_bits());
+            assert_eq!(super::determinant(&m3).to_bits(), m3.determinant().to_bits());
+            assert!((super::determinant(&m5) - m5.determinant()).abs() < 1e-13 * (1.0 + m5.determinant().abs()));
+        }
     }
 
     #[test]

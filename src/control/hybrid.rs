@@ -316,7 +316,7 @@ pub(crate) mod tests {
     use crate::arm;
     use crate::control::trajectory::Path;
     use crate::math::timing::TimingLaw;
-    use nalgebra::Vector3;
+    use nalgebra::{Vector2, Vector3};
 
     pub fn deg(v: [f64; 3]) -> Vector3<f64> {
         Vector3::from_fn(|i, _| v[i].to_radians())

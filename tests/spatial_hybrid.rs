@@ -1,0 +1,119 @@
+//! The chapter-5 law, generic over its model, on a spatial arm: a 7-joint arm with every joint
+//! elastic (the thesis' drives, K = 100 N·m/rad, D_m = 1 kg·m²), under gravity, started in static
+//! equilibrium, its tip on a 3-D circle (radius 0.1 m, 4 s, ξ = 0); the spatial plant unit
+//! (torques held over h = 1 ms) in the loop, as a Gauss–Seidel master drives it.
+//!
+//! Measured while writing it: with 20× stiffer springs on lighter rotors (K = 2000, D_m = 0.1,
+//! 141 rad/s) the held torque costs 1.3e-3 m of tracking at h = 1 ms and 1.3e-4 m at 0.1 ms (∝ h);
+//! and the planar default singular region (h₀ = 1 m², for the 3 m thesis arm) holds this 1.3 m
+//! arm (sqrt det JJᵀ ≈ 0.3–0.5 m³) in damped least squares throughout (6.8e-3 m): h₀ must scale
+//! with the reach, which the spatial controllers' issue does.
+use flexarm::arm::ArmState;
+use flexarm::arm::spatial::{JointDescription, JointDrive, LinkInertia, RobotDescription, SpatialArm};
+use flexarm::arm::task::TaskArm;
+use flexarm::control::hybrid::{Criterion, HybridLaw, Mode, integrate_generator};
+use flexarm::control::trajectory::Path;
+use flexarm::math::timing::TimingLaw;
+use flexarm::units::spatial_plant::{SpatialPlant, table};
+use flexarm::units::{Unit, Values};
+use nalgebra::{SVector, Vector3};
+
+/// A 7-joint arm of the Panda's proportions: 0.3 m links, axes alternating z, y, 2 kg each.
+fn arm7() -> RobotDescription {
+    let joints = (0..7)
+        .map(|i| JointDescription {
+            name: format!("joint{}", i + 1),
+            link: format!("link{}", i + 1),
+            origin_xyz: [0.0, 0.0, if i == 0 { 0.1 } else { 0.3 }],
+            origin_rpy: [0.0; 3],
+            axis: if i % 2 == 0 { [0.0, 0.0, 1.0] } else { [0.0, 1.0, 0.0] },
+            inertia: LinkInertia { mass: 2.0, com: [0.0, 0.0, 0.15], inertia: [0.02, 0.0, 0.0, 0.02, 0.0, 0.004] },
+            drive: JointDrive { elastic: true, stiffness: 100.0, damping: 0.0, motor_inertia: 1.0, viscous: 0.0, coulomb: 0.0 },
+        })
+        .collect();
+    RobotDescription {
+        name: "arm7".into(),
+        base_link: "base".into(),
+        tip_link: "link7".into(),
+        joints,
+        tip_xyz: [0.0, 0.0, 0.1],
+        tip_rpy: [0.0; 3],
+        gravity: [0.0, 0.0, -9.81],
+        coulomb_velocity: 1e-3,
+    }
+}
+
+struct Run {
+    max_error: f64,
+    final_error: f64,
+    /// |N (q_l − q_ld)| at the end: the link-side self-motion error.
+    final_null_space_error: f64,
+}
+
+fn run(mode: Mode) -> Run {
+    let robot = arm7();
+    let model = SpatialArm::<7>::from_description(&robot).unwrap();
+    let (spec, _) = table(&robot);
+    let mut values: Values = spec.start_values();
+    let vr = |name: &str| spec.by_name(name).unwrap().value_reference;
+    let q0 = SVector::<f64, 7>::from_column_slice(&[0.0, 0.6, 0.0, -1.2, 0.0, 0.9, 0.0]);
+    for k in 0..7 {
+        values.set(vr(&format!("q_start[{}]", k + 1)), q0[k]);
+    }
+    values.set(vr("qm_start_static"), 1.0);
+    values.set(vr("solver.rtol"), 1e-12);
+    values.set(vr("solver.atol"), 1e-14);
+    let mut plant = SpatialPlant::<7>::new();
+    plant.initialize(&mut values, 0.0, &mut Vec::new()).unwrap();
+
+    let mut law = HybridLaw::<7, 3, SpatialArm<7>>::with_model(model.clone());
+    law.criterion = Criterion::MinimumAcceleration;
+    law.mode = mode;
+    // Below this arm's manipulability everywhere on the run: the exact pseudo-inverse.
+    law.damping.h0 = 0.02;
+    let tip0 = model.tip(&model.pose(&q0));
+    let (normal, start_direction) = (Vector3::new(1.0, 0.0, 0.0), Vector3::new(0.0, 0.0, 1.0));
+    let radius = 0.1;
+    let path = Path::<3>::circle_3d(tip0 - start_direction * radius, &normal, radius, &start_direction, 1.0, 4.0, 1.0, TimingLaw::Nonic).unwrap();
+    let (mut q_ld, mut dq_ld) = (q0, SVector::<f64, 7>::zeros());
+    let h = 1e-3;
+    let steps = 5000;
+    let (mut max_error, mut error) = (0.0f64, 0.0);
+    for k in 0..=steps {
+        let t = k as f64 * h;
+        let s = plant.state();
+        let meas = ArmState { q: s.q, dq: s.dq, qm: s.qm, dqm: s.dqm };
+        let xd = path.sample(t);
+        let cmd = law.command(&meas, &q_ld, &dq_ld, &xd).expect("the law at a regular pose");
+        error = cmd.e_x.norm();
+        max_error = max_error.max(error);
+        if k == steps {
+            break;
+        }
+        for i in 0..7 {
+            values.set(vr(&format!("tau[{}]", i + 1)), cmd.tau[i]);
+        }
+        let next = integrate_generator(&law, &q_ld, &dq_ld, &xd, h, 1, Some((cmd.ddq_ld, cmd.manipulability_ld))).unwrap();
+        (q_ld, dq_ld) = (next.q_ld, next.dq_ld);
+        plant.step(&mut values, t, h, &mut Vec::new()).unwrap();
+    }
+    let q = plant.state().q;
+    let jac = model.jacobian(&model.pose(&q));
+    let pinv = jac.transpose() * (jac * jac.transpose()).try_inverse().unwrap();
+    let null_space = (nalgebra::SMatrix::<f64, 7, 7>::identity() - pinv * jac) * (q - q_ld);
+    Run { max_error, final_error: error, final_null_space_error: null_space.norm() }
+}
+
+#[test]
+fn the_hybrid_law_tracks_a_circle_in_space_on_an_elastic_seven_joint_arm() {
+    let hybrid = run(Mode::Hybrid);
+    let naive = run(Mode::Naive);
+    println!(
+        "hybrid: max |e_x| {:.2e} m, final {:.2e} m, null-space error {:.2e} rad; naive: max |e_x| {:.2e} m, null-space error {:.2e} rad",
+        hybrid.max_error, hybrid.final_error, hybrid.final_null_space_error, naive.max_error, naive.final_null_space_error
+    );
+    // Measured: hybrid 7.9e-6 m, final 1.3e-6 m, null-space 2.2e-5 rad; naive null-space 1.3e-2 rad.
+    assert!(hybrid.max_error < 1e-5 && hybrid.final_error < 1e-5, "hybrid tracking");
+    assert!(hybrid.final_null_space_error < 1e-4, "hybrid self-motion");
+    assert!(naive.final_null_space_error > 100.0 * hybrid.final_null_space_error, "the naive law's link-side drift (thesis ch. 5)");
+}

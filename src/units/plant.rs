@@ -17,10 +17,10 @@ use super::table::{DefaultExperiment, ModelSpec, TableBuilder, UnitDoc, Values, 
 use super::{LogEntry, Unit, UnitError};
 use crate::arm::{self, ArmParams, ArmState, Contact, Surface};
 pub use super::plant_parts::{pack, unpack};
-use super::plant_parts::{step_torques, Advanced, ContactWatch, LastStage, SolverLayout, StartLayout, SurfaceLayout, advance, packed_derivative};
+use super::plant_parts::{self, Mechanism, PlantCore, SolverLayout, StartLayout, SurfaceLayout};
 use crate::arm::drive::JointDrive;
 use crate::solver::{Dopri5, RhsError, SolverOptions, State};
-use nalgebra::SVector;
+use nalgebra::{SVector, Vector2};
 use serde::{Deserialize, Serialize};
 
 /// Value references of every variable of the plant for a given number of joints; index i of a
@@ -231,45 +231,46 @@ impl<const N: usize> Default for Layout<N> {
 /// The FlexArm plant for N joints.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Plant<const N: usize> {
-    arm: ArmParams<N>,
-    surface: Option<Surface>,
-    state: ArmState<f64, N>,
-    /// The tip is inside the surface (toggled at each located crossing).
-    in_contact: bool,
-    solver: Dopri5,
-    initialized: bool,
-    /// The experiment's start time: the unit integrates in time since the start (the dynamics
-    /// do not depend on time), and names absolute times in its messages.
-    start_time: f64,
-    /// The torques of the last doStep and the state derivative at its end (DOPRI5's last stage):
-    /// the next doStep's first stage if the torques are the same bit for bit. A cache of a pure
-    /// function of the state, so a restored FMU state simply starts without it.
-    #[serde(skip)]
-    last_stage: LastStage<N>,
+    core: PlantCore<N, 2, ArmParams<N>>,
     #[serde(skip)]
     layout: Layout<N>,
 }
 
+impl<const N: usize> Mechanism<N, 2> for ArmParams<N> {
+    fn drives(&self) -> [JointDrive; N] {
+        std::array::from_fn(|i| self.drive(i))
+    }
+
+    fn gravity_torques(&self, q: &SVector<f64, N>) -> SVector<f64, N> {
+        arm::gravity_forces(self, q)
+    }
+
+    fn plant_accelerations(&self, state: &ArmState<f64, N>, tau: &SVector<f64, N>, tip_force: &Vector2<f64>) -> Option<(SVector<f64, N>, SVector<f64, N>)> {
+        arm::fast::plant_accelerations(self, state, tau, tip_force)
+    }
+
+    fn tip_motion(&self, q: &SVector<f64, N>, dq: &SVector<f64, N>) -> (Vector2<f64>, Vector2<f64>) {
+        arm::fast::tip_motion(self, q, dq)
+    }
+
+    fn tip_position(&self, q: &SVector<f64, N>) -> Vector2<f64> {
+        arm::tip(self, q)
+    }
+
+    fn regular_at(&self, q: &SVector<f64, N>) -> bool {
+        arm::mass_matrix(self, q).cholesky().is_some()
+    }
+}
+
 /// The force of the surface (if any) on the tip of the arm in `state`.
 pub fn contact<const N: usize>(arm: &ArmParams<N>, surface: Option<&Surface>, state: &ArmState<f64, N>) -> Contact {
-    match surface {
-        None => Contact::default(),
-        Some(surface) => {
-            let (tip, tip_velocity) = arm::fast::tip_motion(arm, &state.q, &state.dq);
-            surface.contact(&tip, &tip_velocity)
-        }
-    }
+    plant_parts::contact(arm, surface, state)
 }
 
 /// The derivative of the packed state (columns q, q̇, q_m, q̇_m); the contact force is a
 /// function of the state, evaluated at every stage.
 pub fn state_derivative<const N: usize>(arm: &ArmParams<N>, surface: Option<&Surface>, y: &State<N, 4>, tau: &SVector<f64, N>) -> Result<State<N, 4>, RhsError> {
-    let state = unpack(y);
-    let tip_force = contact(arm, surface, &state).force;
-    let (link_acceleration, motor_acceleration) =
-        arm::fast::plant_accelerations(arm, &state, tau, &tip_force).ok_or(RhsError("the inertia matrix is not positive definite"))?;
-    let derivative = packed_derivative(&state, |i| arm.elastic[i], &link_acceleration, &motor_acceleration);
-    Ok(derivative)
+    plant_parts::state_derivative(arm, surface, y, tau)
 }
 
 impl<const N: usize> Plant<N> {
@@ -280,17 +281,17 @@ impl<const N: usize> Plant<N> {
 
     /// The physical parameters read at initialization.
     pub fn params(&self) -> &ArmParams<N> {
-        &self.arm
+        &self.core.arm
     }
 
     /// The mechanical state (link and motor angles and rates).
     pub fn state(&self) -> &ArmState<f64, N> {
-        &self.state
+        &self.core.state
     }
 
     /// The integrator, with its step-size memory.
     pub fn solver(&self) -> &Dopri5 {
-        &self.solver
+        &self.core.solver
     }
 
     fn check_table(&self, values: &Values) -> Result<(), UnitError> {
@@ -311,15 +312,15 @@ impl<const N: usize> Plant<N> {
 
     fn write_outputs(&self, values: &mut Values) {
         let l = &self.layout.0;
-        let s = &self.state;
+        let s = &self.core.state;
         for i in 0..N {
             values.set(l.q[i], s.q[i]);
             values.set(l.dq[i], s.dq[i]);
             values.set(l.qm[i], s.qm[i]);
             values.set(l.dqm[i], s.dqm[i]);
         }
-        let arm::fast::TipAndEnergy { tip, tip_velocity, energy } = arm::fast::tip_and_energy(&self.arm, s);
-        let spring = arm::spring_torques(&self.arm, s);
+        let arm::fast::TipAndEnergy { tip, tip_velocity, energy } = arm::fast::tip_and_energy(&self.core.arm, s);
+        let spring = arm::spring_torques(&self.core.arm, s);
         for axis in 0..2 {
             values.set(l.tip[axis], tip[axis]);
             values.set(l.tip_velocity[axis], tip_velocity[axis]);
@@ -327,20 +328,15 @@ impl<const N: usize> Plant<N> {
         for i in 0..N {
             values.set(l.spring_torque[i], spring[i]);
         }
-        let contact = self.surface.map_or_else(Contact::default, |surface| surface.contact(&tip, &tip_velocity));
-        let surface_energy = self.surface.map_or(0.0, |surface| surface.energy(&tip));
+        let contact = self.core.surface.map_or_else(Contact::default, |surface| surface.contact(&tip, &tip_velocity));
+        let surface_energy = self.core.surface.map_or(0.0, |surface| surface.energy(&tip));
         values.set(l.energy, energy + surface_energy);
         values.set(l.contact_force[0], contact.force.x);
         values.set(l.contact_force[1], contact.force.y);
         // The step raises it to the largest value inside the step.
         values.set(l.peak_contact_force, contact.force.norm());
-        values.set(l.penetration, if self.surface.is_some() { contact.penetration } else { 0.0 });
-        values.set(l.in_contact, if self.in_contact { 1.0 } else { 0.0 });
-    }
-
-    /// The contact force's magnitude at the packed state `y`.
-    fn contact_magnitude(&self, y: &State<N, 4>) -> f64 {
-        contact(&self.arm, self.surface.as_ref(), &unpack(y)).force.norm()
+        values.set(l.penetration, if self.core.surface.is_some() { contact.penetration } else { 0.0 });
+        values.set(l.in_contact, if self.core.in_contact { 1.0 } else { 0.0 });
     }
 }
 
@@ -350,55 +346,19 @@ impl<const N: usize> Unit for Plant<N> {
     }
 
     fn new() -> Self {
-        Self {
-            arm: ArmParams::thesis(),
-            surface: None,
-            state: ArmState { q: SVector::zeros(), dq: SVector::zeros(), qm: SVector::zeros(), dqm: SVector::zeros() },
-            in_contact: false,
-            solver: Dopri5::new(SolverOptions::default()),
-            initialized: false,
-            start_time: 0.0,
-            last_stage: None,
-            layout: Layout::default(),
-        }
+        Self { core: PlantCore::new(ArmParams::thesis()), layout: Layout::default() }
     }
 
     fn initialize(&mut self, values: &mut Values, start_time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         self.check_table(values)?;
         let (arm, surface, options) = self.read_params(values)?;
-        let drives: [JointDrive; N] = std::array::from_fn(|i| arm.drive(i));
-        let start = &self.layout.0.start;
-        let state = start.read(values, &drives, |q| arm::gravity_forces(&arm, q))?;
-        start.warn_ignored_motor_start(values, &drives, &default_start_angle, log);
-        // The inertia matrix must be invertible at the start (it is for valid parameters).
-        arm::mass_matrix(&arm, &state.q)
-            .cholesky()
-            .ok_or_else(|| UnitError::Error("the inertia matrix is not positive definite at the start configuration".into()))?;
-        self.in_contact = surface.is_some_and(|surface| surface.penetration(&arm::tip(&arm, &state.q)) > 0.0);
-        self.arm = arm;
-        self.surface = surface;
-        self.state = state;
-        self.solver = Dopri5::new(options);
-        self.initialized = true;
-        self.start_time = start_time;
-        self.last_stage = None;
+        self.core.start(values, &self.layout.0.start, &default_start_angle, arm, surface, options, start_time, log)?;
         self.write_outputs(values);
         Ok(())
     }
 
     fn step(&mut self, values: &mut Values, time: f64, step_size: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
-        let tau = step_torques::<N>(self.initialized, values, &self.layout.0.tau, (time, step_size, self.start_time))?;
-        let (arm, surface) = (&self.arm, self.surface.as_ref());
-        let rhs = |_t: f64, y: &State<N, 4>| state_derivative(arm, surface, y, &tau);
-        let penetration = |y: &State<N, 4>| surface.map_or(0.0, |surface| surface.penetration(&arm::tip(arm, &y.column(0).into_owned())));
-        let force_magnitude = |y: &State<N, 4>| self.contact_magnitude(y);
-        let watch = surface.map(|_| ContactWatch { penetration: &penetration, force_magnitude: &force_magnitude });
-        let Advanced { y, solver, in_contact, peak_force: peak, last_stage } =
-            advance(&self.solver, &pack(&self.state), self.in_contact, &self.last_stage, &tau, (time, time + step_size, self.start_time), rhs, watch, log)?;
-        self.solver = solver;
-        self.last_stage = last_stage;
-        self.state = unpack(&y);
-        self.in_contact = in_contact;
+        let peak = self.core.step(values, &self.layout.0.tau, time, step_size, log)?;
         self.write_outputs(values);
         let l = &self.layout.0;
         values.set(l.peak_contact_force, peak.max(values.get(l.peak_contact_force)));

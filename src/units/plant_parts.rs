@@ -3,7 +3,8 @@
 use super::checks::{finite_nonneg, finite_positive, invalid};
 use super::table::{TableBuilder, Values};
 use super::{LogEntry, UnitError};
-use crate::arm::{ArmState, Surface, drive::JointDrive};
+use crate::arm::{ArmState, Contact, Surface, drive::JointDrive};
+use serde::{Deserialize, Serialize};
 use crate::solver::{Dopri5, EventDirection, RhsError, SolverOptions, State};
 use nalgebra::SVector;
 
@@ -339,4 +340,109 @@ pub fn packed_derivative<const N: usize>(state: &ArmState<f64, N>, elastic: impl
         }
     }
     derivative
+}
+
+/// The mechanics a plant integrates, planar (the tip in a plane, D = 2) or spatial (D = 3).
+pub trait Mechanism<const N: usize, const D: usize>: Clone + std::fmt::Debug + Send + 'static {
+    fn drives(&self) -> [JointDrive; N];
+    /// G(q), for the static start.
+    fn gravity_torques(&self, q: &SVector<f64, N>) -> SVector<f64, N>;
+    /// Link and motor accelerations with the plant's stick–slip friction and a force on the tip.
+    fn plant_accelerations(&self, state: &ArmState<f64, N>, tau: &SVector<f64, N>, tip_force: &SVector<f64, D>) -> Option<(SVector<f64, N>, SVector<f64, N>)>;
+    /// The tip's position and velocity (the contact force's arguments).
+    fn tip_motion(&self, q: &SVector<f64, N>, dq: &SVector<f64, N>) -> (SVector<f64, D>, SVector<f64, D>);
+    /// The tip's position alone (the contact event's argument).
+    fn tip_position(&self, q: &SVector<f64, N>) -> SVector<f64, D>;
+    /// The inertia matrix is invertible at q.
+    fn regular_at(&self, q: &SVector<f64, N>) -> bool;
+}
+
+/// What either plant keeps between calls: the model read at initialization, the surface, the
+/// state, the contact flag and the integrator with its step-size memory.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct PlantCore<const N: usize, const D: usize, A> {
+    pub arm: A,
+    pub surface: Option<Surface<D>>,
+    pub state: ArmState<f64, N>,
+    /// The tip is inside the surface (toggled at each located crossing).
+    pub in_contact: bool,
+    pub solver: Dopri5,
+    pub initialized: bool,
+    /// The experiment's start time: the unit integrates in time since the start (the dynamics
+    /// do not depend on time), and names absolute times in its messages.
+    pub start_time: f64,
+    /// The torques of the last doStep and the state derivative at its end (DOPRI5's last
+    /// stage): a cache of a pure function of the state, so a restored FMU state simply starts
+    /// without it.
+    #[serde(skip)]
+    pub last_stage: LastStage<N>,
+}
+
+/// The force of the surface (if any) on the tip of the arm in `state`.
+pub fn contact<const N: usize, const D: usize, A: Mechanism<N, D>>(arm: &A, surface: Option<&Surface<D>>, state: &ArmState<f64, N>) -> Contact<D> {
+    match surface {
+        None => Contact::default(),
+        Some(surface) => {
+            let (tip, tip_velocity) = arm.tip_motion(&state.q, &state.dq);
+            surface.contact(&tip, &tip_velocity)
+        }
+    }
+}
+
+/// The derivative of the packed state (columns q, q̇, q_m, q̇_m); the contact force is a
+/// function of the state, evaluated at every stage.
+pub fn state_derivative<const N: usize, const D: usize, A: Mechanism<N, D>>(arm: &A, surface: Option<&Surface<D>>, y: &State<N, 4>, tau: &SVector<f64, N>) -> Result<State<N, 4>, RhsError> {
+    let state = unpack(y);
+    let tip_force = contact(arm, surface, &state).force;
+    let (link_acceleration, motor_acceleration) = arm.plant_accelerations(&state, tau, &tip_force).ok_or(RhsError("the inertia matrix is not positive definite"))?;
+    let drives = arm.drives();
+    Ok(packed_derivative(&state, |i| drives[i].elastic, &link_acceleration, &motor_acceleration))
+}
+
+impl<const N: usize, const D: usize, A: Mechanism<N, D>> PlantCore<N, D, A> {
+    pub fn new(arm: A) -> Self {
+        PlantCore {
+            arm,
+            surface: None,
+            state: ArmState { q: SVector::zeros(), dq: SVector::zeros(), qm: SVector::zeros(), dqm: SVector::zeros() },
+            in_contact: false,
+            solver: Dopri5::new(SolverOptions::default()),
+            initialized: false,
+            start_time: 0.0,
+            last_stage: None,
+        }
+    }
+
+    /// Initialization from the parameters read: the start state (`angle`: the default start
+    /// angles, for the warning about ignored motor starts), checked to be regular.
+    #[allow(clippy::too_many_arguments)]
+    pub fn start(&mut self, values: &Values, start: &StartLayout, angle: &dyn Fn(usize) -> f64, arm: A, surface: Option<Surface<D>>, options: SolverOptions, start_time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
+        let drives = arm.drives();
+        let state = start.read(values, &drives, |q| arm.gravity_torques(q))?;
+        start.warn_ignored_motor_start(values, &drives, angle, log);
+        if !arm.regular_at(&state.q) {
+            return Err(UnitError::Error("the inertia matrix is not positive definite at the start configuration".into()));
+        }
+        self.in_contact = surface.is_some_and(|surface| surface.penetration(&arm.tip_position(&state.q)) > 0.0);
+        *self = PlantCore { arm, surface, state, in_contact: self.in_contact, solver: Dopri5::new(options), initialized: true, start_time, last_stage: None };
+        Ok(())
+    }
+
+    /// doStep: the torques from `tau` (checked), then [`advance`]; returns the peak contact
+    /// force within the step. On error nothing changes.
+    pub fn step(&mut self, values: &Values, tau: &[u32], time: f64, step_size: f64, log: &mut Vec<LogEntry>) -> Result<f64, UnitError> {
+        let tau = step_torques::<N>(self.initialized, values, tau, (time, step_size, self.start_time))?;
+        let (arm, surface) = (&self.arm, self.surface.as_ref());
+        let rhs = |_t: f64, y: &State<N, 4>| state_derivative(arm, surface, y, &tau);
+        let penetration = |y: &State<N, 4>| surface.map_or(0.0, |surface| surface.penetration(&arm.tip_position(&y.column(0).into_owned())));
+        let force_magnitude = |y: &State<N, 4>| contact(arm, surface, &unpack(y)).force.norm();
+        let watch = surface.map(|_| ContactWatch { penetration: &penetration, force_magnitude: &force_magnitude });
+        let Advanced { y, solver, in_contact, peak_force, last_stage } =
+            advance(&self.solver, &pack(&self.state), self.in_contact, &self.last_stage, &tau, (time, time + step_size, self.start_time), rhs, watch, log)?;
+        self.solver = solver;
+        self.last_stage = last_stage;
+        self.state = unpack(&y);
+        self.in_contact = in_contact;
+        Ok(peak_force)
+    }
 }

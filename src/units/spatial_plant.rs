@@ -9,15 +9,15 @@
 //! inertia tensors, drives, tip frame, gravity) is the start value of a parameter, so a user
 //! can still edit them; the description only decides the defaults and the words.
 use super::arm_table::{ArmRole, ArmRow, ArmTable};
-use super::plant_parts::{step_torques, Advanced, ContactWatch, LastStage, SolverLayout, StartLayout, SurfaceLayout, advance, pack, packed_derivative, unpack};
+use super::plant_parts::{self, Mechanism, PlantCore, SolverLayout, StartLayout, SurfaceLayout};
 use super::table::{DefaultExperiment, ModelSpec, TableBuilder, UnitDoc, Values, standard_log_categories};
 use super::{LogEntry, Unit, UnitError};
 use crate::arm::drive::JointDrive;
 use crate::arm::fast::FrictionLaw;
-use crate::arm::spatial::kinematics::{self, tip_motion, tip_point_motion};
+use crate::arm::spatial::kinematics::{self, Frames, tip_motion, tip_point_motion};
 use crate::arm::spatial::{JointDescription, LinkInertia, RobotDescription, SpatialArm, aba, rnea};
 use crate::arm::{ArmParams, ArmState, Contact, Surface};
-use crate::solver::{Dopri5, RhsError, SolverOptions, State};
+use crate::solver::{RhsError, SolverOptions, State};
 use nalgebra::{SVector, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -259,37 +259,46 @@ impl<const N: usize> Default for Layout<N> {
 /// The spatial FlexArm for N joints.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct SpatialPlant<const N: usize> {
-    arm: SpatialArm<N>,
-    surface: Option<Surface<3>>,
-    state: ArmState<f64, N>,
-    in_contact: bool,
-    solver: Dopri5,
-    initialized: bool,
-    start_time: f64,
-    #[serde(skip)]
-    last_stage: LastStage<N>,
+    core: PlantCore<N, 3, SpatialArm<N>>,
     #[serde(skip)]
     layout: Layout<N>,
 }
 
+impl<const N: usize> Mechanism<N, 3> for SpatialArm<N> {
+    fn drives(&self) -> [JointDrive; N] {
+        std::array::from_fn(|i| self.joints[i].drive)
+    }
+
+    fn gravity_torques(&self, q: &SVector<f64, N>) -> SVector<f64, N> {
+        rnea::gravity_torques(self, q)
+    }
+
+    fn plant_accelerations(&self, state: &ArmState<f64, N>, tau: &SVector<f64, N>, tip_force: &Vector3<f64>) -> Option<(SVector<f64, N>, SVector<f64, N>)> {
+        aba::accelerations(self, state, tau, tip_force, FrictionLaw::StickSlip)
+    }
+
+    fn tip_motion(&self, q: &SVector<f64, N>, dq: &SVector<f64, N>) -> (Vector3<f64>, Vector3<f64>) {
+        tip_point_motion(self, q, dq)
+    }
+
+    fn tip_position(&self, q: &SVector<f64, N>) -> Vector3<f64> {
+        Frames::new(self, q).tip(self).0
+    }
+
+    fn regular_at(&self, q: &SVector<f64, N>) -> bool {
+        let state = ArmState { q: *q, dq: SVector::zeros(), qm: *q, dqm: SVector::zeros() };
+        aba::accelerations(self, &state, &SVector::zeros(), &Vector3::zeros(), FrictionLaw::StickSlip).is_some()
+    }
+}
+
 /// The surface's force on the tip of the arm in `state`.
 pub fn contact<const N: usize>(arm: &SpatialArm<N>, surface: Option<&Surface<3>>, state: &ArmState<f64, N>) -> Contact<3> {
-    match surface {
-        None => Contact::default(),
-        Some(surface) => {
-            let (tip, tip_velocity) = tip_point_motion(arm, &state.q, &state.dq);
-            surface.contact(&tip, &tip_velocity)
-        }
-    }
+    plant_parts::contact(arm, surface, state)
 }
 
 /// The derivative of the packed state (columns q, q̇, q_m, q̇_m).
 pub fn state_derivative<const N: usize>(arm: &SpatialArm<N>, surface: Option<&Surface<3>>, y: &State<N, 4>, tau: &SVector<f64, N>) -> Result<State<N, 4>, RhsError> {
-    let state = unpack(y);
-    let tip_force = contact(arm, surface, &state).force;
-    let (link_acceleration, motor_acceleration) =
-        aba::accelerations(arm, &state, tau, &tip_force, FrictionLaw::StickSlip).ok_or(RhsError("the inertia matrix is not positive definite"))?;
-    Ok(packed_derivative(&state, |i| arm.joints[i].drive.elastic, &link_acceleration, &motor_acceleration))
+    plant_parts::state_derivative(arm, surface, y, tau)
 }
 
 impl<const N: usize> SpatialPlant<N> {
@@ -299,11 +308,11 @@ impl<const N: usize> SpatialPlant<N> {
 
     /// The model read at initialization.
     pub fn model(&self) -> &SpatialArm<N> {
-        &self.arm
+        &self.core.arm
     }
 
     pub fn state(&self) -> &ArmState<f64, N> {
-        &self.state
+        &self.core.state
     }
 
     /// The description the parameters now say (names from the table's robot).
@@ -334,16 +343,16 @@ impl<const N: usize> SpatialPlant<N> {
 
     fn write_outputs(&self, values: &mut Values) {
         let l = &self.layout.0;
-        let s = &self.state;
+        let s = &self.core.state;
         for i in 0..N {
             values.set(l.q[i], s.q[i]);
             values.set(l.dq[i], s.dq[i]);
             values.set(l.qm[i], s.qm[i]);
             values.set(l.dqm[i], s.dqm[i]);
-            let d = &self.arm.joints[i].drive;
+            let d = &self.core.arm.joints[i].drive;
             values.set(l.spring_torque[i], d.spring_torque(s.q[i], s.dq[i], s.qm[i], s.dqm[i]));
         }
-        let motion = tip_motion(&self.arm, &s.q, &s.dq);
+        let motion = tip_motion(&self.core.arm, &s.q, &s.dq);
         let quaternion = motion.orientation.into_inner();
         for k in 0..3 {
             values.set(l.tip[k], motion.position[k]);
@@ -353,15 +362,15 @@ impl<const N: usize> SpatialPlant<N> {
         for (vr, value) in l.tip_orientation.iter().zip([quaternion.w, quaternion.i, quaternion.j, quaternion.k]) {
             values.set(*vr, value);
         }
-        let contact = self.surface.map_or_else(Contact::default, |surface| surface.contact(&motion.position, &motion.velocity));
-        let surface_energy = self.surface.map_or(0.0, |surface| surface.energy(&motion.position));
-        values.set(l.energy, kinematics::energy(&self.arm, s) + surface_energy);
+        let contact = self.core.surface.map_or_else(Contact::default, |surface| surface.contact(&motion.position, &motion.velocity));
+        let surface_energy = self.core.surface.map_or(0.0, |surface| surface.energy(&motion.position));
+        values.set(l.energy, kinematics::energy(&self.core.arm, s) + surface_energy);
         for k in 0..3 {
             values.set(l.contact_force[k], contact.force[k]);
         }
         values.set(l.peak_contact_force, contact.force.norm());
-        values.set(l.penetration, if self.surface.is_some() { contact.penetration } else { 0.0 });
-        values.set(l.in_contact, if self.in_contact { 1.0 } else { 0.0 });
+        values.set(l.penetration, if self.core.surface.is_some() { contact.penetration } else { 0.0 });
+        values.set(l.in_contact, if self.core.in_contact { 1.0 } else { 0.0 });
     }
 }
 
@@ -374,17 +383,7 @@ impl<const N: usize> Unit for SpatialPlant<N> {
         let layout = Layout::<N>::default();
         // `fmu_build` checked the embedded robot, and the thesis arm is valid.
         let arm = SpatialArm::<N>::from_description(&layout.0.robot).expect("the default robot is valid");
-        Self {
-            arm,
-            surface: None,
-            state: ArmState { q: SVector::zeros(), dq: SVector::zeros(), qm: SVector::zeros(), dqm: SVector::zeros() },
-            in_contact: false,
-            solver: Dopri5::new(SolverOptions::default()),
-            initialized: false,
-            start_time: 0.0,
-            last_stage: None,
-            layout,
-        }
+        Self { core: PlantCore::new(arm), layout }
     }
 
     fn initialize(&mut self, values: &mut Values, start_time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
@@ -392,41 +391,16 @@ impl<const N: usize> Unit for SpatialPlant<N> {
             return Err(UnitError::Error(format!("the value table has {} entries, the spatial FlexArm has {}", values.0.len(), self.layout.0.variable_count)));
         }
         let (arm, surface, options) = self.read_params(values)?;
-        let drives: [JointDrive; N] = std::array::from_fn(|i| arm.joints[i].drive);
-        let start = &self.layout.0.start;
-        let state = start.read(values, &drives, |q| rnea::gravity_torques(&arm, q))?;
-        start.warn_ignored_motor_start(values, &drives, &|_| 0.0, log);
-        if aba::accelerations(&arm, &state, &SVector::zeros(), &Vector3::zeros(), FrictionLaw::StickSlip).is_none() {
-            return Err(UnitError::Error("the inertia matrix is not positive definite at the start configuration".into()));
-        }
-        self.in_contact = surface.is_some_and(|surface| surface.penetration(&tip_point_motion(&arm, &state.q, &state.dq).0) > 0.0);
-        self.arm = arm;
-        self.surface = surface;
-        self.state = state;
-        self.solver = Dopri5::new(options);
-        self.initialized = true;
-        self.start_time = start_time;
-        self.last_stage = None;
+        self.core.start(values, &self.layout.0.start, &|_| 0.0, arm, surface, options, start_time, log)?;
         self.write_outputs(values);
         Ok(())
     }
 
     fn step(&mut self, values: &mut Values, time: f64, step_size: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
-        let tau = step_torques::<N>(self.initialized, values, &self.layout.0.tau, (time, step_size, self.start_time))?;
-        let (arm, surface) = (&self.arm, self.surface.as_ref());
-        let rhs = |_t: f64, y: &State<N, 4>| state_derivative(arm, surface, y, &tau);
-        let penetration = |y: &State<N, 4>| surface.map_or(0.0, |surface| surface.penetration(&tip_point_motion(arm, &y.column(0).into_owned(), &y.column(1).into_owned()).0));
-        let force_magnitude = |y: &State<N, 4>| contact(arm, surface, &unpack(y)).force.norm();
-        let watch = surface.map(|_| ContactWatch { penetration: &penetration, force_magnitude: &force_magnitude });
-        let Advanced { y, solver, in_contact, peak_force, last_stage } =
-            advance(&self.solver, &pack(&self.state), self.in_contact, &self.last_stage, &tau, (time, time + step_size, self.start_time), rhs, watch, log)?;
-        self.solver = solver;
-        self.last_stage = last_stage;
-        self.state = unpack(&y);
-        self.in_contact = in_contact;
+        let peak = self.core.step(values, &self.layout.0.tau, time, step_size, log)?;
         self.write_outputs(values);
         let l = &self.layout.0;
-        values.set(l.peak_contact_force, peak_force.max(values.get(l.peak_contact_force)));
+        values.set(l.peak_contact_force, peak.max(values.get(l.peak_contact_force)));
         Ok(())
     }
 }

@@ -18,8 +18,11 @@ use std::path::PathBuf;
 
 const READY: [f64; 7] = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
 
-/// Pinocchio's timing line and its states (q, v, τ, q̈ per row), or why there are none.
-fn pinocchio(dump: &std::path::Path) -> Result<(f64, Vec<[SVector<f64, 7>; 4]>), String> {
+/// One state of the dump: q, v, τ and Pinocchio's q̈.
+type DumpedState = [SVector<f64, 7>; 4];
+
+/// Pinocchio's timing line and its states, or why there are none.
+fn pinocchio(dump: &std::path::Path) -> Result<(f64, Vec<DumpedState>), String> {
     let data = std::env::var("FLEXARM_ROBOT_DATA").map_err(|_| "FLEXARM_ROBOT_DATA is not set")?;
     let program = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/pinocchio/aba_bench");
     let urdf = PathBuf::from(data).join("panda_description/urdf/panda.urdf");

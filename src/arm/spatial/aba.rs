@@ -30,7 +30,7 @@ impl Articulated {
 
     /// `Xᵀ M X`: the inertia seen from the parent frame, for the joint's rotation `r` and offset `p`.
     #[inline]
-    fn to_parent(&self, r: &Matrix3<f64>, p: &Vector3<f64>) -> Articulated {
+    fn to_parent(self, r: &Matrix3<f64>, p: &Vector3<f64>) -> Articulated {
         let a = r * self.a * r.transpose();
         let b = r * self.b * r.transpose();
         let c = r * self.c * r.transpose();

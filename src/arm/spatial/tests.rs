@@ -171,7 +171,7 @@ fn the_recursions_run_on_jets() {
 #[test]
 fn the_energy_changes_by_the_work_of_the_motors() {
     let mut next = test_sequence(17);
-    let drive = |i: usize| if i % 2 == 0 { JointDrive { elastic: true, stiffness: 300.0, damping: 0.0, motor_inertia: 0.2, viscous: 0.0, coulomb: 0.0 } } else { JointDrive { motor_inertia: 0.1, ..JointDrive::RIGID } };
+    let drive = |i: usize| if i.is_multiple_of(2) { JointDrive { elastic: true, stiffness: 300.0, damping: 0.0, motor_inertia: 0.2, viscous: 0.0, coulomb: 0.0 } } else { JointDrive { motor_inertia: 0.1, ..JointDrive::RIGID } };
     let arm = SpatialArm::<6>::from_description(&random_robot::<6>(&mut next, drive)).unwrap();
     for _ in 0..20 {
         let mut state = ArmState { q: random_vector::<6>(&mut next, 2.0), dq: random_vector::<6>(&mut next, 1.0), qm: random_vector::<6>(&mut next, 2.0), dqm: random_vector::<6>(&mut next, 1.0) };

@@ -117,3 +117,70 @@ fn the_hybrid_law_tracks_a_circle_in_space_on_an_elastic_seven_joint_arm() {
     assert!(hybrid.final_null_space_error < 1e-4, "hybrid self-motion");
     assert!(naive.final_null_space_error > 100.0 * hybrid.final_null_space_error, "the naive law's link-side drift (thesis ch. 5)");
 }
+
+/// On the spatial model the law's jets (q̇_md, q̈_md, q_l⁽³⁾, q̈_ld) agree with central
+/// differences along the true trajectory of the continuous closed loop (plant + generator under
+/// the law), with an error ∝ δ², as the planar law's do (src/control/hybrid.rs).
+#[test]
+fn the_jets_of_the_spatial_law_match_central_differences() {
+    use flexarm::arm::fast::FrictionLaw;
+    use flexarm::arm::spatial::aba;
+    let robot = arm7();
+    let model = SpatialArm::<7>::from_description(&robot).unwrap();
+    let mut law = HybridLaw::<7, 3, SpatialArm<7>>::with_model(model.clone());
+    law.criterion = Criterion::JointRange { lambda: 0.2 };
+    law.damping.h0 = 0.02;
+    let q0 = SVector::<f64, 7>::from_column_slice(&[0.1, 0.6, -0.1, -1.2, 0.2, 0.9, 0.1]);
+    let tip0 = model.tip(&model.pose(&q0));
+    let path = Path::<3>::circle_3d(tip0 - Vector3::new(0.0, 0.0, 0.1), &Vector3::new(1.0, 0.0, 0.0), 0.1, &Vector3::new(0.0, 0.0, 1.0), 1.0, 4.0, 1.0, TimingLaw::Nonic).unwrap();
+    let t0 = 1.5;
+    let gravity = flexarm::arm::spatial::rnea::gravity_torques(&model, &q0);
+    let wiggle = SVector::<f64, 7>::from_column_slice(&[0.03, -0.02, 0.05, 0.01, -0.04, 0.02, 0.03]);
+    let s0 = ArmState { q: q0, dq: wiggle * 3.0, qm: q0 + gravity / 100.0 + wiggle * 0.1, dqm: wiggle * 2.0 };
+    let (q_ld0, dq_ld0) = (q0 + wiggle * 0.05, wiggle * 2.5);
+    type X = (ArmState<f64, 7>, SVector<f64, 7>, SVector<f64, 7>);
+    let rhs = |t: f64, x: &X| -> X {
+        let cmd = law.command(&x.0, &x.1, &x.2, &path.sample(t)).unwrap();
+        let (ddq, ddqm) = aba::accelerations(&model, &x.0, &cmd.tau, &Vector3::zeros(), FrictionLaw::Smooth).unwrap();
+        (ArmState { q: x.0.dq, dq: ddq, qm: x.0.dqm, dqm: ddqm }, x.2, cmd.ddq_ld)
+    };
+    let add = |x: &X, k: &X, h: f64| -> X {
+        let s = ArmState { q: x.0.q + k.0.q * h, dq: x.0.dq + k.0.dq * h, qm: x.0.qm + k.0.qm * h, dqm: x.0.dqm + k.0.dqm * h };
+        (s, x.1 + k.1 * h, x.2 + k.2 * h)
+    };
+    let advance = |x0: &X, dt: f64| -> X {
+        let n = 100;
+        let h = dt / n as f64;
+        let mut x = *x0;
+        for i in 0..n {
+            let t = t0 + i as f64 * h;
+            let k1 = rhs(t, &x);
+            let k2 = rhs(t + h / 2.0, &add(&x, &k1, h / 2.0));
+            let k3 = rhs(t + h / 2.0, &add(&x, &k2, h / 2.0));
+            let k4 = rhs(t + h, &add(&x, &k3, h));
+            x = add(&add(&add(&add(&x, &k1, h / 6.0), &k2, h / 3.0), &k3, h / 3.0), &k4, h / 6.0);
+        }
+        x
+    };
+    let x0: X = (s0, q_ld0, dq_ld0);
+    let c0 = law.command(&x0.0, &x0.1, &x0.2, &path.sample(t0)).unwrap();
+    let mut errors = Vec::new();
+    for delta in [2e-4, 1e-4] {
+        let (xp, xm) = (advance(&x0, delta), advance(&x0, -delta));
+        let cp = law.command(&xp.0, &xp.1, &xp.2, &path.sample(t0 + delta)).unwrap();
+        let cm = law.command(&xm.0, &xm.1, &xm.2, &path.sample(t0 - delta)).unwrap();
+        let fd = |a: &SVector<f64, 7>, b: &SVector<f64, 7>| (a - b) / (2.0 * delta);
+        errors.push([
+            (fd(&cp.q_md, &cm.q_md) - c0.dq_md).amax() / c0.dq_md.amax(),
+            (fd(&cp.dq_md, &cm.dq_md) - c0.d2q_md).amax() / c0.d2q_md.amax(),
+            (fd(&cp.ddq_l, &cm.ddq_l) - c0.d3q_l).amax() / c0.d3q_l.amax(),
+            (fd(&xp.2, &xm.2) - c0.ddq_ld).amax() / c0.ddq_ld.amax(),
+        ]);
+    }
+    println!("relative differences at δ = 2e-4 and 1e-4: {errors:?}");
+    for k in 0..4 {
+        let ratio = errors[0][k] / errors[1][k];
+        assert!(errors[1][k] < 1e-4, "quantity {k}: {errors:?}");
+        assert!((3.0..5.0).contains(&ratio), "quantity {k}: error ratio {ratio} (δ² gives 4): {errors:?}");
+    }
+}

@@ -184,3 +184,30 @@ fn the_jets_of_the_spatial_law_match_central_differences() {
         assert!((3.0..5.0).contains(&ratio), "quantity {k}: error ratio {ratio} (δ² gives 4): {errors:?}");
     }
 }
+
+/// The controllers' prediction of old inputs (`control::delay::predict_arm`) runs on the spatial
+/// model too: across 10 ms it lands where the spatial plant does.
+#[test]
+fn the_prediction_of_old_inputs_runs_on_the_spatial_model() {
+    let robot = arm7();
+    let model = SpatialArm::<7>::from_description(&robot).unwrap();
+    let (spec, _) = table(&robot);
+    let mut values: Values = spec.start_values();
+    let vr = |name: &str| spec.by_name(name).unwrap().value_reference;
+    let tau = SVector::<f64, 7>::from_column_slice(&[2.0, -30.0, 1.0, 10.0, -0.5, 2.0, 0.1]);
+    for k in 0..7 {
+        values.set(vr(&format!("q_start[{}]", k + 1)), [0.0, 0.6, 0.0, -1.2, 0.0, 0.9, 0.0][k]);
+        values.set(vr(&format!("tau[{}]", k + 1)), tau[k]);
+    }
+    values.set(vr("solver.rtol"), 1e-12);
+    values.set(vr("solver.atol"), 1e-14);
+    let mut plant = SpatialPlant::<7>::new();
+    plant.initialize(&mut values, 0.0, &mut Vec::new()).unwrap();
+    let start = *plant.state();
+    plant.step(&mut values, 0.0, 0.01, &mut Vec::new()).unwrap();
+    let predicted = flexarm::control::delay::predict_arm(&model, &start, &tau, 0.01, 10).unwrap();
+    let moved = (plant.state().q - start.q).amax();
+    let error = (predicted.q - plant.state().q).amax().max((predicted.dqm - plant.state().dqm).amax());
+    println!("10 ms: the joints moved {moved:.2e} rad, prediction off by {error:.1e}");
+    assert!(moved > 1e-4 && error < 1e-9);
+}

@@ -30,8 +30,14 @@ pub trait TaskArm<const N: usize, const M: usize>: Clone + std::fmt::Debug + Par
     /// Link and motor accelerations under the motor torques `tau` (no tip force), with the
     /// smooth friction of the laws' models ([`DynamicsTerms::accelerations_with`]).
     fn accelerations<T: Scalar>(&self, pose: &Self::Pose<T>, state: &ArmState<T, N>, tau: &SVector<T, N>) -> Option<(SVector<T, N>, SVector<T, N>)> {
+        self.accelerations_with_force(pose, state, tau, None)
+    }
+
+    /// As [`Self::accelerations`], with a force on the tip (`None`: a free tip), entering as Jᵀ F.
+    fn accelerations_with_force<T: Scalar>(&self, pose: &Self::Pose<T>, state: &ArmState<T, N>, tau: &SVector<T, N>, tip_force: Option<&SVector<T, M>>) -> Option<(SVector<T, N>, SVector<T, N>)> {
         let drives: [JointDrive; N] = std::array::from_fn(|i| self.drive(i));
-        self.terms(pose, &state.dq).accelerations_with(&drives, self.coulomb_velocity(), state, tau, None)
+        let tip_torque = tip_force.map(|force| self.jacobian(pose).transpose() * force);
+        self.terms(pose, &state.dq).accelerations_with(&drives, self.coulomb_velocity(), state, tau, tip_torque.as_ref())
     }
 }
 

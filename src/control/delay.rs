@@ -10,9 +10,10 @@
 //!
 //! How old an input group is comes from [`InputAge`]: the chosen [`InputDelay`], or, in auto
 //! mode, whether the master set the group since the last step.
-use crate::arm::{ArmParams, ArmState, Pose};
+use crate::arm::ArmState;
+use crate::arm::task::TaskArm;
 use crate::solver::{RhsError, SolverError, rk4};
-use nalgebra::{SMatrix, SVector, Vector2};
+use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
 pub use crate::math::jets::taylor_shift;
@@ -111,34 +112,34 @@ impl<const N: usize> DelayState<N> {
 /// [`crate::arm::accelerations`], from [`crate::arm::recursive`]'s D, C, G)
 /// under the motor torques `tau` held over the interval (a master's zero-order hold), in `steps`
 /// RK4 steps. No tip force: the model knows of none.
-pub fn predict_arm<const N: usize>(
-    model: &ArmParams<N>,
+pub fn predict_arm<const N: usize, const M: usize, A: TaskArm<N, M>>(
+    model: &A,
     state: &ArmState<f64, N>,
     tau: &SVector<f64, N>,
     dt: f64,
     steps: usize,
 ) -> Result<ArmState<f64, N>, SolverError> {
-    predict_arm_with_force(model, state, tau, &Vector2::zeros(), dt, steps)
+    predict_arm_with_force(model, state, tau, &SVector::zeros(), dt, steps)
 }
 
 /// As [`predict_arm`], with a tip force held over the interval too (a measured contact force).
-pub fn predict_arm_with_force<const N: usize>(
-    model: &ArmParams<N>,
+pub fn predict_arm_with_force<const N: usize, const M: usize, A: TaskArm<N, M>>(
+    model: &A,
     state: &ArmState<f64, N>,
     tau: &SVector<f64, N>,
-    tip_force: &Vector2<f64>,
+    tip_force: &SVector<f64, M>,
     dt: f64,
     steps: usize,
 ) -> Result<ArmState<f64, N>, SolverError> {
     // Columns q, q̇, q_m, q̇_m.
     let unpack = |y: &SMatrix<f64, N, 4>| ArmState { q: y.column(0).into_owned(), dq: y.column(1).into_owned(), qm: y.column(2).into_owned(), dqm: y.column(3).into_owned() };
     let mut y = SMatrix::<f64, N, 4>::from_columns(&[state.q, state.dq, state.qm, state.dqm]);
-    let free_tip = *tip_force == Vector2::zeros();
+    let free_tip = *tip_force == SVector::<f64, M>::zeros();
     let rhs = |_t: f64, y: &SMatrix<f64, N, 4>| {
         let s = unpack(y);
-        // The model by the recursions of `arm::recursive` (the dense model's, to rounding).
-        let (ddq, ddqm) = Pose::new(&s.q)
-            .recursive_accelerations(model, &s, tau, (!free_tip).then_some(tip_force))
+        // The model by its recursions (for the planar arm `arm::recursive`'s, the dense model's to rounding).
+        let (ddq, ddqm) = model
+            .accelerations_with_force(&model.pose(&s.q), &s, tau, (!free_tip).then_some(tip_force))
             .ok_or(RhsError("the model's inertia matrix is not positive definite"))?;
         Ok(SMatrix::<f64, N, 4>::from_columns(&[s.dq, ddq, s.dqm, ddqm]))
     };
@@ -149,8 +150,8 @@ pub fn predict_arm_with_force<const N: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::arm;
-    use nalgebra::Vector3;
+    use crate::arm::{self, ArmParams};
+    use nalgebra::{Vector2, Vector3};
 
     #[test]
     fn age_by_mode() {

@@ -128,7 +128,7 @@ impl<const N: usize> TaskArm<N, 3> for SpatialArm<N> {
             mass[(i, i)] += T::from(self.joints[i].drive.motor_inertia);
         }
         let gravity = rnea::gravity_torques(self, &pose.q);
-        let bias = rnea::bias_torques(self, &pose.q, dq) - gravity;
+        let bias = rnea::velocity_torques(self, &pose.q, dq);
         DynamicsTerms { mass, bias, gravity }
     }
 

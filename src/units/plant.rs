@@ -241,6 +241,10 @@ impl<const N: usize> Mechanism<N, 2> for ArmParams<N> {
         std::array::from_fn(|i| self.drive(i))
     }
 
+    fn elastic(&self, i: usize) -> bool {
+        self.elastic[i]
+    }
+
     fn gravity_torques(&self, q: &SVector<f64, N>) -> SVector<f64, N> {
         arm::gravity_forces(self, q)
     }

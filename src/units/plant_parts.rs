@@ -345,6 +345,8 @@ pub fn packed_derivative<const N: usize>(state: &ArmState<f64, N>, elastic: impl
 /// The mechanics a plant integrates, planar (the tip in a plane, D = 2) or spatial (D = 3).
 pub trait Mechanism<const N: usize, const D: usize>: Clone + std::fmt::Debug + Send + 'static {
     fn drives(&self) -> [JointDrive; N];
+    /// Joint i is elastic (asked at every stage: cheaper than building the drives).
+    fn elastic(&self, i: usize) -> bool;
     /// G(q), for the static start.
     fn gravity_torques(&self, q: &SVector<f64, N>) -> SVector<f64, N>;
     /// Link and motor accelerations with the plant's stick–slip friction and a force on the tip.
@@ -395,8 +397,7 @@ pub fn state_derivative<const N: usize, const D: usize, A: Mechanism<N, D>>(arm:
     let state = unpack(y);
     let tip_force = contact(arm, surface, &state).force;
     let (link_acceleration, motor_acceleration) = arm.plant_accelerations(&state, tau, &tip_force).ok_or(RhsError("the inertia matrix is not positive definite"))?;
-    let drives = arm.drives();
-    Ok(packed_derivative(&state, |i| drives[i].elastic, &link_acceleration, &motor_acceleration))
+    Ok(packed_derivative(&state, |i| arm.elastic(i), &link_acceleration, &motor_acceleration))
 }
 
 impl<const N: usize, const D: usize, A: Mechanism<N, D>> PlantCore<N, D, A> {

@@ -269,6 +269,10 @@ impl<const N: usize> Mechanism<N, 3> for SpatialArm<N> {
         std::array::from_fn(|i| self.joints[i].drive)
     }
 
+    fn elastic(&self, i: usize) -> bool {
+        self.joints[i].drive.elastic
+    }
+
     fn gravity_torques(&self, q: &SVector<f64, N>) -> SVector<f64, N> {
         rnea::gravity_torques(self, q)
     }

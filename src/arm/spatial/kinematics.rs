@@ -4,7 +4,7 @@
 use super::model::{SpatialArm, SpatialJoint, axis_rotation};
 use crate::arm::ArmState;
 use crate::math::{Scalar, c, portable};
-use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
+use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, UnitQuaternion, Vector3};
 
 /// A constant matrix or vector in the scalar `T`.
 #[inline]
@@ -93,12 +93,24 @@ pub struct TipMotion {
 
 /// Position and velocity of the tip point alone (the contact force needs them at every stage).
 pub fn tip_point_motion<const N: usize>(arm: &SpatialArm<N>, q: &SVector<f64, N>, dq: &SVector<f64, N>) -> (Vector3<f64>, Vector3<f64>) {
-    let motion = tip_motion(arm, q, dq);
-    (motion.position, motion.velocity)
+    let (position, velocity, _, _) = outward_motion(arm, q, dq);
+    (position, velocity)
 }
 
-/// See [`TipMotion`]. One outward pass: each frame's angular velocity and origin velocity.
+/// See [`TipMotion`].
 pub fn tip_motion<const N: usize>(arm: &SpatialArm<N>, q: &SVector<f64, N>, dq: &SVector<f64, N>) -> TipMotion {
+    let (position, velocity, rotation, angular_velocity) = outward_motion(arm, q, dq);
+    // Shepperd's branches, square roots only (portable, no iteration).
+    let mut orientation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(rotation));
+    if orientation.w < 0.0 {
+        orientation = UnitQuaternion::new_unchecked(-orientation.into_inner());
+    }
+    TipMotion { position, orientation, velocity, angular_velocity }
+}
+
+/// One outward pass of each frame's angular velocity and origin velocity: the tip point's
+/// position and velocity, the tip frame's rotation and its angular velocity.
+fn outward_motion<const N: usize>(arm: &SpatialArm<N>, q: &SVector<f64, N>, dq: &SVector<f64, N>) -> (Vector3<f64>, Vector3<f64>, Matrix3<f64>, Vector3<f64>) {
     let (mut r, mut p) = (Matrix3::<f64>::identity(), Vector3::<f64>::zeros());
     let (mut omega, mut velocity) = (Vector3::<f64>::zeros(), Vector3::<f64>::zeros());
     for i in 0..N {
@@ -110,12 +122,7 @@ pub fn tip_motion<const N: usize>(arm: &SpatialArm<N>, q: &SVector<f64, N>, dq: 
         omega += r * (joint.axis * dq[i]);
     }
     let offset = r * arm.tip.translation;
-    let rotation = r * arm.tip.rotation;
-    let mut orientation = UnitQuaternion::from_matrix(&rotation);
-    if orientation.w < 0.0 {
-        orientation = UnitQuaternion::new_unchecked(-orientation.into_inner());
-    }
-    TipMotion { position: p + offset, orientation, velocity: velocity + omega.cross(&offset), angular_velocity: omega }
+    (p + offset, velocity + omega.cross(&offset), r * arm.tip.rotation, omega)
 }
 
 /// Mechanical energy: kinetic (links and rotors), gravity potential and springs.

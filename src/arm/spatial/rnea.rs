@@ -17,6 +17,11 @@ pub fn bias_torques<T: Scalar, const N: usize>(arm: &SpatialArm<N>, q: &SVector<
     inverse_dynamics_with(arm, q, dq, &SVector::zeros(), true)
 }
 
+/// C(q, q̇) alone: the velocity-product torques, without gravity.
+pub fn velocity_torques<T: Scalar, const N: usize>(arm: &SpatialArm<N>, q: &SVector<T, N>, dq: &SVector<T, N>) -> SVector<T, N> {
+    inverse_dynamics_with(arm, q, dq, &SVector::zeros(), false)
+}
+
 /// G(q).
 pub fn gravity_torques<T: Scalar, const N: usize>(arm: &SpatialArm<N>, q: &SVector<T, N>) -> SVector<T, N> {
     inverse_dynamics_with(arm, q, &SVector::zeros(), &SVector::zeros(), true)

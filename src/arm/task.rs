@@ -26,6 +26,11 @@ pub trait TaskArm<const N: usize, const M: usize>: Clone + std::fmt::Debug + Par
     fn drive(&self, i: usize) -> JointDrive;
     /// The stick band of the smoothed Coulomb friction.
     fn coulomb_velocity(&self) -> f64;
+    /// The arm's reach R (m): the length of its kinematic chain from the first joint to the
+    /// tip, stretched out. The laws' singular-region thresholds are relative to it (a
+    /// manipulability √det(JJᵀ) in R^M, a damping added to JJᵀ in R²), so that one default
+    /// serves a 0.8 m arm and a 3 m arm.
+    fn reach(&self) -> f64;
 
     /// Link and motor accelerations under the motor torques `tau` (no tip force), with the
     /// smooth friction of the laws' models ([`DynamicsTerms::accelerations_with`]).
@@ -70,6 +75,11 @@ impl<const N: usize> TaskArm<N, 2> for ArmParams<N> {
 
     fn coulomb_velocity(&self) -> f64 {
         self.coulomb_velocity
+    }
+
+    /// Σ link lengths.
+    fn reach(&self) -> f64 {
+        self.length.iter().sum()
     }
 }
 
@@ -138,6 +148,12 @@ impl<const N: usize> TaskArm<N, 3> for SpatialArm<N> {
 
     fn coulomb_velocity(&self) -> f64 {
         self.coulomb_velocity
+    }
+
+    /// The distances between successive joint origins (the first joint's placement in the
+    /// base does not count) and from the last joint to the tip frame: the chain stretched out.
+    fn reach(&self) -> f64 {
+        self.joints.iter().skip(1).map(|joint| joint.origin.translation.norm()).sum::<f64>() + self.tip.translation.norm()
     }
 }
 

@@ -1816,8 +1816,8 @@ fn impact_impedance_passes_the_stretched_singularity() {
     assert_passes_the_singularity(IMPACT, &[]);
 }
 
-/// At the defaults: inside the singular region (h < damping.h0 = 1) the damped least squares
-/// with α₀ = 0.1 and the self-motion damping of 20/s. Before the self-motion damping (issue 10),
+/// At the defaults: inside the singular region (h < (damping.h0·R)² = 1 m² on the thesis arm) the
+/// damped least squares with α₀ = 0.1 m² and the self-motion damping of 20/s. Before the self-motion damping (issue 10),
 /// at h₀ = 0.05, |τ| grew to 3e23 N·m with no warning and the plant discarded at t = 1.837 s:
 /// the joint rate that unbends the arm stayed as self-motion and the arm whirled through the
 /// stretched pose while h was still above 0.12.

@@ -5,9 +5,9 @@
 //!
 //! Measured while writing it: with 20× stiffer springs on lighter rotors (K = 2000, D_m = 0.1,
 //! 141 rad/s) the held torque costs 1.3e-3 m of tracking at h = 1 ms and 1.3e-4 m at 0.1 ms (∝ h);
-//! and the planar default singular region (h₀ = 1 m², for the 3 m thesis arm) holds this 1.3 m
-//! arm (sqrt det JJᵀ ≈ 0.3–0.5 m³) in damped least squares throughout (6.8e-3 m): h₀ must scale
-//! with the reach, which the spatial controllers' issue does.
+//! and an absolute singular region of h₀ = 1 m³ (the planar default for the 3 m thesis arm) held
+//! this arm (sqrt det JJᵀ ≈ 0.3–0.5 m³) in damped least squares throughout (6.8e-3 m); the region
+//! relative to the reach (h^(1/3) < R/3) does not.
 use flexarm::arm::ArmState;
 use flexarm::arm::spatial::{JointDescription, JointDrive, LinkInertia, RobotDescription, SpatialArm};
 use flexarm::arm::task::TaskArm;
@@ -69,8 +69,8 @@ fn run(mode: Mode) -> Run {
     let mut law = HybridLaw::<7, 3, SpatialArm<7>>::with_model(model.clone());
     law.criterion = Criterion::MinimumAcceleration;
     law.mode = mode;
-    // Below this arm's manipulability everywhere on the run: the exact pseudo-inverse.
-    law.damping.h0 = 0.02;
+    // The default singular region, relative to the reach (R = 1.9 m: h < (R/3)³ = 0.25 m³),
+    // stays below this arm's manipulability on the run: the exact pseudo-inverse.
     let tip0 = model.tip(&model.pose(&q0));
     let (normal, start_direction) = (Vector3::new(1.0, 0.0, 0.0), Vector3::new(0.0, 0.0, 1.0));
     let radius = 0.1;
@@ -129,7 +129,6 @@ fn the_jets_of_the_spatial_law_match_central_differences() {
     let model = SpatialArm::<7>::from_description(&robot).unwrap();
     let mut law = HybridLaw::<7, 3, SpatialArm<7>>::with_model(model.clone());
     law.criterion = Criterion::JointRange { lambda: 0.2 };
-    law.damping.h0 = 0.02;
     let q0 = SVector::<f64, 7>::from_column_slice(&[0.1, 0.6, -0.1, -1.2, 0.2, 0.9, 0.1]);
     let tip0 = model.tip(&model.pose(&q0));
     let path = Path::<3>::circle_3d(tip0 - Vector3::new(0.0, 0.0, 0.1), &Vector3::new(1.0, 0.0, 0.0), 0.1, &Vector3::new(0.0, 0.0, 1.0), 1.0, 4.0, 1.0, TimingLaw::Nonic).unwrap();

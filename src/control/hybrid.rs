@@ -22,7 +22,8 @@
 //! with a spring damper, q_l⁽³⁾ would need q̈_m, which depends on τ itself.
 //!
 //! Singular configurations: where the manipulability h = sqrt(det(JJᵀ)) of the configuration at
-//! hand (q_ld in the generator, q_l in the link level) is below `damping.h0`,
+//! hand (q_ld in the generator, q_l in the link level) is below h₀ = (`damping.h0`·R)^M, R the
+//! model's reach (the region scales with the arm, [`RelativeDamping`]),
 //! - J⁺ is replaced by the damped least-squares inverse with automatic damping (2.3.14), so that
 //!   the torque stays bounded (the tip then tracks only approximately), and
 //! - the self-motion is damped: ξ gets `−k_s (1 − h/h₀) q̇` (`self_motion_damping` k_s), at
@@ -47,7 +48,7 @@
 use crate::arm::task::TaskArm;
 use crate::arm::{ArmParams, ArmState};
 use crate::math::jets::taylor_shift;
-use crate::math::linalg::{AutomaticDamping, automatic_damping, null_space_projector};
+use crate::math::linalg::{AutomaticDamping, RelativeDamping, automatic_damping, null_space_projector};
 use crate::math::{Scalar, c};
 use crate::solver::{RhsError, rk4_with_first_slope};
 use nalgebra::{SMatrix, SVector};
@@ -94,18 +95,20 @@ pub struct HybridLaw<const N: usize, const M: usize = 2, A = ArmParams<N>> {
     pub gains: Gains,
     pub criterion: Criterion,
     pub mode: Mode,
-    /// Singular region and damping of J⁺, at both levels.
-    pub damping: AutomaticDamping,
+    /// Singular region and damping of J⁺, at both levels, relative to the model's reach
+    /// ([`Self::singular_region`] gives them in metres).
+    pub damping: RelativeDamping,
     /// k_s (1/s): inside the singular region ξ gets `−k_s (1 − h/h₀) q̇`, at both levels.
     pub self_motion_damping: f64,
 }
 
-/// Default singular region: manipulability below 1 m² (the thesis arm's is 1.94 m² at its
-/// start pose, at least 1.44 m² on S5-line and S5-ellipse, and 0 stretched), damping 0.1 m² at
-/// the singular point (J* then amplifies a task error by at most 1/(2√α) = 1.6 rad/m: with
+/// Default singular region, relative to the reach R: h^(1/M) < R/3, damping R²/90 at the
+/// singular point. On the thesis arm (R = 3 m) that is a manipulability below 1 m² (the arm's is
+/// 1.94 m² at its start pose, at least 1.44 m² on S5-line and S5-ellipse, and 0 stretched) and
+/// a damping of 0.1 m² (J* then amplifies a task error by at most 1/(2√α) = 1.6 rad/m: with
 /// 0.01 m², a reference that runs out of reach (to (3.2, 0)) pulls the generator to and fro
 /// across the stretched pose at 9 rad/s and |τ| reaches 1e7 N·m).
-pub const DEFAULT_DAMPING: AutomaticDamping = AutomaticDamping { h0: 1.0, alpha0: 0.1 };
+pub const DEFAULT_DAMPING: RelativeDamping = RelativeDamping { h0: 1.0 / 3.0, alpha0: 0.1 / 9.0 };
 
 /// Default self-motion damping k_s inside the singular region (1/s).
 pub const DEFAULT_SELF_MOTION_DAMPING: f64 = 20.0;
@@ -124,7 +127,7 @@ pub struct Command<const N: usize, const M: usize = 2> {
     pub ddq_l: SVector<f64, N>,
     pub d3q_l: SVector<f64, N>,
     /// Manipulability sqrt(det(JJᵀ)) at the measured links (link level) and at q_ld (generator):
-    /// below `damping.h0` that level used the damped inverse.
+    /// below [`HybridLaw::singular_region`]'s h0 that level used the damped inverse.
     pub manipulability: f64,
     pub manipulability_ld: f64,
 }
@@ -141,6 +144,11 @@ impl<const N: usize, const M: usize, A: TaskArm<N, M>> HybridLaw<N, M, A> {
         Self { model, gains: Gains::THESIS, criterion: Criterion::MinimumAcceleration, mode: Mode::Hybrid, damping: DEFAULT_DAMPING, self_motion_damping: DEFAULT_SELF_MOTION_DAMPING }
     }
 
+    /// The singular region and damping of J⁺ in metres, for this model's reach.
+    pub fn singular_region(&self) -> AutomaticDamping {
+        self.damping.for_reach(self.model.reach(), M)
+    }
+
     /// ξ(q).
     pub fn xi<T: Scalar>(&self, q: &SVector<T, N>) -> SVector<T, N> {
         match self.criterion {
@@ -151,7 +159,7 @@ impl<const N: usize, const M: usize, A: TaskArm<N, M>> HybridLaw<N, M, A> {
 
     /// `J⁺(ẍ_d + β_v(ẋ_d − J q̇) + β_p(x_d − Λ(q)) − J̇ q̇) + N ξ(q)`: the resolved acceleration
     /// shared by the generator (at q_ld) and the link level (at q_l). `xd = [x_d, ẋ_d, ẍ_d]`.
-    /// Also returns the manipulability at q; below `damping.h0`, J⁺ was the damped inverse and
+    /// Also returns the manipulability at q; below the region's h₀, J⁺ was the damped inverse and
     /// ξ had the self-motion damping.
     pub fn resolved_acceleration<T: Scalar>(&self, q: &SVector<T, N>, dq: &SVector<T, N>, xd: &[SVector<T, M>; 3]) -> Option<(SVector<T, N>, f64)> {
         self.resolved_acceleration_at(&self.model.pose(q), q, dq, xd)
@@ -160,13 +168,14 @@ impl<const N: usize, const M: usize, A: TaskArm<N, M>> HybridLaw<N, M, A> {
     /// [`Self::resolved_acceleration`] at the pose of q.
     fn resolved_acceleration_at<T: Scalar>(&self, pose: &A::Pose<T>, q: &SVector<T, N>, dq: &SVector<T, N>, xd: &[SVector<T, M>; 3]) -> Option<(SVector<T, N>, f64)> {
         let jac = self.model.jacobian(pose);
-        let (pinv, manipulability) = self.damping.inverse(&jac)?;
+        let region = self.singular_region();
+        let (pinv, manipulability) = region.inverse(&jac)?;
         let e = xd[0] - self.model.tip(pose);
         let de = xd[1] - jac * dq;
         let task = xd[2] + de * c::<T>(self.gains.beta_v) + e * c::<T>(self.gains.beta_p) - self.model.tip_bias_acceleration(pose, dq);
         let accel = pinv * task;
         // (1 − h/h₀) inside the region, 0 outside: the weight of 2.3.14 with α₀ = 1.
-        let self_motion = self.self_motion_damping * automatic_damping(manipulability, 1.0, self.damping.h0);
+        let self_motion = self.self_motion_damping * automatic_damping(manipulability, 1.0, region.h0);
         if self.criterion == Criterion::MinimumAcceleration && !(self_motion > 0.0) {
             // ξ = 0: no projector to build.
             return Some((accel, manipulability));
@@ -277,7 +286,7 @@ pub fn extrapolate<const M: usize>(xd: &[SVector<f64, M>; 5], dt: f64) -> [SVect
 pub struct GeneratorStep<const N: usize> {
     pub q_ld: SVector<f64, N>,
     pub dq_ld: SVector<f64, N>,
-    /// The smallest manipulability at the stages: below `damping.h0` the damped inverse was used.
+    /// The smallest manipulability at the stages: below the region's h₀ the damped inverse was used.
     pub min_manipulability: f64,
 }
 
@@ -705,7 +714,7 @@ pub(crate) mod tests {
         };
         let damped = run(&HybridLaw::<3>::thesis());
         let undamped = run(&HybridLaw { self_motion_damping: 0.0, ..HybridLaw::<3>::thesis() });
-        let exact = run(&HybridLaw { damping: AutomaticDamping { h0: 0.0, ..DEFAULT_DAMPING }, ..HybridLaw::<3>::thesis() });
+        let exact = run(&HybridLaw { damping: RelativeDamping { h0: 0.0, ..DEFAULT_DAMPING }, ..HybridLaw::<3>::thesis() });
         eprintln!("max |self-motion rate| / max |q̇_ld| / final |q̇_ld|: damped {:.3} / {:.3} / {:.2e} rad/s, without self-motion damping {:.3} / {:.3} / {:.2e}, exact law (no region) {:.3} / {:.3}",
             damped.0, damped.1, damped.2.amax(), undamped.0, undamped.1, undamped.2.amax(), exact.0, exact.1);
         // 2 s after the reference stopped: at rest with the damping (measured 0.012 rad/s),
@@ -734,10 +743,10 @@ pub(crate) mod tests {
     #[test]
     fn damping_acts_only_in_the_singular_region() {
         let law = HybridLaw::<3>::thesis();
-        let undamped = HybridLaw { damping: AutomaticDamping { h0: 0.0, ..DEFAULT_DAMPING }, ..law.clone() };
+        let undamped = HybridLaw { damping: RelativeDamping { h0: 0.0, ..DEFAULT_DAMPING }, ..law.clone() };
         let (s, q_ld, dq_ld, xd) = sample_state();
         let damped = law.command(&s, &q_ld, &dq_ld, &xd).unwrap();
-        assert!(damped.manipulability > law.damping.h0 && damped.manipulability_ld > law.damping.h0);
+        assert!(damped.manipulability > law.singular_region().h0 && damped.manipulability_ld > law.singular_region().h0);
         assert_eq!(damped, undamped.command(&s, &q_ld, &dq_ld, &xd).unwrap());
         // Just outside the region: a configuration of manipulability slightly above h₀ = 1,
         // folded back from the stretched arm; still the exact law.

@@ -202,6 +202,24 @@ impl AutomaticDamping {
     }
 }
 
+/// [`AutomaticDamping`] relative to an arm's reach R, for a task of dimension M: the singular
+/// region is `h^(1/M) < h0·R` (the geometric mean of J's singular values below a fraction of the
+/// reach, i.e. `h < (h0·R)^M`) and the damping at the singular point `alpha0·R²` (it is added to
+/// JJᵀ, whose entries are lengths squared). So one default serves arms of any size and a task in
+/// the plane or in space; for the thesis arm (R = 3 m, M = 2) h0 = 1/3 is the region h < 1 m².
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RelativeDamping {
+    pub h0: f64,
+    pub alpha0: f64,
+}
+
+impl RelativeDamping {
+    /// The absolute region and damping for an arm of reach `reach` (m) and a task of `m` dimensions.
+    pub fn for_reach(&self, reach: f64, m: usize) -> AutomaticDamping {
+        AutomaticDamping { h0: (self.h0 * reach).powi(m as i32), alpha0: self.alpha0 * reach * reach }
+    }
+}
+
 /// Gradient-projection term (2.3.10): `N ξ`.
 pub fn project<T: Scalar, const N: usize>(projector: &SMatrix<T, N, N>, xi: &SVector<T, N>) -> SVector<T, N> {
     projector * xi

@@ -22,7 +22,7 @@ use super::singular::SingularRegion;
 use crate::arm::ArmState;
 use crate::control::delay::{DelayState, InputDelay, predict_arm, taylor_shift};
 use crate::control::hybrid::{Command, Criterion, DEFAULT_DAMPING, DEFAULT_SELF_MOTION_DAMPING, Gains, HybridLaw, Mode, integrate_generator};
-use crate::math::linalg::AutomaticDamping;
+use crate::math::linalg::RelativeDamping;
 use nalgebra::{SVector, Vector2};
 use serde::{Deserialize, Serialize};
 
@@ -100,15 +100,15 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
     let damping_h0 = b
         .parameter(
             "damping.h0",
-            Some("m2"),
+            None,
             DEFAULT_DAMPING.h0,
-            "Singular region: below this manipulability h = sqrt(det(J Jᵀ)) J⁺ is replaced by damped least squares with automatic damping (2.3.14) and the self-motion is damped, in the generator and the link level (0: never). At the defaults the thesis arm driven into its stretched pose keeps |tau| below 1e4 N.m",
+            "Singular region, relative to the model's reach R (the stretched chain's length): where the manipulability h = sqrt(det(J Jᵀ)) is below h₀ = (damping.h0·R)^m (m the task dimension), J⁺ is replaced by damped least squares with automatic damping (2.3.14) and the self-motion is damped, in the generator and the link level (0: never). The default 1/3 is h₀ = 1 m² on the thesis arm (R = 3 m); there the arm driven into its stretched pose keeps |tau| below 1e4 N.m",
         )
         .min(0.0)
         .variability(tunable)
         .vr();
     let damping_alpha0 = b
-        .parameter("damping.alpha0", Some("m2"), DEFAULT_DAMPING.alpha0, "Damping α₀ at a singular configuration: α = α₀(1 − h/h₀) for h < h₀ (2.3.14); must be > 0")
+        .parameter("damping.alpha0", None, DEFAULT_DAMPING.alpha0, "Damping at a singular configuration, relative to R²: α = damping.alpha0·R²·(1 − h/h₀) for h < h₀ (2.3.14; the default 1/90 is 0.1 m² on the thesis arm); must be > 0")
         .min(0.0)
         .variability(tunable)
         .vr();
@@ -195,16 +195,16 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
          the damping parameters are tunable: set between steps, they act from the next output. \
          Master types: {rule} Input groups: the measurements q, dq, qm, dqm, and the reference xd … d4xd. \
          Singular configurations: where the manipulability h = sqrt(det(J Jᵀ)) at q_ld (generator) or at the \
-         measured q_l (link level) is below damping.h0, J⁺ there becomes Jᵀ(J Jᵀ + αI)⁻¹ with \
-         α = damping.alpha0·(1 − h/h0) (2.3.14), and ξ gets the self-motion damping \
+         measured q_l (link level) is below h0 = (damping.h0·R)^m, R the model's reach, J⁺ there becomes Jᵀ(J Jᵀ + αI)⁻¹ with \
+         α = damping.alpha0·R²·(1 − h/h0) (2.3.14), and ξ gets the self-motion damping \
          −damping.self_motion·(1 − h/h0)·q̇ (q̇_ld in the generator, q̇_l in the link level): the torque \
          stays bounded (no fmi2Error; a master that feeds all-zero inputs, i.e. a stretched arm and x_d = 0, \
          gets a finite torque), the tip then tracks only approximately. Why a region this wide and the \
          self-motion damping: with ξ = 0 or −λq nothing removes self-motion velocity, the rate that unbends \
          the arm turns into self-motion as the null space turns, and the arm whirls through the stretched \
-         pose; with h0 = 0.05 the thesis arm driven from (2, 0) to (2.9999, 0) reached |τ| = 3e23 N·m while \
-         h was still above 0.12. Entered at h0 = 1 the damped inverse bounds the torque (1.2e3 N·m) and the \
-         self-motion damping stops the whirl: at the defaults (h0 = 1, alpha0 = 0.1, 20/s) |τ| stays below \
+         pose; with h0 = 0.05 m² the thesis arm driven from (2, 0) to (2.9999, 0) reached |τ| = 3e23 N·m while \
+         h was still above 0.12 m². Entered at h0 = 1 m² the damped inverse bounds the torque (1.2e3 N·m) and the \
+         self-motion damping stops the whirl: at the defaults (h0 = 1 m², alpha0 = 0.1 m² on the thesis arm, 20/s) |τ| stays below \
          200 N·m and the arm comes to rest. α and the damping gain are taken as constant in the jets (q̇_md, q̈_md omit their rates), so \
          that the torque is continuous at the region's edge and through the singularity, where h is not \
          differentiable. The call that first finds a level inside the region logs a warning and returns \
@@ -234,7 +234,7 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
                 eq("5.7.4", "q̈_l = D⁻¹(K(q_m − q_l) − C − G)", "model link acceleration at the measured state"),
                 eq("5.7.5", "q_l⁽³⁾ = d/dt of 5.7.4", "evaluated exactly on a first-order dual jet of (q_l, q̇_l, q_m)"),
                 eq("5.8.1", "f = ½ Σ q_i², ξ = −λ ∇f = −λ q", "criterion = 2; criterion = 1: ξ = 0 (minimum joint acceleration)"),
-                eq("2.3.14", "J* = Jᵀ(J Jᵀ + αI)⁻¹, α = α₀(1 − h/h₀) for h = sqrt(det(J Jᵀ)) < h₀, else J⁺", "in place of J⁺ (and N = I − J*J) near singular configurations; h₀ = damping.h0, α₀ = damping.alpha0"),
+                eq("2.3.14", "J* = Jᵀ(J Jᵀ + αI)⁻¹, α = α₀(1 − h/h₀) for h = sqrt(det(J Jᵀ)) < h₀, else J⁺", "in place of J⁺ (and N = I − J*J) near singular configurations; h₀ = (damping.h0·R)^m, α₀ = damping.alpha0·R², R the model's reach"),
                 eq("prediction", "q, q̇, q_m, q̇_m(t) from t − h by the model's dynamics under the held τ; x_d⁽ʲ⁾(t) = Σ_{i≥j} x_d⁽ⁱ⁾(t − h) hⁱ⁻ʲ/(i − j)!", "for inputs one communication step old (input_delay_steps)"),
             ],
             example: "# wire FlexArm (q, dq, qm, dqm) and CartesianTrajectory (xd … d4xd) to the inputs,\n\
@@ -337,7 +337,7 @@ impl<const N: usize> HybridCartesianJoint<N> {
         };
         let max_step = finite_positive(values, l.max_step, "generator.max_step")?;
         let delay = input_delay::read(values, l.input_delay_steps)?;
-        let damping = AutomaticDamping {
+        let damping = RelativeDamping {
             h0: finite_nonneg(values, l.damping_h0, "damping.h0")?,
             alpha0: finite_positive(values, l.damping_alpha0, "damping.alpha0")?,
         };
@@ -400,13 +400,13 @@ impl<const N: usize> HybridCartesianJoint<N> {
 
     /// Warns when the link level enters the singular region.
     fn watch_links(&mut self, cmd: &Command<N>, values: &Values, log: &mut Vec<LogEntry>) {
-        let h0 = self.law.as_ref().map_or(0.0, |law| law.damping.h0);
+        let h0 = self.law.as_ref().map_or(0.0, |law| law.singular_region().h0);
         if self.singular_links.entered(cmd.manipulability, h0) {
             let q: Vec<f64> = self.layout.q.iter().map(|&vr| values.get(vr)).collect();
             log.push(LogEntry {
                 category: "logStatusWarning",
                 message: format!(
-                    "the measured links q = {q:?} are near a singular configuration (manipulability {:.3e} < damping.h0 = {h0}): \
+                    "the measured links q = {q:?} are near a singular configuration (manipulability {:.3e} < h0 = {h0:.3e}): \
                      damped least squares and self-motion damping in 5.5.5, the tip tracks x_d only approximately",
                     cmd.manipulability
                 ),
@@ -501,13 +501,13 @@ impl<const N: usize> Unit for HybridCartesianJoint<N> {
         if !(next.q_ld.iter().chain(next.dq_ld.iter()).all(|x| x.is_finite())) {
             return Err(UnitError::Error("the desired link motion q_ld became non-finite".into()));
         }
-        let h0 = law.damping.h0;
+        let h0 = law.singular_region().h0;
         let held_tau = self.inputs.held_over_step(SVector::from_fn(|i, _| values.get(self.layout.tau[i])));
         if self.singular_generator.entered(next.min_manipulability, h0) {
             log.push(LogEntry {
                 category: "logStatusWarning",
                 message: format!(
-                    "the desired links q_ld = {:?} are near a singular configuration (manipulability {:.3e} < damping.h0 = {h0}): \
+                    "the desired links q_ld = {:?} are near a singular configuration (manipulability {:.3e} < h0 = {h0:.3e}): \
                      damped least squares and self-motion damping in the generator 5.5.4",
                     self.q_ld.as_slice(),
                     next.min_manipulability

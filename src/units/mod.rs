@@ -3,6 +3,7 @@
 pub mod table;
 pub mod checks;
 pub mod arm_table;
+pub mod robot_table;
 pub mod input_delay;
 pub mod singular;
 pub mod plant_parts;

@@ -8,47 +8,33 @@
 //! Every number of the description (joint placements and axes, masses, centres of mass, full
 //! inertia tensors, drives, tip frame, gravity) is the start value of a parameter, so a user
 //! can still edit them; the description only decides the defaults and the words.
-use super::arm_table::{ArmRole, ArmRow, ArmTable};
+use super::arm_table::{ArmRole, ArmRow};
+use super::robot_table::RobotTable;
 use super::plant_parts::{self, Mechanism, PlantCore, SolverLayout, StartLayout, SurfaceLayout};
 use super::table::{DefaultExperiment, ModelSpec, TableBuilder, UnitDoc, Values, standard_log_categories};
 use super::{LogEntry, Unit, UnitError};
 use crate::arm::drive::JointDrive;
 use crate::arm::fast::FrictionLaw;
 use crate::arm::spatial::kinematics::{self, Frames, tip_motion, tip_point_motion};
-use crate::arm::spatial::{JointDescription, LinkInertia, RobotDescription, SpatialArm, aba, rnea};
+use crate::arm::spatial::{JointDescription, RobotDescription, SpatialArm, aba, rnea};
 use crate::arm::{ArmParams, ArmState, Contact, Surface};
 use crate::solver::{RhsError, SolverOptions, State};
 use nalgebra::{SVector, Vector3};
 use serde::{Deserialize, Serialize};
 
 const AXES: [&str; 3] = ["x", "y", "z"];
-const INERTIA_ENTRIES: [&str; 6] = ["ixx", "ixy", "ixz", "iyy", "iyz", "izz"];
 /// The drive rows, from the planar plant's arm table (same names, words and checks).
 const DRIVE_ROWS: &[&[ArmRow]] = {
     use ArmRow::*;
     &[&[Elastic, Stiffness, Damping, MotorInertia, Viscous, Coulomb], &[CoulombVelocity]]
 };
 
-/// Value references of one joint's geometry and its link's inertia.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct JointLayout {
-    pub origin_xyz: [u32; 3],
-    pub origin_rpy: [u32; 3],
-    pub axis: [u32; 3],
-    pub mass: u32,
-    pub com: [u32; 3],
-    pub inertia: [u32; 6],
-}
-
 /// Value references of every variable of the spatial plant.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SpatialLayout {
-    pub joints: Vec<JointLayout>,
-    /// The drive rows (`joint[k].elastic`, …, `friction.coulomb_velocity`).
-    pub drives: ArmTable,
-    pub gravity: [u32; 3],
-    pub tip_xyz: [u32; 3],
-    pub tip_rpy: [u32; 3],
+    /// The arm's parameters, and the description the table was built from (names for
+    /// messages; the numbers are read back from the parameters).
+    pub arm: RobotTable,
     pub start: StartLayout,
     pub solver: SolverLayout,
     pub surface: SurfaceLayout<3>,
@@ -69,9 +55,6 @@ pub struct SpatialLayout {
     pub penetration: u32,
     pub in_contact: u32,
     pub variable_count: usize,
-    /// The description the table was built from (names for messages; the numbers are read
-    /// back from the parameters).
-    pub robot: RobotDescription,
 }
 
 /// The robot of this library (`FLEXARM_ROBOT`), or, without one, the thesis arm of `joints`
@@ -101,44 +84,7 @@ pub fn default_robot(joints: usize) -> RobotDescription {
 pub fn table(robot: &RobotDescription) -> (ModelSpec, SpatialLayout) {
     let n = robot.joints.len();
     let mut b = TableBuilder::new();
-    let vector3 = |b: &mut TableBuilder, name: &str, unit: &'static str, start: [f64; 3], what: &str| -> [u32; 3] {
-        std::array::from_fn(|k| b.parameter(format!("{name}[{}]", k + 1), Some(unit), start[k], format!("{what}, {}", AXES[k])).vr())
-    };
-    let mut joints = Vec::with_capacity(n);
-    for (i, joint) in robot.joints.iter().enumerate() {
-        let k = i + 1;
-        let previous = if i == 0 { format!("the base ({})", robot.base_link) } else { format!("joint {i}'s frame") };
-        let JointDescription { name, link, origin_xyz, origin_rpy, axis, inertia: LinkInertia { mass, com, inertia }, .. } = joint;
-        joints.push(JointLayout {
-            origin_xyz: vector3(&mut b, &format!("joint[{k}].origin.xyz"), "m", *origin_xyz, &format!("Origin of joint {k} (URDF {name}) in {previous} at zero angle")),
-            origin_rpy: vector3(&mut b, &format!("joint[{k}].origin.rpy"), "rad", *origin_rpy, &format!("Orientation of joint {k}'s frame in {previous}, roll-pitch-yaw (URDF convention R = Rz Ry Rx)")),
-            axis: vector3(&mut b, &format!("joint[{k}].axis"), "1", *axis, &format!("Rotation axis of joint {k} in its own frame (normalised)")),
-            mass: b.parameter(format!("link[{k}].mass"), Some("kg"), *mass, format!("Mass of link {k} (URDF {link}, with everything rigidly fixed to it)")).min(0.0).vr(),
-            com: vector3(&mut b, &format!("link[{k}].com"), "m", *com, &format!("Centre of mass of link {k} in joint {k}'s frame")),
-            inertia: std::array::from_fn(|e| {
-                b.parameter(format!("link[{k}].inertia.{}", INERTIA_ENTRIES[e]), Some("kg.m2"), inertia[e], format!("Inertia tensor of link {k} about its centre of mass, in joint {k}'s axes: {}", INERTIA_ENTRIES[e]))
-                    .vr()
-            }),
-        });
-    }
-    let drive_start = |row: ArmRow, k: usize| -> Option<f64> {
-        let d = robot.joints.get(k.wrapping_sub(1)).map(|j| j.drive);
-        match (row, d) {
-            (ArmRow::CoulombVelocity, _) => Some(robot.coulomb_velocity),
-            (ArmRow::Elastic, Some(d)) => Some(if d.elastic { 1.0 } else { 0.0 }),
-            (ArmRow::Stiffness, Some(d)) => Some(d.stiffness),
-            (ArmRow::Damping, Some(d)) => Some(d.damping),
-            (ArmRow::MotorInertia, Some(d)) => Some(d.motor_inertia),
-            (ArmRow::Viscous, Some(d)) => Some(d.viscous),
-            (ArmRow::Coulomb, Some(d)) => Some(d.coulomb),
-            _ => None,
-        }
-    };
-    let drives = ArmTable::add_with_starts(&mut b, n, "", ArmRole::Plant, DRIVE_ROWS, &drive_start);
-    let gravity = vector3(&mut b, "gravity", "m/s2", robot.gravity, "Gravity acceleration in the base frame");
-    let tip_link = &robot.tip_link;
-    let tip_xyz = vector3(&mut b, "tip.origin.xyz", "m", robot.tip_xyz, &format!("Origin of the tip frame (URDF {tip_link}, with the tip offset) in joint {n}'s frame"));
-    let tip_rpy = vector3(&mut b, "tip.origin.rpy", "rad", robot.tip_rpy, &format!("Orientation of the tip frame in joint {n}'s frame, roll-pitch-yaw"));
+    let arm = RobotTable::add(&mut b, robot, "", ArmRole::Plant, DRIVE_ROWS);
     let start = StartLayout::add(&mut b, n, &|_| 0.0, &|k| format!("Initial angle of joint {k} (URDF {})", robot.joints[k - 1].name));
     let solver = SolverLayout::add(&mut b);
     let surface = SurfaceLayout::<3>::add(&mut b);
@@ -171,11 +117,7 @@ pub fn table(robot: &RobotDescription) -> (ModelSpec, SpatialLayout) {
 
     let variables = b.finish();
     let layout = SpatialLayout {
-        joints,
-        drives,
-        gravity,
-        tip_xyz,
-        tip_rpy,
+        arm,
         start,
         solver,
         surface,
@@ -195,7 +137,6 @@ pub fn table(robot: &RobotDescription) -> (ModelSpec, SpatialLayout) {
         penetration,
         in_contact,
         variable_count: variables.len(),
-        robot: robot.clone(),
     };
     let spec = ModelSpec {
         model_identifier: "FlexArm".into(),
@@ -319,29 +260,9 @@ impl<const N: usize> SpatialPlant<N> {
         &self.core.state
     }
 
-    /// The description the parameters now say (names from the table's robot).
-    fn read_robot(&self, values: &Values) -> Result<RobotDescription, UnitError> {
-        let l = &self.layout.0;
-        let vector3 = |vrs: &[u32; 3]| vrs.map(|vr| values.get(vr));
-        let drives: ArmParams<N> = l.drives.read(values)?;
-        let mut robot = l.robot.clone();
-        for (i, (joint, jl)) in robot.joints.iter_mut().zip(&l.joints).enumerate() {
-            joint.origin_xyz = vector3(&jl.origin_xyz);
-            joint.origin_rpy = vector3(&jl.origin_rpy);
-            joint.axis = vector3(&jl.axis);
-            joint.inertia = LinkInertia { mass: values.get(jl.mass), com: vector3(&jl.com), inertia: jl.inertia.map(|vr| values.get(vr)) };
-            joint.drive = drives.drive(i);
-        }
-        robot.coulomb_velocity = drives.coulomb_velocity;
-        robot.gravity = vector3(&l.gravity);
-        robot.tip_xyz = vector3(&l.tip_xyz);
-        robot.tip_rpy = vector3(&l.tip_rpy);
-        Ok(robot)
-    }
-
     fn read_params(&self, values: &Values) -> Result<(SpatialArm<N>, Option<Surface<3>>, SolverOptions), UnitError> {
         let l = &self.layout.0;
-        let arm = SpatialArm::<N>::from_description(&self.read_robot(values)?).map_err(UnitError::Error)?;
+        let arm = l.arm.read::<N>(values)?;
         Ok((arm, l.surface.read(values)?, l.solver.read(values)?))
     }
 
@@ -386,7 +307,7 @@ impl<const N: usize> Unit for SpatialPlant<N> {
     fn new() -> Self {
         let layout = Layout::<N>::default();
         // `fmu_build` checked the embedded robot, and the thesis arm is valid.
-        let arm = SpatialArm::<N>::from_description(&layout.0.robot).expect("the default robot is valid");
+        let arm = SpatialArm::<N>::from_description(&layout.0.arm.robot).expect("the default robot is valid");
         Self { core: PlantCore::new(arm), layout }
     }
 

@@ -2,8 +2,8 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="HybridCartesianJoint"
-  guid="{4524a71f-d1c9-5424-af72-bd91b1c96406}"
-  description="Hybrid Cartesian-joint control of a redundant planar arm with all joints elastic (Lin 1993, ch. 5)"
+  guid="{a50d0b1b-1a90-51ce-8baa-af9e0f038a1c}"
+  description="Hybrid Cartesian-joint control of the redundant 3-joint planar arm with all joints elastic (Lin 1993, ch. 5)"
   author="The flexarm developers"
   version="0.1.0"
   copyright="Copyright (c) 2026 the flexarm developers"
@@ -55,9 +55,6 @@
     </Unit>
     <Unit name="m/s4">
       <BaseUnit m="1" s="-4"/>
-    </Unit>
-    <Unit name="m2">
-      <BaseUnit m="2"/>
     </Unit>
     <Unit name="kg">
       <BaseUnit kg="1"/>
@@ -119,11 +116,11 @@
     <ScalarVariable name="input_delay_steps" valueReference="10" description="Age of the inputs when outputs are read after doStep; old inputs are predicted to the current time (-1 = auto, 0 = current, 1 = one_step)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="-1" max="1" start="-1"/>
     </ScalarVariable>
-    <ScalarVariable name="damping.h0" valueReference="11" description="Singular region: below this manipulability h = sqrt(det(J Jᵀ)) J⁺ is replaced by damped least squares with automatic damping (2.3.14) and the self-motion is damped, in the generator and the link level (0: never). At the defaults the thesis arm driven into its stretched pose keeps |tau| below 1e4 N.m" causality="parameter" variability="tunable" initial="exact">
-      <Real unit="m2" min="0.0" start="1.0"/>
+    <ScalarVariable name="damping.h0" valueReference="11" description="Singular region, relative to the model&apos;s reach R (the stretched chain&apos;s length): where the manipulability h = sqrt(det(J Jᵀ)) is below h₀ = (damping.h0·R)^m (m the task dimension), J⁺ is replaced by damped least squares with automatic damping (2.3.14) and the self-motion is damped, in the generator and the link level (0: never). The default 1/3 is h₀ = 1 m² on the thesis arm (R = 3 m); there the arm driven into its stretched pose keeps |tau| below 1e4 N.m" causality="parameter" variability="tunable" initial="exact">
+      <Real min="0.0" start="0.3333333333333333"/>
     </ScalarVariable>
-    <ScalarVariable name="damping.alpha0" valueReference="12" description="Damping α₀ at a singular configuration: α = α₀(1 − h/h₀) for h &lt; h₀ (2.3.14); must be &gt; 0" causality="parameter" variability="tunable" initial="exact">
-      <Real unit="m2" min="0.0" start="0.1"/>
+    <ScalarVariable name="damping.alpha0" valueReference="12" description="Damping at a singular configuration, relative to R²: α = damping.alpha0·R²·(1 − h/h₀) for h &lt; h₀ (2.3.14; the default 1/90 is 0.1 m² on the thesis arm); must be &gt; 0" causality="parameter" variability="tunable" initial="exact">
+      <Real min="0.0" start="0.011111111111111112"/>
     </ScalarVariable>
     <ScalarVariable name="damping.self_motion" valueReference="13" description="Self-motion damping k_s in the singular region: ξ gets −k_s(1 − h/h₀) q̇ (0: none). Without it the joint rate that unbends the arm stays as self-motion and the arm whirls round a stretched pose instead of coming to rest" causality="parameter" variability="tunable" initial="exact">
       <Real unit="1/s" min="0.0" start="20.0"/>

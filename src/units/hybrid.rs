@@ -1,5 +1,6 @@
-//! HybridCartesianJoint: the chapter-5 controller (all joints elastic, planar task m = 2) as a
-//! co-simulation unit. See [`crate::control::hybrid`] for the law.
+//! HybridCartesianJoint: the chapter-5 controller (all joints elastic) as a co-simulation unit,
+//! for a planar arm (tip task m = 2) or, in a URDF build, the robot's arm in space (the tip
+//! position, m = 3); one unit over [`ControllerModel`]. See [`crate::control::hybrid`] for the law.
 //!
 //! Timing: `tau` and the `q_md` family are direct-feedthrough outputs, computed in
 //! `update_outputs` from the current inputs and the controller state (q_ld, q̇_ld) at the same
@@ -11,24 +12,24 @@
 //! are computed once per communication point, from the inputs the master has just set — or,
 //! for a Jacobi master, which reads them before setting any input, from the inputs of the
 //! step's start predicted to its end (`input_delay_steps`, [`super::input_delay`]).
-use crate::math::portable;
 use super::{DefaultExperiment, LogEntry, ModelSpec, TableBuilder, Unit, UnitDoc, UnitError, Values, Variability, table::standard_log_categories};
-use super::arm_table::{ArmRole, ArmRow, ArmTable};
+use super::arm_table::ArmRow;
+use super::controller_model::{ControllerModel, ModelKind, ModelTable, Planar};
 use super::checks::{choice, finite_inputs, finite_nonneg, finite_positive};
 use super::input_delay::{self, InputGroups};
-use super::plant::default_start_angle;
-use super::reference::ReferenceInputs;
+use super::reference::{AXES, ReferenceInputs};
 use super::singular::SingularRegion;
-use crate::arm::ArmState;
+use crate::arm::spatial::RobotDescription;
+use crate::arm::{ArmParams, ArmState};
 use crate::control::delay::{DelayState, InputDelay, predict_arm, taylor_shift};
 use crate::control::hybrid::{Command, Criterion, DEFAULT_DAMPING, DEFAULT_SELF_MOTION_DAMPING, Gains, HybridLaw, Mode, integrate_generator};
 use crate::math::linalg::RelativeDamping;
-use nalgebra::{SVector, Vector2};
+use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
 /// Value references of the table, kept from the function that builds it.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Layout {
+#[derive(Clone, Debug, PartialEq)]
+pub struct Layout<const M: usize = 2> {
     pub beta_p: u32,
     pub beta_v: u32,
     pub kappa_p: u32,
@@ -44,17 +45,17 @@ pub struct Layout {
     pub damping_alpha0: u32,
     pub damping_self_motion: u32,
     /// The controller's own copy of the arm (`model.*`).
-    pub model: ArmTable,
+    pub model: ModelTable,
     pub q: Vec<u32>,
     pub dq: Vec<u32>,
     pub qm: Vec<u32>,
     pub dqm: Vec<u32>,
-    /// `[x_d, ẋ_d, ẍ_d, x_d⁽³⁾, x_d⁽⁴⁾]`, each (x, y).
-    pub xd: [[u32; 2]; 5],
+    /// `[x_d, ẋ_d, ẍ_d, x_d⁽³⁾, x_d⁽⁴⁾]`, each with M components.
+    pub xd: [[u32; M]; 5],
     /// [`MEASUREMENTS`] (q, dq, qm, dqm) and [`REFERENCE`] (xd … d4xd).
     pub input_groups: InputGroups,
     pub tau: Vec<u32>,
-    pub e_x: [u32; 2],
+    pub e_x: [u32; M],
     pub q_ld: Vec<u32>,
     pub dq_ld: Vec<u32>,
     pub q_md: Vec<u32>,
@@ -74,7 +75,13 @@ const MODEL_ROWS: &[&[ArmRow]] = {
     &[&[Length], &[Mass], &[Com], &[Inertia], &[Stiffness], &[MotorInertia], &[Gravity]]
 };
 
+/// The planar table.
 pub fn build(joints: usize) -> (ModelSpec, Layout) {
+    build_for::<2, Planar>(joints, None)
+}
+
+/// The table for a model of kind `K` (task dimension M); `robot` as in [`ModelKind`].
+pub fn build_for<const M: usize, K: ModelKind<M>>(joints: usize, robot: Option<&RobotDescription>) -> (ModelSpec, Layout<M>) {
     let n = joints;
     let mut b = TableBuilder::new();
     let g = Gains::THESIS;
@@ -122,26 +129,20 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
         .min(0.0)
         .variability(tunable)
         .vr();
-    let model = ArmTable::add(&mut b, n, "model.", ArmRole::Model, MODEL_ROWS);
+    let model = K::add(&mut b, n, robot, MODEL_ROWS);
+    let (start_angles, start_tip) = K::start_pose(n, robot);
 
     let per_joint = |b: &mut TableBuilder, name: &str, unit: &'static str, display: &'static str, start: &dyn Fn(usize) -> f64, what: &str| -> Vec<u32> {
         (0..n).map(|i| b.input(format!("{name}[{}]", i + 1), Some(unit), start(i), format!("{what} {}", i + 1)).display_unit(display).vr()).collect()
     };
     // Start values: the plant's default start pose, at rest with relaxed springs.
-    let q = per_joint(&mut b, "q", "rad", "deg", &default_start_angle, "Measured link angle q_l of joint");
+    let start_angle = |i: usize| start_angles[i];
+    let q = per_joint(&mut b, "q", "rad", "deg", &start_angle, "Measured link angle q_l of joint");
     let dq = per_joint(&mut b, "dq", "rad/s", "deg/s", &|_| 0.0, "Measured link rate of joint");
-    let qm = per_joint(&mut b, "qm", "rad", "deg", &default_start_angle, "Measured motor angle q_m of joint");
+    let qm = per_joint(&mut b, "qm", "rad", "deg", &start_angle, "Measured motor angle q_m of joint");
     let dqm = per_joint(&mut b, "dqm", "rad/s", "deg/s", &|_| 0.0, "Measured motor rate of joint");
-    // Default reference: the tip of that pose with the model's default link lengths.
-    let (mut theta, mut tip) = (0.0, [0.0f64; 2]);
-    for i in 0..n {
-        theta += default_start_angle(i);
-        let length = ArmRow::Length.default_value(i + 1);
-        let (sin, cos) = portable::sin_cos(theta);
-        tip[0] += length * cos;
-        tip[1] += length * sin;
-    }
-    let xd = ReferenceInputs::add(&mut b, tip).0;
+    // Default reference: the tip of that pose on the default model.
+    let xd = ReferenceInputs::add(&mut b, start_tip).0;
     let measurements: Vec<u32> = q.iter().chain(&dq).chain(&qm).chain(&dqm).copied().collect();
     let reference: Vec<u32> = xd.iter().flatten().copied().collect();
     let mut groups: [&[u32]; 2] = [&[], &[]];
@@ -166,7 +167,7 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
     };
     let tau = out(&mut b, "tau", "N.m", None, "Motor torque (5.3.4) of joint", Some(&all_inputs));
     let e_x = std::array::from_fn(|k| {
-        b.output(format!("e_x[{}]", k + 1), Some("m"), format!("Tip error x_d − Λ(q_l), {} component (of the predicted values when the inputs are old)", ["x", "y"][k]))
+        b.output(format!("e_x[{}]", k + 1), Some("m"), format!("Tip error x_d − Λ(q_l), {} component (of the predicted values when the inputs are old)", AXES[k]))
             .depends_on(&ex_inputs)
             .vr()
     });
@@ -184,7 +185,7 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
     };
     let eq = |n: &str, f: &str, e: &str| (n.to_string(), f.to_string(), e.to_string());
     let summary = format!(
-        "The controller of chapter 5 of Z. Lin's thesis for an N-joint planar arm whose joints are all elastic: \
+        "The controller of chapter 5 of Z. Lin's thesis for the {arm} with every joint elastic, the tip position as the task: \
          a generator integrates the desired link motion q_ld (5.5.4) from q_ld(0) = q_l(0) (the inputs at \
          fmi2ExitInitializationMode), q̇_ld(0) = 0; a link level gives the desired motor angle q_md (5.5.5) \
          (or the naive 5.5.2 with mode = 2); a motor level gives the torque (5.3.4). q̇_md and q̈_md are exact: \
@@ -214,12 +215,13 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
          the project's reading (control-laws.md): none in the law; the generator's ė_x, e_x are taken at the \
          generator's own state (ẋ_d − J(q_ld) q̇_ld, x_d − Λ(q_ld)), as control-laws.md states, which the thesis \
          prints ambiguously; the naive mode still integrates q_ld (scenarios.md).",
-        rule = input_delay::RULE
+        rule = input_delay::RULE,
+        arm = K::arm_words(n, robot),
     );
     let spec = ModelSpec {
         model_identifier: "HybridCartesianJoint".into(),
         model_name: "HybridCartesianJoint".into(),
-        description: "Hybrid Cartesian-joint control of a redundant planar arm with all joints elastic (Lin 1993, ch. 5)".into(),
+        description: format!("Hybrid Cartesian-joint control of the redundant {} with all joints elastic (Lin 1993, ch. 5)", K::arm_words(n, robot)),
         variables: b.finish(),
         default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 6.0, tolerance: 1e-8, step_size: 1e-3 },
         log_categories: standard_log_categories(false),
@@ -251,8 +253,8 @@ pub fn spec(joints: usize) -> ModelSpec {
     build(joints).0
 }
 
-fn layout_for<const N: usize>() -> Layout {
-    build(N).1
+fn layout_for<const N: usize, const M: usize, A: ControllerModel<N, M>>() -> Layout<M> {
+    build_for::<M, A::Kind>(N, None).1
 }
 
 /// Most RK4 substeps in one integration (a larger doStep is discarded).
@@ -267,8 +269,8 @@ const MAX_SUBSTEPS: usize = 100_000;
 pub const DEFAULT_GENERATOR_MAX_STEP: f64 = 1e-3;
 
 /// The parameters, read and validated together.
-struct Settings<const N: usize> {
-    law: HybridLaw<N>,
+struct Settings<const N: usize, const M: usize, A> {
+    law: HybridLaw<N, M, A>,
     max_step: f64,
     delay: InputDelay,
 }
@@ -276,31 +278,32 @@ struct Settings<const N: usize> {
 /// The generator at the state and reference of the last command (its first RK4 stage, if the
 /// step starts from the same values).
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct GeneratorStart<const N: usize> {
+struct GeneratorStart<const N: usize, const M: usize> {
     q_ld: SVector<f64, N>,
     dq_ld: SVector<f64, N>,
-    xd: [Vector2<f64>; 3],
+    xd: [SVector<f64, M>; 3],
     ddq_ld: SVector<f64, N>,
     manipulability: f64,
 }
 
-impl<const N: usize> GeneratorStart<N> {
+impl<const N: usize, const M: usize> GeneratorStart<N, M> {
     /// `(q̈_ld, manipulability)` if this is the generator at exactly (q_ld, q̇_ld, x_d … ẍ_d).
-    fn at(&self, q_ld: &SVector<f64, N>, dq_ld: &SVector<f64, N>, xd: &[Vector2<f64>; 5]) -> Option<(SVector<f64, N>, f64)> {
+    fn at(&self, q_ld: &SVector<f64, N>, dq_ld: &SVector<f64, N>, xd: &[SVector<f64, M>; 5]) -> Option<(SVector<f64, N>, f64)> {
         let same = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits());
         let xd_same = (0..3).all(|k| same(self.xd[k].as_slice(), xd[k].as_slice()));
         (same(self.q_ld.as_slice(), q_ld.as_slice()) && same(self.dq_ld.as_slice(), dq_ld.as_slice()) && xd_same).then_some((self.ddq_ld, self.manipulability))
     }
 }
 
-/// The controller unit for N joints.
+/// The controller unit for N joints, with a model of type A (planar by default).
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct HybridCartesianJoint<const N: usize> {
+#[serde(bound = "A: ControllerModel<N, M>")]
+pub struct HybridCartesianJoint<const N: usize, const M: usize = 2, A = ArmParams<N>> {
     /// Derived from the table, so never part of a saved state (a corrupted copy could not
     /// then redirect reads and writes).
-    #[serde(skip, default = "layout_for::<N>")]
-    layout: Layout,
-    law: Option<HybridLaw<N>>,
+    #[serde(skip, default = "layout_for::<N, M, A>")]
+    layout: Layout<M>,
+    law: Option<HybridLaw<N, M, A>>,
     max_step: f64,
     q_ld: SVector<f64, N>,
     dq_ld: SVector<f64, N>,
@@ -312,11 +315,11 @@ pub struct HybridCartesianJoint<const N: usize> {
     /// Saves the generator's first stage in the step after a command (not part of a saved
     /// state: without it the step evaluates the stage, to the same value).
     #[serde(skip)]
-    generator_start: Option<GeneratorStart<N>>,
+    generator_start: Option<GeneratorStart<N, M>>,
 }
 
-impl<const N: usize> HybridCartesianJoint<N> {
-    fn read_settings(&self, values: &Values) -> Result<Settings<N>, UnitError> {
+impl<const N: usize, const M: usize, A: ControllerModel<N, M>> HybridCartesianJoint<N, M, A> {
+    fn read_settings(&self, values: &Values) -> Result<Settings<N, M, A>, UnitError> {
         let l = &self.layout;
         let gains = Gains {
             beta_p: finite_nonneg(values, l.beta_p, "beta_p")?,
@@ -342,12 +345,12 @@ impl<const N: usize> HybridCartesianJoint<N> {
             alpha0: finite_positive(values, l.damping_alpha0, "damping.alpha0")?,
         };
         let self_motion_damping = finite_nonneg(values, l.damping_self_motion, "damping.self_motion")?;
-        let model = l.model.read::<N>(values)?;
+        let model = A::read(&l.model, values)?;
         Ok(Settings { law: HybridLaw { model, gains, criterion, mode, damping, self_motion_damping }, max_step, delay })
     }
 
     /// The measured state and the reference from the inputs; a non-finite input is an error naming it.
-    fn read_inputs(&self, values: &Values) -> Result<(ArmState<f64, N>, [Vector2<f64>; 5]), UnitError> {
+    fn read_inputs(&self, values: &Values) -> Result<(ArmState<f64, N>, [SVector<f64, M>; 5]), UnitError> {
         let l = &self.layout;
         let state = ArmState {
             q: finite_inputs(values, &l.q, "q")?,
@@ -359,7 +362,7 @@ impl<const N: usize> HybridCartesianJoint<N> {
         Ok((state, xd))
     }
 
-    fn law(&self) -> Result<&HybridLaw<N>, UnitError> {
+    fn law(&self) -> Result<&HybridLaw<N, M, A>, UnitError> {
         self.law.as_ref().ok_or_else(|| UnitError::Error("the controller is not initialized".into()))
     }
 
@@ -377,7 +380,7 @@ impl<const N: usize> HybridCartesianJoint<N> {
     }
 
     /// The law at the current time: inputs that are one step old are predicted first.
-    fn command(&self, values: &Values) -> Result<(Command<N>, GeneratorStart<N>), UnitError> {
+    fn command(&self, values: &Values) -> Result<(Command<N, M>, GeneratorStart<N, M>), UnitError> {
         let (mut state, mut xd) = self.read_inputs(values)?;
         let law = self.law()?;
         if let Some(lag) = self.inputs.lag(MEASUREMENTS) {
@@ -399,7 +402,7 @@ impl<const N: usize> HybridCartesianJoint<N> {
     }
 
     /// Warns when the link level enters the singular region.
-    fn watch_links(&mut self, cmd: &Command<N>, values: &Values, log: &mut Vec<LogEntry>) {
+    fn watch_links(&mut self, cmd: &Command<N, M>, values: &Values, log: &mut Vec<LogEntry>) {
         let h0 = self.law.as_ref().map_or(0.0, |law| law.singular_region().h0);
         if self.singular_links.entered(cmd.manipulability, h0) {
             let q: Vec<f64> = self.layout.q.iter().map(|&vr| values.get(vr)).collect();
@@ -414,7 +417,7 @@ impl<const N: usize> HybridCartesianJoint<N> {
         }
     }
 
-    fn write(&self, values: &mut Values, cmd: &Command<N>) {
+    fn write(&self, values: &mut Values, cmd: &Command<N, M>) {
         let l = &self.layout;
         for i in 0..N {
             values.set(l.tau[i], cmd.tau[i]);
@@ -424,12 +427,13 @@ impl<const N: usize> HybridCartesianJoint<N> {
             values.set(l.dq_md[i], cmd.dq_md[i]);
             values.set(l.d2q_md[i], cmd.d2q_md[i]);
         }
-        values.set(l.e_x[0], cmd.e_x[0]);
-        values.set(l.e_x[1], cmd.e_x[1]);
+        for (vr, e) in l.e_x.iter().zip(cmd.e_x.iter()) {
+            values.set(*vr, *e);
+        }
     }
 
     /// The state before initialization.
-    fn fresh(layout: Layout) -> Self {
+    fn fresh(layout: Layout<M>) -> Self {
         Self {
             layout,
             law: None,
@@ -449,12 +453,12 @@ impl<const N: usize> HybridCartesianJoint<N> {
     }
 }
 
-impl<const N: usize> Unit for HybridCartesianJoint<N> {
+impl<const N: usize, const M: usize, A: ControllerModel<N, M>> Unit for HybridCartesianJoint<N, M, A> {
     fn spec_for(joints: usize) -> ModelSpec {
-        spec(joints)
+        build_for::<M, A::Kind>(joints, None).0
     }
     fn new() -> Self {
-        Self::fresh(layout_for::<N>())
+        Self::fresh(layout_for::<N, M, A>())
     }
     fn initialize(&mut self, values: &mut Values, _start_time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         let settings = self.read_settings(values)?;
@@ -554,7 +558,7 @@ mod tests {
         assert_eq!(postcard::to_allocvec(&back).unwrap(), bytes);
 
         let mut bad = spec.start_values();
-        bad.set(l.model.mass[1], -1.0);
+        bad.set(l.model.planar().unwrap().mass[1], -1.0);
         let e = HybridCartesianJoint::<3>::new().initialize(&mut bad, 0.0, &mut log).unwrap_err();
         assert!(format!("{e}").contains("model.link[2].mass"), "{e}");
         let mut bad = spec.start_values();

@@ -4,6 +4,7 @@ pub mod table;
 pub mod checks;
 pub mod arm_table;
 pub mod robot_table;
+pub mod controller_model;
 pub mod input_delay;
 pub mod singular;
 pub mod plant_parts;
@@ -99,11 +100,16 @@ macro_rules! with_units {
 }
 
 /// The units of a library built for a robot description (`fmu_build --urdf`): the spatial
-/// plant and the trajectory in space.
+/// plant, the trajectory in space and the controllers with the robot as their model. The
+/// order is [`catalog_for`]'s.
 #[macro_export]
 macro_rules! with_spatial_units {
     ($then:ident, $N:expr) => {
-        $then![$crate::units::spatial_plant::SpatialPlant<{ $N }>, $crate::units::trajectory::CartesianTrajectory<3>,]
+        $then![
+            $crate::units::spatial_plant::SpatialPlant<{ $N }>,
+            $crate::units::trajectory::CartesianTrajectory<3>,
+            $crate::units::hybrid::HybridCartesianJoint<{ $N }, 3, $crate::arm::spatial::SpatialArm<{ $N }>>,
+        ]
     };
 }
 
@@ -117,7 +123,11 @@ pub fn catalog(joints: usize) -> Vec<ModelSpec> {
 /// robot: the same tables the library built with that robot embedded reports.
 pub fn catalog_for(joints: usize, robot: Option<&crate::arm::spatial::RobotDescription>) -> Vec<ModelSpec> {
     match robot {
-        Some(robot) => vec![spatial_plant::table(robot).0, <trajectory::CartesianTrajectory<3> as Unit>::spec_for(joints)],
+        Some(robot) => vec![
+            spatial_plant::table(robot).0,
+            <trajectory::CartesianTrajectory<3> as Unit>::spec_for(joints),
+            hybrid::build_for::<3, controller_model::Spatial>(joints, Some(robot)).0,
+        ],
         None => planar_catalog(joints),
     }
 }

@@ -124,6 +124,13 @@ impl<const N: usize> SpatialArm<N> {
 }
 
 impl RobotDescription {
+    /// The tip frame's origin in the base with every joint at zero.
+    pub fn tip_at_zero(&self) -> [f64; 3] {
+        let tip = Placement::from_xyz_rpy(self.tip_xyz, self.tip_rpy);
+        let frame = self.joints.iter().fold(Placement::from_xyz_rpy([0.0; 3], [0.0; 3]), |frame, joint| frame.then(&Placement::from_xyz_rpy(joint.origin_xyz, joint.origin_rpy)));
+        frame.then(&tip).translation.into()
+    }
+
     /// Checks what [`SpatialArm::from_description`] checks, for any number of joints.
     pub fn validate(&self) -> Result<(), String> {
         checked_model(self).map(|_| ())

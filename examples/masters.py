@@ -40,6 +40,8 @@ STEPS = (0.5e-3, 1e-3, 2e-3)
 MASTERS = ('gauss-seidel', 'libcosim', 'fmpy-ssp', 'rust')
 DELAY = 'input_delay_steps'
 RECORD = ('traj.xd[1]', 'traj.xd[2]', 'plant.tip[1]', 'plant.tip[2]')
+# The same in space (a URDF build's scenarios).
+RECORD_3D = RECORD + ('traj.xd[3]', 'plant.tip[3]')
 
 
 class MasterFailed(RuntimeError):
@@ -99,11 +101,13 @@ def run_fmpy_ssp(ssp: str, step: float, stop_time: float, overrides: dict | None
 
 
 def _with_tip_error_columns(run: dict) -> dict:
-    """Adds 'xd' and 'tip' (rows × 2) when the run recorded traj.xd and plant.tip."""
+    """Adds 'xd' and 'tip' (rows × m: 2 in the plane, 3 if the run recorded the z components)
+    when the run recorded traj.xd and plant.tip."""
     values = run['values']
     if all(r in values for r in RECORD):
-        run['xd'] = np.column_stack([values[r] for r in RECORD[:2]])
-        run['tip'] = np.column_stack([values[r] for r in RECORD[2:]])
+        m = 3 if 'traj.xd[3]' in values and 'plant.tip[3]' in values else 2
+        run['xd'] = np.column_stack([values[f'traj.xd[{k}]'] for k in range(1, m + 1)])
+        run['tip'] = np.column_stack([values[f'plant.tip[{k}]'] for k in range(1, m + 1)])
     return run
 
 

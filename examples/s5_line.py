@@ -38,20 +38,23 @@ def ch5_simulation(dist, trajectory, controller, step, plant=None):
     return scenario_simulation(SCENARIO, dist, step=step, starts=starts), joints_of(os.path.join(dist, 'FlexArm.fmu'), 'q')
 
 
-def record_list(n):
-    rec = ['traj.xd[1]', 'traj.xd[2]', 'plant.tip[1]', 'plant.tip[2]']
+def record_list(n, m=2):
+    """The variables a chapter-5 run records, for n joints and a task of m = 2 (plane) or 3 (space)."""
+    axes = range(1, m + 1)
+    rec = [f'traj.xd[{k}]' for k in axes] + [f'plant.tip[{k}]' for k in axes]
     for s in ('q', 'dq', 'qm'):
         rec += [f'plant.{s}[{i}]' for i in range(1, n + 1)]
     for s in ('tau', 'q_ld', 'q_md'):
         rec += [f'ctrl.{s}[{i}]' for i in range(1, n + 1)]
-    rec += ['ctrl.e_x[1]', 'ctrl.e_x[2]']
+    rec += [f'ctrl.e_x[{k}]' for k in axes]
     return rec
 
 
 def arrays(data, n):
     """Convenience views: tip error, link, motor and torsion errors (rows = time)."""
     t = data['time']
-    ex = np.column_stack([data['traj.xd[1]'] - data['plant.tip[1]'], data['traj.xd[2]'] - data['plant.tip[2]']])
+    m = sum(1 for name in data if name.startswith('traj.xd['))
+    ex = np.column_stack([data[f'traj.xd[{k}]'] - data[f'plant.tip[{k}]'] for k in range(1, m + 1)])
     q = np.column_stack([data[f'plant.q[{i}]'] for i in range(1, n + 1)])
     qm = np.column_stack([data[f'plant.qm[{i}]'] for i in range(1, n + 1)])
     q_ld = np.column_stack([data[f'ctrl.q_ld[{i}]'] for i in range(1, n + 1)])
@@ -90,10 +93,19 @@ def plot_case(data, n, out_dir, case, title, snapshot_every=0.5, lengths=None, d
     fig.tight_layout()
     fig.savefig(os.path.join(out_dir, f'{case}_path.png'), dpi=dpi)
     plt.close(fig)
+    plot_errors(data, n, out_dir, case, title, dpi)
 
+
+def plot_errors(data, n, out_dir, case, title, dpi=120):
+    """<case>_errors.png: the tip, link and motor errors and the torques."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    t, ex, q, qm, q_ld, q_md, tau = arrays(data, n)
     fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
-    axes[0, 0].plot(t, ex[:, 0], label='$e_x$')
-    axes[0, 0].plot(t, ex[:, 1], label='$e_y$')
+    for k in range(ex.shape[1]):
+        axes[0, 0].plot(t, ex[:, k], label=f'$e_{"xyz"[k]}$')
     axes[0, 0].set_ylabel('tip error [m]')
     for i in range(n):
         axes[0, 1].plot(t, q_ld[:, i] - q[:, i], label=f'joint {i + 1}')

@@ -91,7 +91,7 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         (master.outputs(), master.array_len("plant", "q"))
     } else {
         let n = s5::joints(&master)?;
-        (s5::record_list(n), n)
+        (s5::record_list(n, s5::task_dimension(&master)), n)
     };
     let clock = Instant::now();
     let data = master.run(&record)?;

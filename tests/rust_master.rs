@@ -31,7 +31,7 @@ fn run(scenario: &Scenario, case: &str, method: Method, stop_time: Option<f64>, 
 }
 
 fn s5_metrics(case: &str, method: Method) -> s5::Metrics {
-    let (_, data) = run(&s5_line(), case, method, None, &s5::record_list(3));
+    let (_, data) = run(&s5_line(), case, method, None, &s5::record_list(3, 2));
     s5::Metrics::of(&data, 3).expect("metrics")
 }
 
@@ -225,7 +225,7 @@ fn jacobi_with_prediction_gives_the_plant_the_torque_of_the_same_point() {
 #[test]
 fn jacobi_master_tracks_as_gauss_seidel_with_the_prediction() {
     let metrics = |delay: i64| {
-        let (_, data) = run(&s5_line_with_delay(delay), "hybrid", Method::Jacobi, None, &s5::record_list(3));
+        let (_, data) = run(&s5_line_with_delay(delay), "hybrid", Method::Jacobi, None, &s5::record_list(3, 2));
         s5::Metrics::of(&data, 3).expect("metrics")
     };
     let gauss_seidel = s5_metrics("hybrid", Method::GaussSeidel);

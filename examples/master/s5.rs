@@ -1,4 +1,4 @@
-//! Chapter-5 scenarios (S5-line, S5-ellipse): the units `traj`, `plant`, `ctrl` of
+//! Chapter-5 scenarios (S5-line, S5-ellipse, S5-space): the units `traj`, `plant`, `ctrl` of
 //! `examples/scenarios/s5_*.toml`, the record list and the metrics of `examples/s5_line.py`.
 use super::cosim::Master;
 use super::{Result, Trajectory, invalid};
@@ -16,16 +16,21 @@ pub fn joints(master: &Master) -> Result<usize> {
     }
 }
 
-/// `s5_line.record_list(n)`.
-pub fn record_list(n: usize) -> Vec<String> {
-    let mut record: Vec<String> = ["traj.xd[1]", "traj.xd[2]", "plant.tip[1]", "plant.tip[2]"].map(String::from).to_vec();
+/// The dimension of the tip task: 2 in the plane, 3 in space (the trajectory's `xd[k]`).
+pub fn task_dimension(master: &Master) -> usize {
+    master.array_len("traj", "xd")
+}
+
+/// `s5_line.record_list(n, m)`.
+pub fn record_list(n: usize, m: usize) -> Vec<String> {
+    let mut record: Vec<String> = (1..=m).map(|k| format!("traj.xd[{k}]")).chain((1..=m).map(|k| format!("plant.tip[{k}]"))).collect();
     for s in ["q", "dq", "qm"] {
         record.extend((1..=n).map(|i| format!("plant.{s}[{i}]")));
     }
     for s in ["tau", "q_ld", "q_md"] {
         record.extend((1..=n).map(|i| format!("ctrl.{s}[{i}]")));
     }
-    record.extend(["ctrl.e_x[1]".to_string(), "ctrl.e_x[2]".to_string()]);
+    record.extend((1..=m).map(|k| format!("ctrl.e_x[{k}]")));
     record
 }
 
@@ -45,11 +50,16 @@ impl Metrics {
     pub fn of(data: &Trajectory, n: usize) -> Result<Self> {
         let series = |name: String| data.column(&name);
         let joint = |unit: &str, var: &str| -> Result<Vec<Vec<f64>>> { (1..=n).map(|i| series(format!("{unit}.{var}[{i}]"))).collect() };
-        let (xd, yd) = (series("traj.xd[1]".into())?, series("traj.xd[2]".into())?);
-        let (x, y) = (series("plant.tip[1]".into())?, series("plant.tip[2]".into())?);
+        let m = if data.column("traj.xd[3]").is_ok() { 3 } else { 2 };
+        let xd: Vec<Vec<f64>> = (1..=m).map(|k| series(format!("traj.xd[{k}]"))).collect::<Result<_>>()?;
+        let tip: Vec<Vec<f64>> = (1..=m).map(|k| series(format!("plant.tip[{k}]"))).collect::<Result<_>>()?;
         let (q, qm, q_ld, q_md, tau) = (joint("plant", "q")?, joint("plant", "qm")?, joint("ctrl", "q_ld")?, joint("ctrl", "q_md")?, joint("ctrl", "tau")?);
         let rows = data.time.len();
-        let tip_error: Vec<f64> = (0..rows).map(|k| (xd[k] - x[k]).hypot(yd[k] - y[k])).collect();
+        // As NumPy's norm along rows: √(Σ e²) summed in order (for m = 2 the hypot of before, the
+        // same to an ulp).
+        let tip_error: Vec<f64> = (0..rows)
+            .map(|k| if m == 2 { (xd[0][k] - tip[0][k]).hypot(xd[1][k] - tip[1][k]) } else { (0..m).map(|i| (xd[i][k] - tip[i][k]).powi(2)).sum::<f64>().sqrt() })
+            .collect();
         let link_error: Vec<f64> = (0..rows).map(|k| (0..n).map(|i| (q_ld[i][k] - q[i][k]).abs()).fold(0.0, f64::max)).collect();
         let max = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         let difference = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(a, b)| a - b).collect::<Vec<f64>>();

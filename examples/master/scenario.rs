@@ -44,6 +44,9 @@ pub struct Scenario {
     /// The cases fmu_build packages as SSP files (not used by this master).
     #[serde(default)]
     pub ssp: Option<Vec<String>>,
+    /// The robot (its URDF name) whose build the scenario is for; none: the planar builds.
+    #[serde(default)]
+    pub robot: Option<String>,
 }
 
 #[derive(Debug, Clone, Deserialize)]

@@ -151,8 +151,8 @@ fn run_robot(args: &Args, urdf_path: &Path, root: &Path) -> Result<(), String> {
 }
 
 /// Builds the library for `robot` on each of `args.platforms` (with `FLEXARM_ROBOT` and
-/// `FLEXARM_JOINTS` set, in its own target directory) and packs the spatial catalog into
-/// `args.out` (default `<workspace>/dist`).
+/// `FLEXARM_JOINTS` set, in its own target directory), packs the spatial catalog into
+/// `args.out` (default `<workspace>/dist`) with the SSP packages of the scenarios for that robot.
 fn build_robot_fmus(tools: &platforms::Tools, args: &Args, robot: &flexarm::arm::spatial::RobotDescription, bin_path: &Path) -> Result<(), String> {
     let joints = robot.joints.len();
     let robot_build = platforms::RobotBuild::new(&robot.name, bin_path);
@@ -162,6 +162,9 @@ fn build_robot_fmus(tools: &platforms::Tools, args: &Args, robot: &flexarm::arm:
     let copy = out.join("robot.bin");
     std::fs::copy(bin_path, &copy).map_err(|e| format!("cannot write {}: {e}", copy.display()))?;
     println!("wrote {}", copy.display());
+    for path in ssp::write_all(&workspace_root().join("examples").join("scenarios"), &out, Some(&robot.name))? {
+        println!("wrote {}", path.display());
+    }
     Ok(())
 }
 
@@ -239,7 +242,7 @@ fn run(args: Args) -> Result<(), String> {
     }
     let out = args.out.unwrap_or_else(|| root.join("dist"));
     build_and_pack(&tools, &args.platforms, args.joints, default_joints, None, &flexarm::units::catalog(args.joints), &out)?;
-    for path in ssp::write_all(&root.join("examples").join("scenarios"), &out)? {
+    for path in ssp::write_all(&root.join("examples").join("scenarios"), &out, None)? {
         println!("wrote {}", path.display());
     }
     Ok(())

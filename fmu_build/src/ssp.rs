@@ -56,6 +56,10 @@ pub struct Scenario {
     /// The cases packaged as SSP files (default: every case).
     #[serde(default)]
     pub ssp: Option<Vec<String>>,
+    /// The robot (its URDF name) whose `--urdf` build the scenario is packaged with; none: the
+    /// planar builds.
+    #[serde(default)]
+    pub robot: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -635,9 +639,10 @@ pub fn package(
     Ok((zip_bytes(&archive)?, skipped))
 }
 
-/// Writes `<out>/ssp/<slug>_<case>.ssp` for every `<slug>.toml` in `scenarios`, with the FMUs
-/// built into `out`. Returns the files written.
-pub fn write_all(scenarios: &Path, out: &Path) -> Result<Vec<PathBuf>, String> {
+/// Writes `<out>/ssp/<slug>_<case>.ssp` for every `<slug>.toml` in `scenarios` that is for
+/// `robot` (a URDF build's robot name; `None`: the planar build), with the FMUs built into
+/// `out`. Returns the files written.
+pub fn write_all(scenarios: &Path, out: &Path, robot: Option<&str>) -> Result<Vec<PathBuf>, String> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(scenarios)
         .map_err(|e| format!("cannot read {}: {e}", scenarios.display()))?
         .filter_map(|entry| entry.ok().map(|e| e.path()))
@@ -650,6 +655,9 @@ pub fn write_all(scenarios: &Path, out: &Path) -> Result<Vec<PathBuf>, String> {
     let mut written = Vec::new();
     for file in files {
         let scenario = Scenario::from_file(&file)?;
+        if scenario.robot.as_deref() != robot {
+            continue;
+        }
         let slug =
             file.file_stem().and_then(|s| s.to_str()).ok_or_else(|| format!("{}: bad file name", file.display()))?;
         for c in &scenario.component {

@@ -40,25 +40,29 @@ URDF_ROBOTS = {
     "panda": ("robot-data", "panda_description/urdf/panda.urdf", "panda_hand", "examples/robots/panda.toml"),
     "xarm7": ("robot-data", "xarm_description/urdf/xarm7.urdf", "link7", None),
     "arm4": ("project", "examples/robots/arm4.urdf", "tool0", "examples/robots/arm4.toml"),
+    "arm7": ("project", "examples/robots/arm7.urdf", "tool0", "examples/robots/arm7.toml"),
 }
+
+
+def robot_folder(dist: pathlib.Path, name: str) -> pathlib.Path:
+    """The folder of one URDF-built robot's FMUs: <dist>/<name> (./dev test builds it; without
+    FLEXARM_DIST it is built here)."""
+    import pinocchio_oracle
+
+    where, urdf, tip, robot_file = URDF_ROBOTS[name]
+    folder = dist / name
+    if not os.environ.get("FLEXARM_DIST"):
+        path = pinocchio_oracle.robot_data_dir() / urdf if where == "robot-data" else ROOT / urdf
+        command = ["cargo", "run", "--release", "-q", "-p", "fmu_build", "--", "--urdf", str(path), "--tip", tip, "--out", str(folder)]
+        subprocess.run(command + (["--robot", str(ROOT / robot_file)] if robot_file else []), cwd=ROOT, check=True)
+    assert (folder / "FlexArm.fmu").is_file(), f"{folder} lacks FlexArm.fmu (./dev test builds it)"
+    return folder
 
 
 @pytest.fixture(scope="session")
 def robots(dist) -> dict[str, pathlib.Path]:
-    """The folder of each URDF-built robot's FMUs: <dist>/<name> (./dev test builds them;
-    without FLEXARM_DIST they are built here)."""
-    import pinocchio_oracle
-
-    folders = {}
-    for name, (where, urdf, tip, robot_file) in URDF_ROBOTS.items():
-        folder = dist / name
-        if not os.environ.get("FLEXARM_DIST"):
-            path = pinocchio_oracle.robot_data_dir() / urdf if where == "robot-data" else ROOT / urdf
-            command = ["cargo", "run", "--release", "-q", "-p", "fmu_build", "--", "--urdf", str(path), "--tip", tip, "--out", str(folder)]
-            subprocess.run(command + (["--robot", str(ROOT / robot_file)] if robot_file else []), cwd=ROOT, check=True)
-        assert (folder / "FlexArm.fmu").is_file(), f"{folder} lacks FlexArm.fmu (./dev test builds it)"
-        folders[name] = folder
-    return folders
+    """The folder of each URDF-built robot's FMUs ([`robot_folder`])."""
+    return {name: robot_folder(dist, name) for name in URDF_ROBOTS}
 
 
 class Loaded:

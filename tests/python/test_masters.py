@@ -40,7 +40,9 @@ def _scenarios():
     return out
 
 
-SCENARIOS = _scenarios()
+# The planar scenarios: those of a robot (`robot = …`, packaged with its URDF build) are run by
+# their own tests (test_s5_space.py).
+SCENARIOS = {slug: s for slug, s in _scenarios().items() if "robot" not in s}
 # The cases fmu_build packages (a scenario's `ssp` list, else all of them).
 CASES = [(slug, case) for slug, s in SCENARIOS.items() for case in s.get("ssp", list(s["case"]))]
 CASE_IDS = [f"{slug}_{case}" for slug, case in CASES]

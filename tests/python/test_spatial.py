@@ -171,7 +171,7 @@ def test_a_pd_loop_is_the_same_in_fmpy_and_the_rust_master(name, robots, spatial
     assert rust == python, "the two masters differ"
 
 
-@pytest.mark.parametrize("name", ["panda", "xarm7", "arm4"])
+@pytest.mark.parametrize("name", ["panda", "xarm7", "arm4", "arm7"])
 def test_urdf_built_fmus_validate(name, robots):
     for fmu in sorted(robots[name].glob("*.fmu")):
         assert validate_fmu(str(fmu)) == [], fmu

@@ -77,6 +77,22 @@ impl JointDrive {
         if self.elastic { self.stiffness * (qm - q) + self.damping * (dqm - dq) } else { 0.0 }
     }
 
+    /// Checks the drive's numbers; the error names the parameter of joint `k` (1-based) after
+    /// `prefix`, in the FMUs' naming (`joint[k].stiffness`, `motor[k].inertia`, …).
+    pub fn validate(&self, prefix: &str, k: usize) -> Result<(), String> {
+        let rule = |ok: bool, name: &str, value: f64, rule: &str| if ok && value.is_finite() { Ok(()) } else { Err(format!("{prefix}{name} = {value} is invalid: it must be {rule}")) };
+        rule(self.viscous >= 0.0, &format!("joint[{k}].viscous"), self.viscous, "finite and >= 0")?;
+        rule(self.coulomb >= 0.0, &format!("joint[{k}].coulomb"), self.coulomb, "finite and >= 0")?;
+        rule(self.damping >= 0.0, &format!("joint[{k}].damping"), self.damping, "finite and >= 0")?;
+        if self.elastic {
+            rule(self.stiffness > 0.0, &format!("joint[{k}].stiffness"), self.stiffness, "finite and > 0 for an elastic joint")?;
+            rule(self.motor_inertia > 0.0, &format!("motor[{k}].inertia"), self.motor_inertia, "finite and > 0 for an elastic joint")
+        } else {
+            rule(self.stiffness >= 0.0, &format!("joint[{k}].stiffness"), self.stiffness, "finite and >= 0")?;
+            rule(self.motor_inertia >= 0.0, &format!("motor[{k}].inertia"), self.motor_inertia, "finite and >= 0")
+        }
+    }
+
     /// A rigid joint without rotor inertia or friction (the default of a robot file).
     pub const RIGID: JointDrive = JointDrive { elastic: false, stiffness: 0.0, damping: 0.0, motor_inertia: 0.0, viscous: 0.0, coulomb: 0.0 };
 }

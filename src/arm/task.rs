@@ -23,6 +23,10 @@ pub trait TaskArm<const N: usize, const M: usize>: Clone + std::fmt::Debug + Par
     fn tip_bias_acceleration<T: Scalar>(&self, pose: &Self::Pose<T>, dq: &SVector<T, N>) -> SVector<T, M>;
     /// D (with the rigid joints' rotors), C(q, q̇) and G(q).
     fn terms<T: Scalar>(&self, pose: &Self::Pose<T>, dq: &SVector<T, N>) -> DynamicsTerms<T, N>;
+    /// D alone (with the rigid joints' rotors): the same values as `terms(pose, q̇).mass`.
+    fn mass_matrix<T: Scalar>(&self, pose: &Self::Pose<T>) -> SMatrix<T, N, N> {
+        self.terms(pose, &SVector::zeros()).mass
+    }
     fn drive(&self, i: usize) -> JointDrive;
     /// The stick band of the smoothed Coulomb friction.
     fn coulomb_velocity(&self) -> f64;
@@ -31,6 +35,15 @@ pub trait TaskArm<const N: usize, const M: usize>: Clone + std::fmt::Debug + Par
     /// manipulability √det(JJᵀ) in R^M, a damping added to JJᵀ in R²), so that one default
     /// serves a 0.8 m arm and a 3 m arm.
     fn reach(&self) -> f64;
+    /// Checks the numbers a law reads (by default the drives and the stick band); the error
+    /// names the parameter after `prefix`, in the FMUs' naming.
+    fn validate(&self, prefix: &str) -> Result<(), String> {
+        for i in 0..N {
+            self.drive(i).validate(prefix, i + 1)?;
+        }
+        let v = self.coulomb_velocity();
+        if v.is_finite() && v > 0.0 { Ok(()) } else { Err(format!("{prefix}friction.coulomb_velocity = {v} is invalid: it must be finite and > 0")) }
+    }
 
     /// Link and motor accelerations under the motor torques `tau` (no tip force), with the
     /// smooth friction of the laws' models ([`DynamicsTerms::accelerations_with`]).
@@ -69,6 +82,10 @@ impl<const N: usize> TaskArm<N, 2> for ArmParams<N> {
         pose.recursive_terms(self, dq)
     }
 
+    fn mass_matrix<T: Scalar>(&self, pose: &Pose<T, N>) -> SMatrix<T, N, N> {
+        pose.recursive_mass_matrix(self)
+    }
+
     fn drive(&self, i: usize) -> JointDrive {
         ArmParams::drive(self, i)
     }
@@ -80,6 +97,11 @@ impl<const N: usize> TaskArm<N, 2> for ArmParams<N> {
     /// Σ link lengths.
     fn reach(&self) -> f64 {
         self.length.iter().sum()
+    }
+
+    /// Every number of the planar arm ([`ArmParams::validate`]).
+    fn validate(&self, prefix: &str) -> Result<(), String> {
+        ArmParams::validate(self, prefix)
     }
 }
 
@@ -133,13 +155,17 @@ impl<const N: usize> TaskArm<N, 3> for SpatialArm<N> {
     }
 
     fn terms<T: Scalar>(&self, pose: &SpatialPose<T, N>, dq: &SVector<T, N>) -> DynamicsTerms<T, N> {
+        let gravity = rnea::gravity_torques(self, &pose.q);
+        let bias = rnea::velocity_torques(self, &pose.q, dq);
+        DynamicsTerms { mass: self.mass_matrix(pose), bias, gravity }
+    }
+
+    fn mass_matrix<T: Scalar>(&self, pose: &SpatialPose<T, N>) -> SMatrix<T, N, N> {
         let mut mass = crba::mass_matrix(self, &pose.q);
         for i in (0..N).filter(|&i| !self.joints[i].drive.elastic) {
             mass[(i, i)] += T::from(self.joints[i].drive.motor_inertia);
         }
-        let gravity = rnea::gravity_torques(self, &pose.q);
-        let bias = rnea::velocity_torques(self, &pose.q, dq);
-        DynamicsTerms { mass, bias, gravity }
+        mass
     }
 
     fn drive(&self, i: usize) -> JointDrive {

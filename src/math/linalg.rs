@@ -128,12 +128,14 @@ pub fn manipulability<T: Scalar, const N: usize>(jac: &SMatrix<T, 2, N>) -> T {
     if det > T::zero() { det.sqrt() } else { T::zero() }
 }
 
-/// The determinant of a small square matrix, for any fixed size without nalgebra's dimension
-/// bounds: nalgebra's own closed forms for 1 to 3 (the same operations, so the same bits), and
-/// Gaussian elimination with partial pivoting beyond.
-pub fn determinant<const M: usize>(m: &SMatrix<f64, M, M>) -> f64 {
+/// The determinant of a small square matrix on any scalar (jets: its exact derivatives), for
+/// any fixed size without nalgebra's dimension bounds: nalgebra's own closed forms for 1 to 3
+/// (the same operations, so the same bits), and Gaussian elimination with partial pivoting
+/// beyond (pivots chosen on the real parts, so on jets the choice is frozen and the result
+/// stays differentiable).
+pub fn determinant<T: Scalar, const M: usize>(m: &SMatrix<T, M, M>) -> T {
     match M {
-        0 => 1.0,
+        0 => T::one(),
         1 => m[(0, 0)],
         2 => m[(0, 0)] * m[(1, 1)] - m[(1, 0)] * m[(0, 1)],
         3 => {
@@ -144,11 +146,11 @@ pub fn determinant<const M: usize>(m: &SMatrix<f64, M, M>) -> f64 {
         }
         _ => {
             let mut a = *m;
-            let mut det = 1.0;
+            let mut det = T::one();
             for k in 0..M {
-                let pivot = (k..M).max_by(|&i, &j| a[(i, k)].abs().total_cmp(&a[(j, k)].abs())).unwrap_or(k);
-                if a[(pivot, k)] == 0.0 {
-                    return 0.0;
+                let pivot = (k..M).max_by(|&i, &j| a[(i, k)].re().abs().total_cmp(&a[(j, k)].re().abs())).unwrap_or(k);
+                if a[(pivot, k)].re() == 0.0 {
+                    return T::zero();
                 }
                 if pivot != k {
                     a.swap_rows(pivot, k);
@@ -158,7 +160,8 @@ pub fn determinant<const M: usize>(m: &SMatrix<f64, M, M>) -> f64 {
                 for i in k + 1..M {
                     let factor = a[(i, k)] / a[(k, k)];
                     for j in k..M {
-                        a[(i, j)] -= factor * a[(k, j)];
+                        let update = factor * a[(k, j)];
+                        a[(i, j)] -= update;
                     }
                 }
             }

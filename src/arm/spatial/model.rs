@@ -146,7 +146,7 @@ fn checked_model(robot: &RobotDescription) -> Result<(Vec<SpatialJoint>, Placeme
         let [xx, xy, xz, yy, yz, zz] = m.inertia;
         let tensor = Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz);
         check(finite(&m.inertia) && is_physical_inertia(&tensor), format!("link[{k}].inertia = {:?}", m.inertia), "positive semi-definite with principal moments obeying the triangle inequality")?;
-        check_drive(&j.drive, k)?;
+        j.drive.validate("", k)?;
         joints.push(SpatialJoint {
             origin: Placement::from_xyz_rpy(j.origin_xyz, j.origin_rpy),
             axis: axis / axis.norm(),
@@ -158,21 +158,6 @@ fn checked_model(robot: &RobotDescription) -> Result<(Vec<SpatialJoint>, Placeme
     check(finite(&robot.gravity), format!("gravity = {:?}", robot.gravity), "finite")?;
     check(robot.coulomb_velocity.is_finite() && robot.coulomb_velocity > 0.0, format!("friction.coulomb_velocity = {}", robot.coulomb_velocity), "finite and > 0")?;
     Ok((joints, Placement::from_xyz_rpy(robot.tip_xyz, robot.tip_rpy)))
-}
-
-/// The drive's numbers, as the planar arm checks them (`ArmParams::validate`).
-fn check_drive(d: &JointDrive, k: usize) -> Result<(), String> {
-    let rule = |ok: bool, name: &str, value: f64, rule: &str| if ok && value.is_finite() { Ok(()) } else { Err(format!("{name} = {value} is invalid: it must be {rule}")) };
-    rule(d.viscous >= 0.0, &format!("joint[{k}].viscous"), d.viscous, "finite and >= 0")?;
-    rule(d.coulomb >= 0.0, &format!("joint[{k}].coulomb"), d.coulomb, "finite and >= 0")?;
-    rule(d.damping >= 0.0, &format!("joint[{k}].damping"), d.damping, "finite and >= 0")?;
-    if d.elastic {
-        rule(d.stiffness > 0.0, &format!("joint[{k}].stiffness"), d.stiffness, "finite and > 0 for an elastic joint")?;
-        rule(d.motor_inertia > 0.0, &format!("motor[{k}].inertia"), d.motor_inertia, "finite and > 0 for an elastic joint")
-    } else {
-        rule(d.stiffness >= 0.0, &format!("joint[{k}].stiffness"), d.stiffness, "finite and >= 0")?;
-        rule(d.motor_inertia >= 0.0, &format!("motor[{k}].inertia"), d.motor_inertia, "finite and >= 0")
-    }
 }
 
 /// A tensor a rigid body can have: symmetric positive semi-definite with principal moments

@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="FlexCompensation"
-  guid="{5d22465f-c350-53e5-9a1e-9d608ea01f80}"
+  guid="{f88916dd-007c-5b0e-a70e-cc98e562169b}"
   description="Redundancy resolution that cancels the torsion of the elastic joints of a planar arm with rigid and elastic joints (Lin 1993, ch. 6)"
   author="The flexarm developers"
   version="0.1.0"
@@ -110,11 +110,11 @@
     <ScalarVariable name="h0" valueReference="8" description="The damping acts below this measure h₀ of A (h = sqrt(det(A Aᵀ)), or its smallest singular value for r &lt; s)" causality="parameter" variability="tunable" initial="exact">
       <Real unit="1" min="0.0" start="0.5"/>
     </ScalarVariable>
-    <ScalarVariable name="jacobian.alpha0" valueReference="9" description="Largest damping of J⁺ near a kinematic singularity" causality="parameter" variability="tunable" initial="exact">
-      <Real unit="1" min="0.0" start="0.01"/>
+    <ScalarVariable name="jacobian.alpha0" valueReference="9" description="Largest damping of J⁺ near a kinematic singularity, relative to the reach R (the sum of the link lengths): α₀ = jacobian.alpha0·R² [m²] is added to J Jᵀ (default 0.01/9: 0.01 m² on the 3 m thesis arm)" causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" min="0.0" start="0.0011111111111111111"/>
     </ScalarVariable>
-    <ScalarVariable name="jacobian.w0" valueReference="10" description="Kinematic singular region: below this manipulability w = sqrt(det(J Jᵀ)) [m²] J⁺ is damped (jacobian.alpha0) and so is the self-motion (jacobian.self_motion). At the defaults the S6 arm driven into its stretched pose keeps |tau| below 1e4 N.m" causality="parameter" variability="tunable" initial="exact">
-      <Real unit="1" min="0.0" start="0.35"/>
+    <ScalarVariable name="jacobian.w0" valueReference="10" description="Kinematic singular region, relative to the reach R (the sum of the link lengths): below the manipulability w = sqrt(det(J Jᵀ)) = jacobian.w0·R² [m²] J⁺ is damped (jacobian.alpha0) and so is the self-motion (jacobian.self_motion) (default 0.35/9: 0.35 m² on the 3 m thesis arm). At the defaults the S6 arm driven into its stretched pose keeps |tau| below 1e4 N.m" causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" min="0.0" start="0.03888888888888889"/>
     </ScalarVariable>
     <ScalarVariable name="jacobian.self_motion" valueReference="11" description="Self-motion damping k_s in the kinematic singular region: the resolved acceleration gets −k_s(1 − w²/w₀²)²(I − J*J) q̇ (0: none)" causality="parameter" variability="tunable" initial="exact">
       <Real unit="1/s" min="0.0" start="20.0"/>

@@ -1,5 +1,12 @@
-//! Chapter 6: redundancy resolved to compensate for joint flexibility, for an N-joint planar arm
-//! whose joints are each rigid or elastic (s elastic joints, r = N − 2 degrees of redundancy).
+//! Chapter 6: redundancy resolved to compensate for joint flexibility, for an N-joint arm whose
+//! joints are each rigid or elastic (s elastic joints, r = N − M degrees of redundancy for a
+//! task of M coordinates).
+//!
+//! The law is written once against [`TaskArm`]: `CompensationLaw<N, M, A>` runs on the planar
+//! arm (`A = ArmParams<N>`, the tip position, M = 2: the defaults, the FlexCompensation unit)
+//! and on a spatial arm (`SpatialArm<N>`, the tip position, M = 3;
+//! `tests/spatial_compensation.rs`). The proofs below are written for the planar arm; the
+//! formulas are those of any task.
 //!
 //! # The law (thesis 6.4–6.6, as read here)
 //! With `e_x = x_d − Λ(q_l)`, `ė_x = ẋ_d − J q̇_l` and the resolved acceleration
@@ -93,8 +100,9 @@
 //! which depends on τ_m itself): the law treats q̈_m as 0 there.
 //!
 //! ## Singularities
-//! - J: below the manipulability `w = √det(JJᵀ) < w₀` ([`JacobianDamping`], default
-//!   w₀ = 0.35 m², α₀ = 0.01 m², k_s = 20/s) J⁺ is replaced by the DLS `Jᵀ(JJᵀ + α_J I)⁻¹`
+//! - J: below the manipulability `w = √det(JJᵀ) < w₀` ([`JacobianDamping`]: relative to the
+//!   model's reach R, w₀ = 0.35/9 R^M and α₀ = 0.01/9 R², so on the 3 m thesis arm
+//!   w₀ = 0.35 m², α₀ = 0.01 m²; k_s = 20/s) J⁺ is replaced by the DLS `Jᵀ(JJᵀ + α_J I)⁻¹`
 //!   (2.3.11) with `α_J = α₀(1 − w²/w₀²)²` and N by `I − J*J`, and the resolved acceleration
 //!   gets the self-motion damping `−k_s(1 − w²/w₀²)² (I − J*J) q̇_l`; the command reports it
 //!   ([`CompensationCommand::jacobian_damped`]). The weight is 2.3.14 made smooth: a
@@ -111,7 +119,9 @@
 //!   at w₀ = 0.35 the DLS alone bounds |τ| (4.0e3 N·m) but the arm keeps whirling (0.45 rad/s
 //!   3 s after the reference stopped); with the self-motion damping it comes to rest
 //!   (1.6e-3 rad/s) and |τ| stays below 3.1e3 N·m. A wider region would do better (w₀ = 1,
-//!   α₀ = 0.1: 160 N·m) but would change the S6 runs.
+//!   α₀ = 0.1: 160 N·m) but would change the S6 runs. The thresholds scale with the reach so
+//!   that an arm of another size gets the same region in proportion: an arm scaled by s has
+//!   its w scaled by s^M and JJᵀ by s².
 //! - A: the DLS above.
 //!
 //! The damping of A has a kink at h = h₀ (α continuous, α̇ not) and, through h = ‖A‖ for
@@ -137,12 +147,14 @@
 //! reference x_d enters neither ODE (6.4.18 and 6.4.14 contain only the arm's state), so the
 //! Taylor extrapolation of x_d used inside the chapter-5 generator's step
 //! ([`super::hybrid::extrapolate`]) has nothing to act on here.
-use crate::arm::{self, ArmParams, ArmState, DynamicsTerms, Pose};
+use crate::arm::drive::JointDrive;
+use crate::arm::task::TaskArm;
+use crate::arm::{ArmParams, ArmState, DynamicsTerms};
 use crate::math::jets::{jet1, jet2};
-use crate::math::linalg::{Basis, automatic_damping, cholesky_factor, cholesky_solve, damped_least_squares, projector_basis, symmetric_eigenvalues};
+use crate::math::linalg::{Basis, automatic_damping, cholesky_factor, cholesky_solve, damped_least_squares, determinant, projector_basis, symmetric_eigenvalues};
 use crate::math::{Scalar, c};
 use crate::solver::{Dopri5, RhsError, SolverError, SolverOptions};
-use nalgebra::{SMatrix, SVector, Vector2};
+use nalgebra::{SMatrix, SVector};
 use num_dual::{Dual2_64, Dual64};
 use serde::{Deserialize, Serialize};
 
@@ -213,17 +225,28 @@ pub struct AutoDamping {
 
 /// Near kinematic singularities, w = √det(JJᵀ) < w₀: the DLS of J with
 /// `α_J = α₀(1 − w²/w₀²)²`, and the self-motion damping `−k_s (1 − w²/w₀²)² (I − J*J) q̇` in
-/// the resolved acceleration (`self_motion` = k_s, 1/s).
+/// the resolved acceleration (`self_motion` = k_s, 1/s). The thresholds are relative to the
+/// model's reach R ([`TaskArm::reach`]), so that one default serves arms of any size:
+/// `w₀ = w0_relative · R^M` (w has the units of m^M) and `α₀ = alpha0_relative · R²` (α is
+/// added to JJᵀ, m²).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct JacobianDamping {
-    pub alpha0: f64,
-    pub w0: f64,
+    pub alpha0_relative: f64,
+    pub w0_relative: f64,
     pub self_motion: f64,
 }
 
-/// Default kinematic singular region w < 0.35 m² (S6-line and S6-line-midmass stay above
-/// 0.38 m²), α₀ = 0.01 m², self-motion damping 20/s.
-pub const DEFAULT_JACOBIAN_DAMPING: JacobianDamping = JacobianDamping { alpha0: 0.01, w0: 0.35, self_motion: 20.0 };
+impl JacobianDamping {
+    /// (w₀, α₀) of an arm of reach `reach` and task dimension `m`.
+    pub fn thresholds(&self, reach: f64, m: usize) -> (f64, f64) {
+        (self.w0_relative * reach.powi(m as i32), self.alpha0_relative * reach * reach)
+    }
+}
+
+/// Default kinematic singular region w < 0.35/9 R^M, α₀ = 0.01/9 R², self-motion damping
+/// 20/s: on the thesis arm (R = 3 m, M = 2) w < 0.35 m² and α₀ = 0.01 m², the values these
+/// were sized with (S6-line and S6-line-midmass stay above 0.38 m²).
+pub const DEFAULT_JACOBIAN_DAMPING: JacobianDamping = JacobianDamping { alpha0_relative: 0.01 / 9.0, w0_relative: 0.35 / 9.0, self_motion: 20.0 };
 
 /// Default tolerances of the in-step integration. Along a closed loop one DOPRI5 step spans the
 /// 1 ms communication step at this tolerance as at 1e-10/1e-12 (S6-line-midmass: the indirect
@@ -281,10 +304,11 @@ pub enum LawError {
 }
 
 /// The law with its own copy of the arm model (which joints are elastic, K_t = stiffness,
-/// D_mf, D_mr = motor_inertia).
+/// D_mf, D_mr = motor_inertia): planar (`A = ArmParams<N>`, a task of M = 2) or spatial
+/// (`SpatialArm<N>`, the tip position, M = 3); the formulas are the same.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct CompensationLaw<const N: usize> {
-    pub model: ArmParams<N>,
+pub struct CompensationLaw<const N: usize, const M: usize = 2, A = ArmParams<N>> {
+    pub model: A,
     pub gains: Gains,
     pub options: Options,
 }
@@ -308,10 +332,10 @@ pub struct CompensationState<const N: usize> {
 /// joints (q_md, γ, torsion) or the rigid ones (τ_l1) and 0 elsewhere; ξ_p entries 0..r; the
 /// coupling A is padded to N×N (rows: elastic joints, columns 0..r).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct CompensationCommand<const N: usize> {
+pub struct CompensationCommand<const N: usize, const M: usize = 2> {
     /// τ_l1 at the rigid joints, τ_m at the elastic ones.
     pub tau: SVector<f64, N>,
-    pub e_x: Vector2<f64>,
+    pub e_x: SVector<f64, M>,
     pub tau_rigid: SVector<f64, N>,
     pub dtau_rigid: SVector<f64, N>,
     pub q_md: SVector<f64, N>,
@@ -335,7 +359,8 @@ pub struct CompensationCommand<const N: usize> {
     pub measure: f64,
     /// q_m − q_l at the elastic joints.
     pub torsion: SVector<f64, N>,
-    /// √det(JJᵀ), the damping of J, and whether J was damped (near a kinematic singularity).
+    /// √det(JJᵀ) (m^M), the damping of J (m², added to JJᵀ), and whether J was damped (near a
+    /// kinematic singularity).
     pub manipulability: f64,
     pub jacobian_damping: f64,
     pub jacobian_damped: bool,
@@ -357,10 +382,10 @@ enum NullInput<T: Scalar, const N: usize> {
 
 /// The kinematic quantities of the null space at one configuration: all that the basis P needs.
 #[derive(Clone, Copy, Debug)]
-struct NullSpace<T: Scalar, const N: usize> {
-    jacobian: SMatrix<T, 2, N>,
+struct NullSpace<T: Scalar, const N: usize, const M: usize> {
+    jacobian: SMatrix<T, M, N>,
     /// J⁺, or its DLS near a singularity, and `I − J⁺J` (`I − J*J`).
-    inverse: SMatrix<T, N, 2>,
+    inverse: SMatrix<T, N, M>,
     projector: SMatrix<T, N, N>,
     manipulability: T,
     jacobian_damping: T,
@@ -371,8 +396,8 @@ struct NullSpace<T: Scalar, const N: usize> {
 
 /// The null space at one configuration with its inertial coupling A = [D21 D22] P.
 #[derive(Clone, Copy, Debug)]
-struct Coupling<T: Scalar, const N: usize> {
-    null: NullSpace<T, N>,
+struct Coupling<T: Scalar, const N: usize, const M: usize> {
+    null: NullSpace<T, N, M>,
     coupling: SMatrix<T, N, N>,
     measure: T,
     damping: T,
@@ -380,8 +405,8 @@ struct Coupling<T: Scalar, const N: usize> {
 
 /// The law's terms at one instant, on any scalar.
 #[derive(Clone, Copy, Debug)]
-struct Resolved<T: Scalar, const N: usize> {
-    coupling: Coupling<T, N>,
+struct Resolved<T: Scalar, const N: usize, const M: usize> {
+    coupling: Coupling<T, N, M>,
     xi_p: SVector<T, N>,
     tau_rigid: SVector<T, N>,
     q_md: SVector<T, N>,
@@ -397,16 +422,32 @@ impl<const N: usize> CompensationLaw<N> {
         for i in 0..N - 1 {
             model.elastic[i] = false;
         }
+        Self::with_model(model)
+    }
+}
+
+impl<const N: usize, const M: usize, A: TaskArm<N, M>> CompensationLaw<N, M, A> {
+    /// The thesis' gains and the default options on `model`.
+    pub fn with_model(model: A) -> Self {
         Self { model, gains: Gains::THESIS, options: Options::default() }
     }
 
-    /// Degrees of redundancy r = N − 2 and number of elastic joints s.
+    /// Degrees of redundancy r = N − M and number of elastic joints s.
     pub fn redundancy(&self) -> usize {
-        N.saturating_sub(2)
+        N.saturating_sub(M)
     }
 
     pub fn flexible_joints(&self) -> usize {
-        self.model.elastic.iter().filter(|&&e| e).count()
+        (0..N).filter(|&i| self.model.drive(i).elastic).count()
+    }
+
+    fn drives(&self) -> [JointDrive; N] {
+        std::array::from_fn(|i| self.model.drive(i))
+    }
+
+    /// The kinematic singular region of this model: (w₀ in m^M, α₀ in m²).
+    pub fn jacobian_thresholds(&self) -> (f64, f64) {
+        self.options.jacobian_damping.thresholds(self.model.reach(), M)
     }
 
     /// Checks the parameters; the error names the offending one.
@@ -421,8 +462,8 @@ impl<const N: usize> CompensationLaw<N> {
         let o = &self.options;
         nonneg("alpha0", o.damping.alpha0)?;
         nonneg("h0", o.damping.h0)?;
-        nonneg("jacobian.alpha0", o.jacobian_damping.alpha0)?;
-        nonneg("jacobian.w0", o.jacobian_damping.w0)?;
+        nonneg("jacobian.alpha0", o.jacobian_damping.alpha0_relative)?;
+        nonneg("jacobian.w0", o.jacobian_damping.w0_relative)?;
         if let Secondary::SelfMotion { lambda, damping } = o.secondary {
             nonneg("lambda", lambda)?;
             nonneg("secondary.damping", damping)?;
@@ -431,8 +472,8 @@ impl<const N: usize> CompensationLaw<N> {
             return Err(format!("rebase_below = {} is invalid: it must be in [0, 1)", o.rebase_below));
         }
         o.solver.validate().map_err(|e| format!("the in-step integration (solver.rtol = {}, solver.atol = {}): {e}", o.solver.rtol, o.solver.atol))?;
-        if N < 3 {
-            return Err(format!("the law needs redundancy: {N} joints for a planar position task leave none"));
+        if N <= M {
+            return Err(format!("the law needs redundancy: {N} joints for a task of {M} coordinates leave none"));
         }
         Ok(())
     }
@@ -452,26 +493,26 @@ impl<const N: usize> CompensationLaw<N> {
     }
 
     /// J, its (damped) inverse, the null-space basis P, A = [D21 D22] P, h and α at q.
-    fn coupling<T: Scalar>(&self, q: &SVector<T, N>, reference: Option<&SMatrix<f64, N, N>>) -> Result<Coupling<T, N>, LawError> {
-        let pose = Pose::new(q);
-        self.coupling_at(&pose, &pose.recursive_mass_matrix(&self.model), reference)
+    fn coupling<T: Scalar>(&self, q: &SVector<T, N>, reference: Option<&SMatrix<f64, N, N>>) -> Result<Coupling<T, N, M>, LawError> {
+        let pose = self.model.pose(q);
+        self.coupling_at(&pose, &self.model.mass_matrix(&pose), reference)
     }
 
     /// J, its (damped) inverse, I − J⁺J and the null-space basis P at a pose (no inertia).
-    fn null_space_at<T: Scalar>(&self, pose: &Pose<T, N>, reference: Option<&SMatrix<f64, N, N>>) -> Result<NullSpace<T, N>, LawError> {
-        let jacobian = pose.jacobian(&self.model);
-        let det = (jacobian * jacobian.transpose()).determinant();
-        let jd = self.options.jacobian_damping;
+    fn null_space_at<T: Scalar>(&self, pose: &A::Pose<T>, reference: Option<&SMatrix<f64, N, N>>) -> Result<NullSpace<T, N, M>, LawError> {
+        let jacobian = self.model.jacobian(pose);
+        let det = determinant(&(jacobian * jacobian.transpose()));
+        let (w0, alpha0) = self.jacobian_thresholds();
         // α_J = α₀(1 − w²/w₀²)², a polynomial in J: √det has an infinite rate at the
         // singularity, which the jets would carry into q̈_md. The self-motion damping has the
         // same weight.
-        let region = if det.re() < jd.w0 * jd.w0 {
-            let factor = T::one() - det / c::<T>(jd.w0 * jd.w0);
+        let region = if det.re() < w0 * w0 {
+            let factor = T::one() - det / c::<T>(w0 * w0);
             factor * factor
         } else {
             T::zero()
         };
-        let (jacobian_damping, self_motion_damping) = (region * c::<T>(jd.alpha0), region * c::<T>(jd.self_motion));
+        let (jacobian_damping, self_motion_damping) = (region * c::<T>(alpha0), region * c::<T>(self.options.jacobian_damping.self_motion));
         let w = guarded_sqrt(det);
         let inverse = damped_least_squares(&jacobian, jacobian_damping)
             .ok_or(LawError::Singular("J Jᵀ is singular and the Jacobian damping is off (jacobian_damping.alpha0 = 0)"))?;
@@ -482,15 +523,15 @@ impl<const N: usize> CompensationLaw<N> {
 
     /// The null-space basis P at q, continued from `reference`.
     fn null_basis<T: Scalar>(&self, q: &SVector<T, N>, reference: Option<&SMatrix<f64, N, N>>) -> Result<Basis<T, N>, LawError> {
-        Ok(self.null_space_at(&Pose::new(q), reference)?.basis)
+        Ok(self.null_space_at(&self.model.pose(q), reference)?.basis)
     }
 
     /// [`Self::coupling`] at the pose of q, whose inertia matrix is `mass`.
-    fn coupling_at<T: Scalar>(&self, pose: &Pose<T, N>, mass: &SMatrix<T, N, N>, reference: Option<&SMatrix<f64, N, N>>) -> Result<Coupling<T, N>, LawError> {
+    fn coupling_at<T: Scalar>(&self, pose: &A::Pose<T>, mass: &SMatrix<T, N, N>, reference: Option<&SMatrix<f64, N, N>>) -> Result<Coupling<T, N, M>, LawError> {
         let null = self.null_space_at(pose, reference)?;
         let r = self.redundancy();
         let dp = mass * null.basis.basis;
-        let elastic = self.model.elastic;
+        let elastic = self.drives().map(|d| d.elastic);
         let coupling = SMatrix::<T, N, N>::from_fn(|i, j| if elastic[i] && j < r { dp[(i, j)] } else { T::zero() });
         let s = self.flexible_joints();
         let measure = if s == 0 || r == 0 {
@@ -524,7 +565,7 @@ impl<const N: usize> CompensationLaw<N> {
     /// The damped least-squares solution x (entries 0..r) of `A x = rhs` (rhs at the elastic
     /// rows): `Aᵀ(αI + AAᵀ)⁻¹ rhs` for r ≥ s, `(αI + AᵀA)⁻¹Aᵀ rhs` for r < s.
     fn damped_solve<T: Scalar>(&self, a: &SMatrix<T, N, N>, damping: T, rhs: &SVector<T, N>) -> Result<SVector<T, N>, LawError> {
-        let elastic = self.model.elastic;
+        let elastic = self.drives().map(|d| d.elastic);
         let (r, s) = (self.redundancy(), self.flexible_joints());
         let alpha = damping + c::<T>(DAMPING_FLOOR);
         let rhs = SVector::<T, N>::from_fn(|i, _| if elastic[i] { rhs[i] } else { T::zero() });
@@ -559,19 +600,21 @@ impl<const N: usize> CompensationLaw<N> {
         &self,
         q: &SVector<T, N>,
         dq: &SVector<T, N>,
-        xd: &[Vector2<T>; 3],
+        xd: &[SVector<T, M>; 3],
         null: NullInput<T, N>,
         reference: &SMatrix<f64, N, N>,
-    ) -> Result<Resolved<T, N>, LawError> {
-        let pose = Pose::new(q);
-        let terms = pose.recursive_terms(&self.model, dq);
+    ) -> Result<Resolved<T, N, M>, LawError> {
+        let model = &self.model;
+        let pose = model.pose(q);
+        let terms = model.terms(&pose, dq);
         let cp = self.coupling_at(&pose, &terms.mass, Some(reference))?;
         let p = &cp.null.basis.basis;
+        let drives = self.drives();
         let xi_p = match null {
             NullInput::Zero => SVector::zeros(),
             NullInput::Coordinates(x) => x,
             NullInput::Gamma(gamma) => {
-                let rhs = SVector::<T, N>::from_fn(|i, _| gamma[i] * c::<T>(self.model.stiffness[i]));
+                let rhs = SVector::<T, N>::from_fn(|i, _| gamma[i] * c::<T>(drives[i].stiffness));
                 let mut xi_p = self.damped_solve(&cp.coupling, cp.damping, &rhs)?;
                 if self.redundancy() > self.flexible_joints() {
                     let sigma = self.secondary(q, dq, p);
@@ -581,18 +624,18 @@ impl<const N: usize> CompensationLaw<N> {
             }
         };
         let g = &self.gains;
-        let e = xd[0] - pose.tip(&self.model);
+        let e = xd[0] - model.tip(&pose);
         let de = xd[1] - cp.null.jacobian * dq;
-        let task = xd[2] + de * c::<T>(g.beta_v) + e * c::<T>(g.beta_p) - pose.tip_bias_acceleration(&self.model, dq);
+        let task = xd[2] + de * c::<T>(g.beta_v) + e * c::<T>(g.beta_p) - model.tip_bias_acceleration(&pose, dq);
         let mut accel = cp.null.inverse * task + p * xi_p;
         if cp.null.self_motion_damping.re() > 0.0 {
             accel -= cp.null.projector * dq * cp.null.self_motion_damping;
         }
         let torque = terms.mass * accel + terms.bias + terms.gravity;
-        let friction = arm::friction(&self.model, dq);
-        let m = &self.model;
-        let tau_rigid = SVector::from_fn(|i, _| if m.elastic[i] { T::zero() } else { torque[i] + friction[i] });
-        let q_md = SVector::from_fn(|i, _| if m.elastic[i] { torque[i] / c::<T>(m.stiffness[i]) + q[i] } else { T::zero() });
+        let coulomb_velocity = model.coulomb_velocity();
+        let friction = SVector::<T, N>::from_fn(|i, _| drives[i].smooth_friction_of(dq[i], coulomb_velocity));
+        let tau_rigid = SVector::from_fn(|i, _| if drives[i].elastic { T::zero() } else { torque[i] + friction[i] });
+        let q_md = SVector::from_fn(|i, _| if drives[i].elastic { torque[i] / c::<T>(drives[i].stiffness) + q[i] } else { T::zero() });
         Ok(Resolved { coupling: cp, xi_p, tau_rigid, q_md, terms })
     }
 
@@ -600,17 +643,18 @@ impl<const N: usize> CompensationLaw<N> {
     /// motor torques do not enter the link side. `terms` are the model's at (state.q, state.dq).
     fn link_acceleration<T: Scalar>(&self, terms: &DynamicsTerms<T, N>, state: &ArmState<T, N>, tau_rigid: &SVector<T, N>) -> Result<SVector<T, N>, LawError> {
         terms
-            .accelerations(&self.model, state, tau_rigid, None)
+            .accelerations_with(&self.drives(), self.model.coulomb_velocity(), state, tau_rigid, None)
             .map(|(ddq, _)| ddq)
             .ok_or(LawError::Singular("the model's inertia matrix is not positive definite"))
     }
 
     /// γ̈ from 6.4.18 at the torsion q_m − q_l.
     fn gamma_acceleration(&self, q: &SVector<f64, N>, qm: &SVector<f64, N>, gamma: &SVector<f64, N>, dgamma: &SVector<f64, N>) -> SVector<f64, N> {
-        let m = &self.model;
+        let drives = self.drives();
         let g = &self.gains;
         SVector::from_fn(|i, _| {
-            if m.elastic[i] { m.stiffness[i] / m.motor_inertia[i] * (qm[i] - q[i]) - g.k_vm * dgamma[i] - g.k_pm * gamma[i] } else { 0.0 }
+            let d = &drives[i];
+            if d.elastic { d.stiffness / d.motor_inertia * (qm[i] - q[i]) - g.k_vm * dgamma[i] - g.k_pm * gamma[i] } else { 0.0 }
         })
     }
 
@@ -629,9 +673,12 @@ impl<const N: usize> CompensationLaw<N> {
         let da = cp.coupling.map(|x| x.v1);
         let d2a = cp.coupling.map(|x| x.v2);
         let damping = cp.damping.re;
-        let (m, g) = (&self.model, &self.gains);
+        let (drives, g) = (self.drives(), &self.gains);
         let q = jets[0];
-        let forcing = SVector::<f64, N>::from_fn(|i, _| if m.elastic[i] { m.stiffness[i].powi(2) / m.motor_inertia[i] * (qm[i] - q[i]) } else { 0.0 });
+        let forcing = SVector::<f64, N>::from_fn(|i, _| {
+            let d = &drives[i];
+            if d.elastic { d.stiffness.powi(2) / d.motor_inertia * (qm[i] - q[i]) } else { 0.0 }
+        });
         let rhs = forcing - (da * 2.0 + a * g.k_vm) * dxi_p - (d2a + da * g.k_vm + a * g.k_pm) * xi_p;
         let particular = self.damped_solve(&a, damping, &rhs)?;
         let sigma = self.secondary(q, jets[1], &cp.null.basis.basis.map(|x| x.re));
@@ -642,7 +689,7 @@ impl<const N: usize> CompensationLaw<N> {
 
     /// The law at one instant: the controller state, the measured plant state and the
     /// reference `xd = [x_d, ẋ_d, ẍ_d, x_d⁽³⁾, x_d⁽⁴⁾]`.
-    pub fn command(&self, state: &CompensationState<N>, meas: &ArmState<f64, N>, xd: &[Vector2<f64>; 5]) -> Result<CompensationCommand<N>, LawError> {
+    pub fn command(&self, state: &CompensationState<N>, meas: &ArmState<f64, N>, xd: &[SVector<f64, M>; 5]) -> Result<CompensationCommand<N, M>, LawError> {
         let reference = &state.basis_reference;
         let compensation = self.options.compensation;
         let d2gamma = self.gamma_acceleration(&meas.q, &meas.qm, &state.gamma, &state.dgamma);
@@ -667,7 +714,7 @@ impl<const N: usize> CompensationLaw<N> {
             Compensation::Indirect => NullInput::Gamma(jet1(&state.gamma, &state.dgamma)),
             Compensation::Direct => NullInput::Coordinates(jet1(&state.xi_p, &state.dxi_p)),
         };
-        let x1: [Vector2<Dual64>; 3] = std::array::from_fn(|k| jet1(&xd[k], &xd[k + 1]));
+        let x1: [SVector<Dual64, M>; 3] = std::array::from_fn(|k| jet1(&xd[k], &xd[k + 1]));
         let (q1, dq1) = (jet1(&meas.q, &meas.dq), jet1(&meas.dq, &ddq));
         let r1 = self.resolve(&q1, &dq1, &x1, null1, reference)?;
         let state1 = ArmState { q: q1, dq: dq1, qm: jet1(&meas.qm, &meas.dqm), dqm: jet1(&meas.dqm, &zero) };
@@ -679,20 +726,22 @@ impl<const N: usize> CompensationLaw<N> {
             Compensation::Indirect => NullInput::Gamma(jet2([&state.gamma, &state.dgamma, &d2gamma])),
             Compensation::Direct => NullInput::Coordinates(jet2([&state.xi_p, &state.dxi_p, &d2xi_p])),
         };
-        let x2: [Vector2<Dual2_64>; 3] = std::array::from_fn(|k| jet2([&xd[k], &xd[k + 1], &xd[k + 2]]));
+        let x2: [SVector<Dual2_64, M>; 3] = std::array::from_fn(|k| jet2([&xd[k], &xd[k + 1], &xd[k + 2]]));
         let r2 = self.resolve(&jet2([&meas.q, &meas.dq, &ddq]), &jet2([&meas.dq, &ddq, &d3q]), &x2, null2, reference)?;
         let (q_md, dq_md, d2q_md) = (r2.q_md.map(|x| x.re), r2.q_md.map(|x| x.v1), r2.q_md.map(|x| x.v2));
 
-        let (m, g) = (&self.model, &self.gains);
-        let motor_friction = arm::friction(m, &meas.dqm);
+        let (drives, g) = (self.drives(), &self.gains);
+        let coulomb_velocity = self.model.coulomb_velocity();
         let tau = SVector::<f64, N>::from_fn(|i, _| {
-            if !m.elastic[i] {
+            let d = &drives[i];
+            if !d.elastic {
                 return r0.tau_rigid[i];
             }
-            let tracking = m.motor_inertia[i] * (d2q_md[i] + g.k_vm * (dq_md[i] - meas.dqm[i]) + g.k_pm * (q_md[i] - meas.qm[i])) + motor_friction[i];
+            let motor_friction = d.smooth_friction_of(meas.dqm[i], coulomb_velocity);
+            let tracking = d.motor_inertia * (d2q_md[i] + g.k_vm * (dq_md[i] - meas.dqm[i]) + g.k_pm * (q_md[i] - meas.qm[i])) + motor_friction;
             match self.options.motor_law {
                 MotorLaw::Compensate => tracking,
-                MotorLaw::CancelSpring => tracking + m.stiffness[i] * (meas.qm[i] - meas.q[i]),
+                MotorLaw::CancelSpring => tracking + d.stiffness * (meas.qm[i] - meas.q[i]),
             }
         });
         if !tau.iter().chain(d2q_md.iter()).all(|x: &f64| x.is_finite()) {
@@ -703,9 +752,10 @@ impl<const N: usize> CompensationLaw<N> {
             Compensation::Direct => (zero, zero, zero),
             _ => (state.gamma, state.dgamma, d2gamma),
         };
+        let (w0, _) = self.jacobian_thresholds();
         Ok(CompensationCommand {
             tau,
-            e_x: xd[0] - arm::tip(m, &meas.q),
+            e_x: xd[0] - self.model.tip(&self.model.pose(&meas.q)),
             tau_rigid: r0.tau_rigid,
             dtau_rigid: r1.tau_rigid.map(|x| x.eps),
             q_md,
@@ -723,10 +773,10 @@ impl<const N: usize> CompensationLaw<N> {
             coupling: cp.coupling,
             damping: cp.damping,
             measure: cp.measure,
-            torsion: SVector::from_fn(|i, _| if m.elastic[i] { meas.qm[i] - meas.q[i] } else { 0.0 }),
+            torsion: SVector::from_fn(|i, _| if drives[i].elastic { meas.qm[i] - meas.q[i] } else { 0.0 }),
             manipulability: cp.null.manipulability,
             jacobian_damping: cp.null.jacobian_damping,
-            jacobian_damped: cp.null.manipulability < self.options.jacobian_damping.w0,
+            jacobian_damped: cp.null.manipulability < w0,
             basis: cp.null.basis.basis,
             basis_conditioning: cp.null.basis.conditioning,
         })
@@ -739,10 +789,10 @@ impl<const N: usize> CompensationLaw<N> {
         let direct = self.options.compensation == Compensation::Direct;
         let predicted = self.options.in_step == InStep::Predicted;
         let reference = state.basis_reference;
-        // The model's accelerations at every stage: D, C, G by the recursions of
-        // `arm::recursive` and a Cholesky solve (at small N cheaper than the O(N) kernel
+        // The model's accelerations at every stage: D, C, G by the model's recursions and a
+        // Cholesky solve (for the planar arm at small N cheaper than the O(N) kernel
         // `arm::fast`; the same model as the dense one, to rounding).
-        let model_accel = |s: &ArmState<f64, N>| Pose::new(&s.q).recursive_accelerations(&self.model, s, tau, None);
+        let model_accel = |s: &ArmState<f64, N>| self.model.accelerations(&self.model.pose(&s.q), s, tau);
         let held_accel = model_accel(meas).ok_or(LawError::Singular("the model's inertia matrix is not positive definite"))?;
         let (z, dz) = if direct { (state.xi_p, state.dxi_p) } else { (state.gamma, state.dgamma) };
         let columns = [meas.q, meas.dq, meas.qm, meas.dqm, z, dz];
@@ -787,7 +837,7 @@ impl<const N: usize> CompensationLaw<N> {
         if current.conditioning < self.options.rebase_below {
             let renewed_reference = current.basis;
             if direct {
-                let end_pose = Pose::new(&jet1(&q_end, &dq_end));
+                let end_pose = self.model.pose(&jet1(&q_end, &dq_end));
                 let old = self.null_space_at::<Dual64>(&end_pose, Some(&reference))?.basis;
                 let new = self.null_space_at::<Dual64>(&end_pose, Some(&renewed_reference))?.basis;
                 // Keep ξ = Pξ_p and ξ̇ = Ṗξ_p + Pξ̇_p continuous.
@@ -815,8 +865,10 @@ fn guarded_sqrt<T: Scalar>(x: T) -> T {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::arm;
     use crate::control::trajectory::Path;
     use crate::math::timing::TimingLaw;
+    use nalgebra::Vector2;
 
     fn deg<const N: usize>(v: [f64; N]) -> SVector<f64, N> {
         SVector::from_fn(|i, _| v[i].to_radians())
@@ -1266,14 +1318,15 @@ mod tests {
         let thesis = law_for(&s6_arm(1.0), Compensation::Indirect, MotorLaw::Compensate);
         let five = CompensationLaw::<5>::thesis();
         let mut worst: f64 = 0.0;
-        let w0 = DEFAULT_JACOBIAN_DAMPING.w0;
+        let w0 = thesis.jacobian_thresholds().0;
         for q in configurations::<3>(200) {
             if let Some(cp) = thesis.coupling::<f64>(&q, None).ok().filter(|cp| cp.null.manipulability >= w0) {
                 worst = worst.max(cp.coupling.amax());
             }
         }
+        let w0_five = five.jacobian_thresholds().0;
         for q in configurations::<5>(200) {
-            if let Some(cp) = five.coupling::<f64>(&q, None).ok().filter(|cp| cp.null.manipulability >= w0) {
+            if let Some(cp) = five.coupling::<f64>(&q, None).ok().filter(|cp| cp.null.manipulability >= w0_five) {
                 worst = worst.max(cp.coupling.amax());
             }
         }
@@ -1308,7 +1361,7 @@ mod tests {
         // singular (radial) direction: the damped law stays bounded and says so; the
         // undamped one grows without bound.
         let law = law_for(&s6_arm(0.5), Compensation::Indirect, MotorLaw::Compensate);
-        let undamped = CompensationLaw { options: Options { jacobian_damping: JacobianDamping { alpha0: 0.0, self_motion: 0.0, ..DEFAULT_JACOBIAN_DAMPING }, ..law.options }, ..law.clone() };
+        let undamped = CompensationLaw { options: Options { jacobian_damping: JacobianDamping { alpha0_relative: 0.0, self_motion: 0.0, ..DEFAULT_JACOBIAN_DAMPING }, ..law.options }, ..law.clone() };
         let mut state = law.initial_state(&deg([60.0, -120.0, 60.0])).unwrap();
         state.gamma[2] = 0.01;
         let at = |eps: f64| {

@@ -109,13 +109,19 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
     let compensation = b.boolean_parameter("compensation", true, "true: the self-motion cancels the torsion; false: ξ = 0 (minimum joint acceleration), the baselines").vr();
     let alpha0 = gain(&mut b, "alpha0", "1", o.damping.alpha0, "Largest damping α₀ of the solve for ξ_p (2.3.14); 0 = plain pseudo-inverse");
     let h0 = gain(&mut b, "h0", "1", o.damping.h0, "The damping acts below this measure h₀ of A (h = sqrt(det(A Aᵀ)), or its smallest singular value for r < s)");
-    let jacobian_alpha0 = gain(&mut b, "jacobian.alpha0", "1", o.jacobian_damping.alpha0, "Largest damping of J⁺ near a kinematic singularity");
+    let jacobian_alpha0 = gain(
+        &mut b,
+        "jacobian.alpha0",
+        "1",
+        o.jacobian_damping.alpha0_relative,
+        "Largest damping of J⁺ near a kinematic singularity, relative to the reach R (the sum of the link lengths): α₀ = jacobian.alpha0·R² [m²] is added to J Jᵀ (default 0.01/9: 0.01 m² on the 3 m thesis arm)",
+    );
     let jacobian_w0 = gain(
         &mut b,
         "jacobian.w0",
         "1",
-        o.jacobian_damping.w0,
-        "Kinematic singular region: below this manipulability w = sqrt(det(J Jᵀ)) [m²] J⁺ is damped (jacobian.alpha0) and so is the self-motion (jacobian.self_motion). At the defaults the S6 arm driven into its stretched pose keeps |tau| below 1e4 N.m",
+        o.jacobian_damping.w0_relative,
+        "Kinematic singular region, relative to the reach R (the sum of the link lengths): below the manipulability w = sqrt(det(J Jᵀ)) = jacobian.w0·R² [m²] J⁺ is damped (jacobian.alpha0) and so is the self-motion (jacobian.self_motion) (default 0.35/9: 0.35 m² on the 3 m thesis arm). At the defaults the S6 arm driven into its stretched pose keeps |tau| below 1e4 N.m",
     );
     let jacobian_self_motion = gain(
         &mut b,
@@ -208,10 +214,11 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
                       nothing there; it acts when the mass is away from the tip. A is also ∝ sin q₂. See \
                       control::compensation for the proofs and the reading of the OCR's equations. Diagnostics per elastic \
                       joint are indexed by joint (0 for rigid joints). Near a kinematic singularity (w = sqrt(det(J Jᵀ)) < \
-                      jacobian.w0) J⁺ becomes the DLS Jᵀ(J Jᵀ + α_J I)⁻¹ with α_J = jacobian.alpha0·(1 − w²/w₀²)² and the \
+                      w₀ = jacobian.w0·R², R the reach, the sum of the link lengths) J⁺ becomes the DLS Jᵀ(J Jᵀ + α_J I)⁻¹ \
+                      with α_J = jacobian.alpha0·R²·(1 − w²/w₀²)² and the \
                       resolved acceleration gets the self-motion damping −jacobian.self_motion·(1 − w²/w₀²)²(I − J*J) q̇_l: \
                       with ξ = 0 nothing else removes self-motion velocity, and an arm driven into a stretched pose would \
-                      whirl round it (|τ| reached 1e19 N·m with the former w₀ = 0.05; at the defaults it stays below \
+                      whirl round it (|τ| reached 1e19 N·m with the former w₀ = 0.05 m²; at the defaults it stays below \
                       1e4 N·m and the arm comes to rest). This is reported with fmi2Warning, as is α₀ = 0 near A = 0. Master types: {rule} (measurement group q, dq, qm, dqm; \
                       reference group xd … d4xd; the prediction uses substeps of at most 0.25 ms)."
                 .replace("{rule}", input_delay::RULE),
@@ -285,7 +292,9 @@ impl<const N: usize> FlexCompensation<N> {
             compensation,
             motor_law,
             damping: AutoDamping { alpha0: finite_nonneg(values, l.alpha0, "alpha0")?, h0: finite_nonneg(values, l.h0, "h0")? },
-            jacobian_damping: JacobianDamping { alpha0: finite_nonneg(values, l.jacobian_alpha0, "jacobian.alpha0")?, w0: finite_nonneg(values, l.jacobian_w0, "jacobian.w0")?,
+            jacobian_damping: JacobianDamping {
+                alpha0_relative: finite_nonneg(values, l.jacobian_alpha0, "jacobian.alpha0")?,
+                w0_relative: finite_nonneg(values, l.jacobian_w0, "jacobian.w0")?,
                 self_motion: finite_nonneg(values, l.jacobian_self_motion, "jacobian.self_motion")?,
             },
             secondary,

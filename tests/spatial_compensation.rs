@@ -1,0 +1,249 @@
+//! The chapter-6 law, generic over its model, on a spatial arm: 4 joints (base yaw z, then
+//! pitches y, y and a tilted joint 4 about (0.3, 1, 0.2)), links of 1 m with 10 kg centred
+//! mid-link (the thesis' S6-line-midmass proportions), joints 1–3 rigid (rotors D_mr = 1 kg·m²)
+//! and joint 4 elastic (K_t = 100 N·m/rad, D_mf = 1 kg·m²), no gravity (the thesis' arm is
+//! horizontal). The tip follows a 3-D straight line, nonic over 4 s, then holds 1 s; the spatial
+//! plant unit (torques held over h = 1 ms) is in the loop, as a Gauss–Seidel master drives it.
+//! The law runs at its defaults (indirect approach, α₀ = 0.25, h₀ = 0.5, the kinematic region
+//! w < 0.35/9·R³ with R = 3.3 m), against ξ = 0 with the motor laws 6.4.5 and 6.4.4.
+//!
+//! The line sweeps the tip round the base axis (closest to it at t ≈ 2.3 s, w ≈ 0.8 m³), where
+//! ξ = 0 needs its largest joint accelerations and so its largest torsion; the self-motion that
+//! cancels the filtered torsion moves the chain to where less is needed (the torsion of the
+//! compensated law is the T° of the module doc at its own state). With the kinematic region
+//! off (w₀ = 0) the reductions are 25 % and 35 %: they come from the compensation, not from the
+//! self-motion damping inside the region.
+use flexarm::arm::ArmState;
+use flexarm::arm::fast::FrictionLaw;
+use flexarm::arm::spatial::{JointDescription, JointDrive, LinkInertia, RobotDescription, SpatialArm, aba};
+use flexarm::arm::task::TaskArm;
+use flexarm::control::compensation::{Compensation, CompensationLaw, CompensationState, MotorLaw, Options};
+use flexarm::control::trajectory::Path;
+use flexarm::math::timing::TimingLaw;
+use flexarm::units::spatial_plant::{SpatialPlant, table};
+use flexarm::units::{Unit, Values};
+use nalgebra::{SVector, Vector3};
+
+type Law = CompensationLaw<4, 3, SpatialArm<4>>;
+
+/// The arm: joint 1 at the base, joint 2 0.3 m above it, then three 1 m links along each joint
+/// frame's z, 10 kg each centred mid-link (a thin rod's inertia about its centre), 5 kg for the
+/// base link on the yaw axis.
+fn arm4() -> RobotDescription {
+    let axes = [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [0.0, 1.0, 0.0], [0.3, 1.0, 0.2]];
+    let lengths = [0.3, 1.0, 1.0, 1.0];
+    let masses = [5.0, 10.0, 10.0, 10.0];
+    let joints = (0..4)
+        .map(|i| {
+            let (m, l) = (masses[i], lengths[i]);
+            let across = m * l * l / 12.0;
+            JointDescription {
+                name: format!("joint{}", i + 1),
+                link: format!("link{}", i + 1),
+                origin_xyz: [0.0, 0.0, if i == 0 { 0.0 } else { lengths[i - 1] }],
+                origin_rpy: [0.0; 3],
+                axis: axes[i],
+                inertia: LinkInertia { mass: m, com: [0.0, 0.0, l / 2.0], inertia: [across, 0.0, 0.0, across, 0.0, 0.002 * m] },
+                drive: if i == 3 {
+                    JointDrive { elastic: true, stiffness: 100.0, damping: 0.0, motor_inertia: 1.0, viscous: 0.0, coulomb: 0.0 }
+                } else {
+                    JointDrive { elastic: false, stiffness: 0.0, damping: 0.0, motor_inertia: 1.0, viscous: 0.0, coulomb: 0.0 }
+                },
+            }
+        })
+        .collect();
+    RobotDescription {
+        name: "arm4".into(),
+        base_link: "base".into(),
+        tip_link: "link4".into(),
+        joints,
+        tip_xyz: [0.0, 0.0, lengths[3]],
+        tip_rpy: [0.0; 3],
+        gravity: [0.0; 3],
+        coulomb_velocity: 1e-3,
+    }
+}
+
+/// q(0) = [0, 30, 120, −60]°, at rest (tip (1.94, 0.33, 0.25) m).
+fn start() -> SVector<f64, 4> {
+    SVector::from([0.0f64, 30.0, 120.0, -60.0].map(f64::to_radians))
+}
+
+/// From the start tip straight to (−0.5, 0.8, −0.7) m, nonic over 4 s.
+fn line(model: &SpatialArm<4>) -> Path<3> {
+    let tip0 = model.tip(&model.pose(&start()));
+    Path::Line { start: tip0, end: Vector3::new(-0.5, 0.8, -0.7), duration: 4.0, law: TimingLaw::Nonic }
+}
+
+fn law(model: &SpatialArm<4>, compensation: Compensation, motor_law: MotorLaw) -> Law {
+    let mut law = Law::with_model(model.clone());
+    law.options = Options { compensation, motor_law, ..Options::default() };
+    law.validate().unwrap();
+    law
+}
+
+#[derive(Debug)]
+struct Figures {
+    max_ex: f64,
+    final_ex: f64,
+    /// max |q_m − q_l| of joint 4 (rad).
+    max_torsion: f64,
+    max_coupling: f64,
+    max_damping: f64,
+    min_manipulability: f64,
+    jacobian_damped: bool,
+}
+
+/// The closed loop with the spatial plant unit to `t_end`: the figures, and the plant's and the
+/// controller's states at `t_end`.
+fn run(law: &Law, description: &RobotDescription, path: &Path<3>, t_end: f64) -> (Figures, ArmState<f64, 4>, CompensationState<4>) {
+    let (spec, _) = table(description);
+    let mut values: Values = spec.start_values();
+    let vr = |name: &str| spec.by_name(name).unwrap().value_reference;
+    let q0 = start();
+    for k in 0..4 {
+        values.set(vr(&format!("q_start[{}]", k + 1)), q0[k]);
+    }
+    values.set(vr("solver.rtol"), 1e-12);
+    values.set(vr("solver.atol"), 1e-14);
+    let mut plant = SpatialPlant::<4>::new();
+    plant.initialize(&mut values, 0.0, &mut Vec::new()).unwrap();
+    let mut state = law.initial_state(&q0).unwrap();
+    let h = 1e-3;
+    let steps = (t_end / h).round() as usize;
+    let mut f = Figures { max_ex: 0.0, final_ex: 0.0, max_torsion: 0.0, max_coupling: 0.0, max_damping: 0.0, min_manipulability: f64::INFINITY, jacobian_damped: false };
+    for k in 0..=steps {
+        let t = k as f64 * h;
+        let s = *plant.state();
+        let cmd = law.command(&state, &s, &path.sample(t)).unwrap_or_else(|e| panic!("t = {t}: {e}"));
+        f.max_ex = f.max_ex.max(cmd.e_x.norm());
+        f.final_ex = cmd.e_x.norm();
+        f.max_torsion = f.max_torsion.max((s.qm[3] - s.q[3]).abs());
+        f.max_coupling = f.max_coupling.max(cmd.coupling.amax());
+        f.max_damping = f.max_damping.max(cmd.damping);
+        f.min_manipulability = f.min_manipulability.min(cmd.manipulability);
+        f.jacobian_damped |= cmd.jacobian_damped;
+        if k == steps {
+            break;
+        }
+        for i in 0..4 {
+            values.set(vr(&format!("tau[{}]", i + 1)), cmd.tau[i]);
+        }
+        state = law.advance(&state, &s, &cmd.tau, h).unwrap_or_else(|e| panic!("t = {t}: {e}"));
+        plant.step(&mut values, t, h, &mut Vec::new()).unwrap_or_else(|e| panic!("t = {t}: {e}"));
+    }
+    (f, *plant.state(), state)
+}
+
+fn print(name: &str, f: &Figures) {
+    println!(
+        "{name}: max|e_x| {:.3e} m, final {:.2e} m, peak torsion {:.4}° ({:.4e} rad), max|A| {:.3} kg·m², max α {:.3}, min w {:.3} m³, J damped: {}",
+        f.max_ex,
+        f.final_ex,
+        f.max_torsion.to_degrees(),
+        f.max_torsion,
+        f.max_coupling,
+        f.max_damping,
+        f.min_manipulability,
+        f.jacobian_damped
+    );
+}
+
+#[test]
+fn the_compensation_lowers_the_peak_torsion_of_a_spatial_arm() {
+    let description = arm4();
+    let model = SpatialArm::<4>::from_description(&description).unwrap();
+    let path = line(&model);
+    let figures = |c, m| run(&law(&model, c, m), &description, &path, 5.0).0;
+    let compensated = figures(Compensation::Indirect, MotorLaw::Compensate);
+    let plain = figures(Compensation::Off, MotorLaw::Compensate);
+    let cancel = figures(Compensation::Off, MotorLaw::CancelSpring);
+    print("compensation + 6.4.5", &compensated);
+    print("ξ = 0 + 6.4.5", &plain);
+    print("ξ = 0 + 6.4.4", &cancel);
+    let lower = |than: &Figures| 1.0 - compensated.max_torsion / than.max_torsion;
+    println!("peak torsion lowered by {:.1} % against ξ = 0 + 6.4.5, by {:.1} % against ξ = 0 + 6.4.4", 100.0 * lower(&plain), 100.0 * lower(&cancel));
+    // Measured: peak torsion 1.175° (compensation), 1.464° (6.4.5), 1.649° (6.4.4): 19.7 % and
+    // 28.7 % lower; max|e_x| 2.5e-4 m; max|A| 0.74 kg·m², A crosses 0 (α reaches α₀).
+    assert!(compensated.max_coupling >= 0.1, "the self-motion has no authority: max|A| = {}", compensated.max_coupling);
+    assert!(compensated.max_torsion < plain.max_torsion, "{compensated:?} against {plain:?}");
+    assert!(compensated.max_ex <= 1e-3, "max|e_x| = {}", compensated.max_ex);
+}
+
+/// The law's jets (q̈_l, q_l⁽³⁾, τ̇_l1, q̇_md, q̈_md, ξ̇_p, ξ̈_p, γ̈) against central differences
+/// of its f64 outputs along the true continuous closed loop (plant = model, the law evaluated at
+/// every instant, γ integrated with it) through the state the sampled loop reached at t0:
+/// error ∝ δ², as for the planar law (src/control/compensation.rs). At t0 = 1 s the inverses
+/// are exact (α = 0, w > w₀); at t0 = 2.5 s both the DLS of A (α > 0) and the kinematic region
+/// (w < w₀) act. δ = 4e-4 and 2e-4 s: below that the rounding of q_md (β_p e_x amplifies that of
+/// Λ(q) and of the reference loop's state about 70-fold) reaches the truncation error of the
+/// differences (q̇_md's ratio was 3.5 at δ = 2e-4/1e-4 with 200 RK4 substeps).
+#[test]
+fn the_jets_of_the_spatial_compensation_match_central_differences() {
+    let description = arm4();
+    let model = SpatialArm::<4>::from_description(&description).unwrap();
+    let path = line(&model);
+    let law = law(&model, Compensation::Indirect, MotorLaw::Compensate);
+    let (w0, _) = law.jacobian_thresholds();
+    type X = (ArmState<f64, 4>, SVector<f64, 4>, SVector<f64, 4>);
+    for t0 in [1.0, 2.5] {
+        let (_, s0, c0) = run(&law, &description, &path, t0);
+        let command = |t: f64, x: &X| {
+            let mut c = c0.clone();
+            (c.gamma, c.dgamma) = (x.1, x.2);
+            law.command(&c, &x.0, &path.sample(t)).unwrap()
+        };
+        let rhs = |t: f64, x: &X| -> X {
+            let cmd = command(t, x);
+            let (ddq, ddqm) = aba::accelerations(&model, &x.0, &cmd.tau, &Vector3::zeros(), FrictionLaw::Smooth).unwrap();
+            (ArmState { q: x.0.dq, dq: ddq, qm: x.0.dqm, dqm: ddqm }, x.2, cmd.d2gamma)
+        };
+        let add = |x: &X, k: &X, h: f64| -> X {
+            let s = ArmState { q: x.0.q + k.0.q * h, dq: x.0.dq + k.0.dq * h, qm: x.0.qm + k.0.qm * h, dqm: x.0.dqm + k.0.dqm * h };
+            (s, x.1 + k.1 * h, x.2 + k.2 * h)
+        };
+        let advance = |x0: &X, dt: f64| -> X {
+            let n = 20;
+            let h = dt / n as f64;
+            let mut x = *x0;
+            for i in 0..n {
+                let t = t0 + i as f64 * h;
+                let k1 = rhs(t, &x);
+                let k2 = rhs(t + h / 2.0, &add(&x, &k1, h / 2.0));
+                let k3 = rhs(t + h / 2.0, &add(&x, &k2, h / 2.0));
+                let k4 = rhs(t + h, &add(&x, &k3, h));
+                x = add(&add(&add(&add(&x, &k1, h / 6.0), &k2, h / 3.0), &k3, h / 3.0), &k4, h / 6.0);
+            }
+            x
+        };
+        let x0: X = (s0, c0.gamma, c0.dgamma);
+        let at = command(t0, &x0);
+        println!("t0 = {t0}: h = {:.3} kg·m², α = {:.3}, w = {:.3} m³ (w₀ = {w0:.3}), ξ_p = {:.3e}", at.measure, at.damping, at.manipulability, at.xi_p[0]);
+        // Away from the kinks of α (h = h₀ = 0.5, A = 0) and of the kinematic region (w = w₀).
+        assert!((at.measure - 0.5).abs() > 0.02 && at.measure > 0.05 && (at.manipulability - w0).abs() > 0.02 * w0);
+        let names = ["q̈_l", "q_l⁽³⁾", "τ̇_l1", "q̇_md", "q̈_md", "ξ̇_p", "ξ̈_p", "γ̈"];
+        let mut errors = Vec::new();
+        for delta in [4e-4, 2e-4] {
+            let (xp, xm) = (advance(&x0, delta), advance(&x0, -delta));
+            let (cp, cm) = (command(t0 + delta, &xp), command(t0 - delta, &xm));
+            let rel = |plus: &SVector<f64, 4>, minus: &SVector<f64, 4>, exact: &SVector<f64, 4>| ((plus - minus) / (2.0 * delta) - exact).amax() / exact.amax();
+            errors.push([
+                rel(&xp.0.dq, &xm.0.dq, &at.ddq_l),
+                rel(&cp.ddq_l, &cm.ddq_l, &at.d3q_l),
+                rel(&cp.tau_rigid, &cm.tau_rigid, &at.dtau_rigid),
+                rel(&cp.q_md, &cm.q_md, &at.dq_md),
+                rel(&cp.dq_md, &cm.dq_md, &at.d2q_md),
+                rel(&cp.xi_p, &cm.xi_p, &at.dxi_p),
+                rel(&cp.dxi_p, &cm.dxi_p, &at.d2xi_p),
+                rel(&xp.2, &xm.2, &at.d2gamma),
+            ]);
+        }
+        for (k, name) in names.iter().enumerate() {
+            let (coarse, fine) = (errors[0][k], errors[1][k]);
+            let ratio = coarse / fine;
+            println!("t0 = {t0}: {name}: relative error {coarse:.2e} (δ = 4e-4 s), {fine:.2e} (δ/2), ratio {ratio:.2}");
+            assert!(fine < 1e-4, "t0 = {t0}: {name}: relative error {fine:e}");
+            assert!(ratio > 3.5 && ratio < 4.5, "t0 = {t0}: {name}: error ratio {ratio} (∝ δ² gives 4)");
+        }
+    }
+}

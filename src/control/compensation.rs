@@ -216,7 +216,9 @@ pub enum InStep {
     Predicted,
 }
 
-/// Automatic damping `α = α₀(1 − h/h₀)` for h < h₀, else 0 (2.3.14).
+/// Automatic damping `α = α₀(1 − h/h₀)` for h < h₀, else 0 (2.3.14). Absolute, unlike the
+/// kinematic region's: h measures A, an inertia (kg·m², to the power s for r ≥ s), which the
+/// reach alone does not scale; the thesis' α₀ = 0.25, h₀ = 0.5 suit arms of its 10 kg, 1 m links.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AutoDamping {
     pub alpha0: f64,

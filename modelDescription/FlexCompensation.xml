@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="FlexCompensation"
-  guid="{f88916dd-007c-5b0e-a70e-cc98e562169b}"
+  guid="{9df8ad44-1c4f-561e-b2ac-487427f14815}"
   description="Redundancy resolution that cancels the torsion of the elastic joints of a planar arm with rigid and elastic joints (Lin 1993, ch. 6)"
   author="The flexarm developers"
   version="0.1.0"
@@ -113,8 +113,8 @@
     <ScalarVariable name="jacobian.alpha0" valueReference="9" description="Largest damping of J⁺ near a kinematic singularity, relative to the reach R (the sum of the link lengths): α₀ = jacobian.alpha0·R² [m²] is added to J Jᵀ (default 0.01/9: 0.01 m² on the 3 m thesis arm)" causality="parameter" variability="tunable" initial="exact">
       <Real unit="1" min="0.0" start="0.0011111111111111111"/>
     </ScalarVariable>
-    <ScalarVariable name="jacobian.w0" valueReference="10" description="Kinematic singular region, relative to the reach R (the sum of the link lengths): below the manipulability w = sqrt(det(J Jᵀ)) = jacobian.w0·R² [m²] J⁺ is damped (jacobian.alpha0) and so is the self-motion (jacobian.self_motion) (default 0.35/9: 0.35 m² on the 3 m thesis arm). At the defaults the S6 arm driven into its stretched pose keeps |tau| below 1e4 N.m" causality="parameter" variability="tunable" initial="exact">
-      <Real unit="1" min="0.0" start="0.03888888888888889"/>
+    <ScalarVariable name="jacobian.w0" valueReference="10" description="Kinematic singular region, relative to the reach R (the sum of the link lengths): below the manipulability w₀ = (jacobian.w0·R)^m, w = sqrt(det(J Jᵀ)), m the task dimension, J⁺ is damped (jacobian.alpha0) and so is the self-motion (jacobian.self_motion) (default √0.35/3 = 0.1972: 0.35 m² on the 3 m thesis arm). At the defaults the S6 arm driven into its stretched pose keeps |tau| below 1e4 N.m" causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" min="0.0" start="0.19720265943665385"/>
     </ScalarVariable>
     <ScalarVariable name="jacobian.self_motion" valueReference="11" description="Self-motion damping k_s in the kinematic singular region: the resolved acceleration gets −k_s(1 − w²/w₀²)²(I − J*J) q̇ (0: none)" causality="parameter" variability="tunable" initial="exact">
       <Real unit="1/s" min="0.0" start="20.0"/>

@@ -1833,7 +1833,7 @@ fn hybrid_with_the_joint_range_criterion_passes_the_stretched_singularity() {
     assert_passes_the_singularity(HYBRID, &[("criterion", 2.0), ("lambda", 0.2)]);
 }
 
-/// At the defaults: inside the kinematic singular region (w < jacobian.w0·R² = 0.35 m² on this
+/// At the defaults: inside the kinematic singular region (w < (jacobian.w0·R)² = 0.35 m² on this
 /// 3 m arm) the damped J⁺
 /// and the self-motion damping of 20/s. Before the self-motion damping (issue 10), at
 /// w₀ = 0.05, |τ| grew to 1e19 N·m with no warning and the controller's integration discarded
@@ -1844,8 +1844,8 @@ fn flex_compensation_with_default_damping_passes_the_stretched_singularity() {
 }
 
 /// With the region entered earlier than by default (w < 1 m² instead of 0.35 m², α₀ = 0.1 m²
-/// instead of 0.01 m²; the parameters are relative to R² = 9 m²).
+/// instead of 0.01 m²; w₀ = (jacobian.w0·R)², α₀ = jacobian.alpha0·R², R = 3 m).
 #[test]
 fn flex_compensation_with_early_damping_passes_the_stretched_singularity() {
-    assert_passes_the_singularity(COMPENSATION, &[("jacobian.w0", 1.0 / 9.0), ("jacobian.alpha0", 0.1 / 9.0)]);
+    assert_passes_the_singularity(COMPENSATION, &[("jacobian.w0", 1.0 / 3.0), ("jacobian.alpha0", 0.1 / 9.0)]);
 }

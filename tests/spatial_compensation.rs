@@ -5,14 +5,14 @@
 //! horizontal). The tip follows a 3-D straight line, nonic over 4 s, then holds 1 s; the spatial
 //! plant unit (torques held over h = 1 ms) is in the loop, as a Gauss–Seidel master drives it.
 //! The law runs at its defaults (indirect approach, α₀ = 0.25, h₀ = 0.5, the kinematic region
-//! w < 0.35/9·R³ with R = 3.3 m), against ξ = 0 with the motor laws 6.4.5 and 6.4.4.
+//! w < (0.197·R)³ = 0.28 m³ with R = 3.3 m), against ξ = 0 with the motor laws 6.4.5 and 6.4.4.
 //!
 //! The line sweeps the tip round the base axis (closest to it at t ≈ 2.3 s, w ≈ 0.8 m³), where
 //! ξ = 0 needs its largest joint accelerations and so its largest torsion; the self-motion that
 //! cancels the filtered torsion moves the chain to where less is needed (the torsion of the
-//! compensated law is the T° of the module doc at its own state). With the kinematic region
-//! off (w₀ = 0) the reductions are 25 % and 35 %: they come from the compensation, not from the
-//! self-motion damping inside the region.
+//! compensated law is the T° of the module doc at its own state). The run stays outside the
+//! kinematic region (w ≥ 0.78 m³): the reductions, 25 % against 6.4.5 and 35 % against 6.4.4,
+//! come from the compensation alone.
 use flexarm::arm::ArmState;
 use flexarm::arm::fast::FrictionLaw;
 use flexarm::arm::spatial::{JointDescription, JointDrive, LinkInertia, RobotDescription, SpatialArm, aba};

@@ -228,9 +228,10 @@ pub struct AutoDamping {
 /// Near kinematic singularities, w = √det(JJᵀ) < w₀: the DLS of J with
 /// `α_J = α₀(1 − w²/w₀²)²`, and the self-motion damping `−k_s (1 − w²/w₀²)² (I − J*J) q̇` in
 /// the resolved acceleration (`self_motion` = k_s, 1/s). The thresholds are relative to the
-/// model's reach R ([`TaskArm::reach`]), so that one default serves arms of any size:
-/// `w₀ = w0_relative · R^M` (w has the units of m^M) and `α₀ = alpha0_relative · R²` (α is
-/// added to JJᵀ, m²).
+/// model's reach R ([`TaskArm::reach`]), so that one default serves arms of any size and a
+/// task in the plane or in space, as the chapter-5 law's ([`crate::math::linalg::RelativeDamping`]):
+/// `w₀ = (w0_relative · R)^M` (w^(1/M), the geometric mean of J's singular values, below a
+/// fraction of the reach) and `α₀ = alpha0_relative · R²` (α is added to JJᵀ, m²).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct JacobianDamping {
     pub alpha0_relative: f64,
@@ -241,14 +242,15 @@ pub struct JacobianDamping {
 impl JacobianDamping {
     /// (w₀, α₀) of an arm of reach `reach` and task dimension `m`.
     pub fn thresholds(&self, reach: f64, m: usize) -> (f64, f64) {
-        (self.w0_relative * reach.powi(m as i32), self.alpha0_relative * reach * reach)
+        ((self.w0_relative * reach).powi(m as i32), self.alpha0_relative * reach * reach)
     }
 }
 
-/// Default kinematic singular region w < 0.35/9 R^M, α₀ = 0.01/9 R², self-motion damping
-/// 20/s: on the thesis arm (R = 3 m, M = 2) w < 0.35 m² and α₀ = 0.01 m², the values these
-/// were sized with (S6-line and S6-line-midmass stay above 0.38 m²).
-pub const DEFAULT_JACOBIAN_DAMPING: JacobianDamping = JacobianDamping { alpha0_relative: 0.01 / 9.0, w0_relative: 0.35 / 9.0, self_motion: 20.0 };
+/// Default kinematic singular region w < (0.1972 R)^M (0.1972 = √0.35 / 3), α₀ = 0.01/9 R²,
+/// self-motion damping 20/s: on the thesis arm (R = 3 m, M = 2) exactly w < 0.35 m² and
+/// α₀ = 0.01 m², the values these were sized with (S6-line and S6-line-midmass stay above
+/// 0.38 m²).
+pub const DEFAULT_JACOBIAN_DAMPING: JacobianDamping = JacobianDamping { alpha0_relative: 0.01 / 9.0, w0_relative: 0.19720265943665385, self_motion: 20.0 };
 
 /// Default tolerances of the in-step integration. Along a closed loop one DOPRI5 step spans the
 /// 1 ms communication step at this tolerance as at 1e-10/1e-12 (S6-line-midmass: the indirect

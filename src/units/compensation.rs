@@ -121,7 +121,7 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
         "jacobian.w0",
         "1",
         o.jacobian_damping.w0_relative,
-        "Kinematic singular region, relative to the reach R (the sum of the link lengths): below the manipulability w = sqrt(det(J Jᵀ)) = jacobian.w0·R² [m²] J⁺ is damped (jacobian.alpha0) and so is the self-motion (jacobian.self_motion) (default 0.35/9: 0.35 m² on the 3 m thesis arm). At the defaults the S6 arm driven into its stretched pose keeps |tau| below 1e4 N.m",
+        "Kinematic singular region, relative to the reach R (the sum of the link lengths): below the manipulability w₀ = (jacobian.w0·R)^m, w = sqrt(det(J Jᵀ)), m the task dimension, J⁺ is damped (jacobian.alpha0) and so is the self-motion (jacobian.self_motion) (default √0.35/3 = 0.1972: 0.35 m² on the 3 m thesis arm). At the defaults the S6 arm driven into its stretched pose keeps |tau| below 1e4 N.m",
     );
     let jacobian_self_motion = gain(
         &mut b,
@@ -214,7 +214,7 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
                       nothing there; it acts when the mass is away from the tip. A is also ∝ sin q₂. See \
                       control::compensation for the proofs and the reading of the OCR's equations. Diagnostics per elastic \
                       joint are indexed by joint (0 for rigid joints). Near a kinematic singularity (w = sqrt(det(J Jᵀ)) < \
-                      w₀ = jacobian.w0·R², R the reach, the sum of the link lengths) J⁺ becomes the DLS Jᵀ(J Jᵀ + α_J I)⁻¹ \
+                      w₀ = (jacobian.w0·R)^m, R the reach, the sum of the link lengths, m the task dimension) J⁺ becomes the DLS Jᵀ(J Jᵀ + α_J I)⁻¹ \
                       with α_J = jacobian.alpha0·R²·(1 − w²/w₀²)² and the \
                       resolved acceleration gets the self-motion damping −jacobian.self_motion·(1 − w²/w₀²)²(I − J*J) q̇_l: \
                       with ξ = 0 nothing else removes self-motion velocity, and an arm driven into a stretched pose would \

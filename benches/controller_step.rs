@@ -105,10 +105,15 @@ struct Recorded {
 }
 
 fn record(spec: &ModelSpec, family: &str, case: &str, tau: &[u32]) -> Recorded {
+    record_from(spec, family, case, tau, "")
+}
+
+/// [`record`] on the FMUs of `<dist>/<folder>` (a URDF build's).
+fn record_from(spec: &ModelSpec, family: &str, case: &str, tau: &[u32], folder: &str) -> Recorded {
     use master::cosim::{Master, Method};
     use master::scenario::Scenario;
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let dist = std::env::var_os("FLEXARM_DIST").map(PathBuf::from).unwrap_or_else(|| root.join("dist"));
+    let dist = dist().join(folder);
     let scenario = Scenario::from_file(&root.join("examples/scenarios").join(format!("{family}.toml"))).expect("scenario loads");
     let inputs: Vec<&flexarm::units::Variable> = spec.variables.iter().filter(|v| v.causality == Causality::Input && v.kind == Kind::Real).collect();
     let names: Vec<String> = inputs.iter().map(|v| format!("ctrl.{}", v.name)).chain(tau.iter().map(|&vr| format!("ctrl.{}", spec.variables[vr as usize].name))).collect();
@@ -123,11 +128,21 @@ fn record(spec: &ModelSpec, family: &str, case: &str, tau: &[u32]) -> Recorded {
     Recorded { inputs: inputs.iter().map(|v| v.value_reference).collect(), rows, torques, start }
 }
 
+fn dist() -> PathBuf {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    std::env::var_os("FLEXARM_DIST").map(PathBuf::from).unwrap_or_else(|| root.join("dist"))
+}
+
 /// Median (ns) of update_outputs + doStep of a controller fed the inputs of its closed-loop
 /// run, point by point, as a Gauss–Seidel master sets them; also whether it reproduced that
 /// run's torques exactly (it must: same inputs, same state, same code).
 fn replay<U: Unit>(spec: ModelSpec, delay_vr: u32, tau: &[u32], family: &str, case: &str) -> (f64, bool) {
-    let recorded = record(&spec, family, case, tau);
+    replay_from::<U>(spec, delay_vr, tau, family, case, "")
+}
+
+/// [`replay`] on the FMUs of `<dist>/<folder>`.
+fn replay_from<U: Unit>(spec: ModelSpec, delay_vr: u32, tau: &[u32], family: &str, case: &str, folder: &str) -> (f64, bool) {
+    let recorded = record_from(&spec, family, case, tau, folder);
     let h = 1e-3;
     let mut samples = Vec::new();
     let mut identical = true;
@@ -188,6 +203,8 @@ fn main() {
     let (impact, same) = replay::<impact::ImpactImpedance<3>>(spec, l.input_delay_steps, &l.tau, "s4_impact", "rho1_k1e5");
     println!("| ImpactImpedance | S4-impact ρ = 1, k = 1e5 | {:.2} | 5 | {} |", impact / 1e3, if same { "bit for bit" } else { "NO" });
     println!();
+    spatial();
+    println!();
     for (delay, name) in [(0.0, "input_delay_steps = 0, Gauss-Seidel"), (1.0, "input_delay_steps = 1, Jacobi    ")] {
         let ((median, p90), (only, _), sink) = measure(delay);
         println!(
@@ -197,4 +214,24 @@ fn main() {
             only / 1e3
         );
     }
+}
+
+/// The spatial controllers of the arm7 build (`<dist>/arm7`, 7 joints, tip position m = 3), fed
+/// their S5-space inputs; the unit is built here for the robot of that build (its `robot.bin`).
+fn spatial() {
+    use flexarm::arm::spatial::{RobotDescription, SpatialArm};
+    use flexarm::units::controller_model::Spatial;
+    use flexarm::units::hybrid::build_for;
+    let bin = dist().join("arm7").join("robot.bin");
+    let Ok(bytes) = std::fs::read(&bin) else {
+        println!("(no {}: build arm7 for the spatial controllers, ./dev bench does)", bin.display());
+        return;
+    };
+    let robot = RobotDescription::from_bytes(&bytes).expect("a robot description");
+    println!("## Spatial controllers, arm7 (N = 7, m = 3), fed their scenario's inputs, Gauss-Seidel (load {})", common::load());
+    println!("| controller | scenario | median (µs) | target (µs) | torques of the closed loop reproduced |");
+    println!("|---|---|---:|---:|---|");
+    let (spec, l) = build_for::<3, Spatial>(7, Some(&robot));
+    let (hybrid, same) = replay_from::<HybridCartesianJoint<7, 3, SpatialArm<7>>>(spec, l.input_delay_steps, &l.tau, "s5_space", "hybrid", "arm7");
+    println!("| HybridCartesianJoint | S5-space hybrid | {:.2} | 10 | {} |", hybrid / 1e3, if same { "bit for bit" } else { "NO" });
 }

@@ -8,7 +8,9 @@ use super::spatial::kinematics::Frames;
 use super::spatial::{SpatialArm, crba, rnea};
 use super::{ArmParams, ArmState, DynamicsTerms, Pose};
 use crate::math::Scalar;
+use crate::math::linalg::{cholesky_factor, cholesky_solve_factored};
 use nalgebra::{SMatrix, SVector, Vector3};
+use num_dual::Dual64;
 
 /// An arm model as a law sees it.
 pub trait TaskArm<const N: usize, const M: usize>: Clone + std::fmt::Debug + PartialEq + Send + Sync + 'static {
@@ -56,6 +58,29 @@ pub trait TaskArm<const N: usize, const M: usize>: Clone + std::fmt::Debug + Par
         let drives: [JointDrive; N] = std::array::from_fn(|i| self.drive(i));
         let tip_torque = tip_force.map(|force| self.jacobian(pose).transpose() * force);
         self.terms(pose, &state.dq).accelerations_with(&drives, self.coulomb_velocity(), state, tau, tip_torque.as_ref())
+    }
+
+    /// `D q̈ + C + G` (D with the rigid joints' rotors): the link torques that give the
+    /// accelerations `ddq`.
+    fn inverse_dynamics<T: Scalar>(&self, pose: &Self::Pose<T>, dq: &SVector<T, N>, ddq: &SVector<T, N>) -> SVector<T, N> {
+        let terms = self.terms(pose, dq);
+        terms.mass * ddq + terms.bias + terms.gravity
+    }
+
+    /// The rate of the link accelerations under zero motor torques ([`Self::accelerations`]),
+    /// along the motion (q̇, q̈, q̇_m, q̈_m) of `state`: q_l⁽³⁾ (5.7.5). By default the
+    /// accelerations evaluated on first-order jets.
+    fn link_acceleration_rate(&self, state: &ArmState<f64, N>, ddq: &SVector<f64, N>, ddqm: &SVector<f64, N>) -> Option<SVector<f64, N>> {
+        let jet = |v: &SVector<f64, N>, rate: &SVector<f64, N>| SVector::<Dual64, N>::from_fn(|i, _| Dual64::new(v[i], rate[i]));
+        let moving = ArmState { q: jet(&state.q, &state.dq), dq: jet(&state.dq, ddq), qm: jet(&state.qm, &state.dqm), dqm: jet(&state.dqm, ddqm) };
+        self.accelerations(&self.pose(&moving.q), &moving, &SVector::zeros()).map(|(ddq, _)| ddq.map(|x| x.eps))
+    }
+
+    /// q̈_l under zero motor torques (5.7.4) and its rate q_l⁽³⁾ (5.7.5) along (q̇, q̈, q̇_m,
+    /// q̈_m): by default [`Self::accelerations`], then [`Self::link_acceleration_rate`].
+    fn link_motion(&self, state: &ArmState<f64, N>, ddqm: &SVector<f64, N>) -> Option<(SVector<f64, N>, SVector<f64, N>)> {
+        let (ddq, _) = self.accelerations(&self.pose(&state.q), state, &SVector::zeros())?;
+        Some((ddq, self.link_acceleration_rate(state, &ddq, ddqm)?))
     }
 }
 
@@ -161,11 +186,25 @@ impl<const N: usize> TaskArm<N, 3> for SpatialArm<N> {
     }
 
     fn mass_matrix<T: Scalar>(&self, pose: &SpatialPose<T, N>) -> SMatrix<T, N, N> {
-        let mut mass = crba::mass_matrix(self, &pose.q);
-        for i in (0..N).filter(|&i| !self.joints[i].drive.elastic) {
-            mass[(i, i)] += T::from(self.joints[i].drive.motor_inertia);
-        }
-        mass
+        self.mass_matrix_at(&pose.q)
+    }
+
+    /// One Newton–Euler pass, and the rigid joints' rotors: no inertia matrix.
+    fn inverse_dynamics<T: Scalar>(&self, pose: &SpatialPose<T, N>, dq: &SVector<T, N>, ddq: &SVector<T, N>) -> SVector<T, N> {
+        self.inverse_dynamics_at(&pose.q, dq, ddq)
+    }
+
+    fn link_acceleration_rate(&self, state: &ArmState<f64, N>, ddq: &SVector<f64, N>, ddqm: &SVector<f64, N>) -> Option<SVector<f64, N>> {
+        let (l, inverse_diagonal) = cholesky_factor(&self.mass_matrix_at(&state.q), N)?;
+        Some(self.rate_by_newton_euler(state, ddq, ddqm, &l, &inverse_diagonal))
+    }
+
+    /// The inertia matrix factored once for q̈ and q⁽³⁾; C + G by one Newton–Euler pass.
+    fn link_motion(&self, state: &ArmState<f64, N>, ddqm: &SVector<f64, N>) -> Option<(SVector<f64, N>, SVector<f64, N>)> {
+        let (l, inverse_diagonal) = cholesky_factor(&self.mass_matrix_at(&state.q), N)?;
+        let link_torque = SVector::<f64, N>::from_fn(|i, _| self.link_torque(i, state.q[i], state.dq[i], state.qm[i], state.dqm[i]));
+        let ddq = cholesky_solve_factored(&l, &inverse_diagonal, &(link_torque - rnea::bias_torques(self, &state.q, &state.dq)));
+        Some((ddq, self.rate_by_newton_euler(state, &ddq, ddqm, &l, &inverse_diagonal)))
     }
 
     fn drive(&self, i: usize) -> JointDrive {
@@ -180,6 +219,45 @@ impl<const N: usize> TaskArm<N, 3> for SpatialArm<N> {
     /// base does not count) and from the last joint to the tip frame: the chain stretched out.
     fn reach(&self) -> f64 {
         self.joints.iter().skip(1).map(|joint| joint.origin.translation.norm()).sum::<f64>() + self.tip.translation.norm()
+    }
+}
+
+impl<const N: usize> SpatialArm<N> {
+    /// D(q) with the rigid joints' rotors (no frames needed).
+    fn mass_matrix_at<T: Scalar>(&self, q: &SVector<T, N>) -> SMatrix<T, N, N> {
+        let mut mass = crba::mass_matrix(self, q);
+        for i in (0..N).filter(|&i| !self.joints[i].drive.elastic) {
+            mass[(i, i)] += T::from(self.joints[i].drive.motor_inertia);
+        }
+        mass
+    }
+
+    /// `D q̈ + C + G` with the rigid joints' rotors, by one Newton–Euler pass.
+    fn inverse_dynamics_at<T: Scalar>(&self, q: &SVector<T, N>, dq: &SVector<T, N>, ddq: &SVector<T, N>) -> SVector<T, N> {
+        let mut torque = rnea::inverse_dynamics(self, q, dq, ddq);
+        for i in (0..N).filter(|&i| !self.joints[i].drive.elastic) {
+            torque[i] += ddq[i] * T::from(self.joints[i].drive.motor_inertia);
+        }
+        torque
+    }
+
+    /// Joint i's link-side torque under zero motor torque, as [`DynamicsTerms::accelerations_with`]
+    /// has it: the spring of an elastic joint, the (smoothed) friction of a rigid one.
+    fn link_torque<T: Scalar>(&self, i: usize, q: T, dq: T, qm: T, dqm: T) -> T {
+        let drive = &self.joints[i].drive;
+        if drive.elastic { drive.spring_torque_of(q, dq, qm, dqm) } else { -drive.smooth_friction_of(dq, self.coulomb_velocity) }
+    }
+
+    /// Differentiating `D q̈ + C + G = u` along the motion: `D q⁽³⁾ = u̇ − (∂/∂q (D q̈ + C + G) q̇
+    /// + ∂C/∂q̇ q̈)`, the bracket by one Newton–Euler pass on first-order jets at q⁽³⁾ = 0, D (its
+    /// factor `l`, `inverse_diagonal`) on f64: a pass and a solve instead of the whole forward
+    /// dynamics on jets.
+    fn rate_by_newton_euler(&self, state: &ArmState<f64, N>, ddq: &SVector<f64, N>, ddqm: &SVector<f64, N>, l: &SMatrix<f64, N, N>, inverse_diagonal: &SVector<f64, N>) -> SVector<f64, N> {
+        let jet = |v: &SVector<f64, N>, rate: &SVector<f64, N>| SVector::<Dual64, N>::from_fn(|i, _| Dual64::new(v[i], rate[i]));
+        let (q, dq, qm, dqm) = (jet(&state.q, &state.dq), jet(&state.dq, ddq), jet(&state.qm, &state.dqm), jet(&state.dqm, ddqm));
+        let link_torque_rate = SVector::<f64, N>::from_fn(|i, _| self.link_torque(i, q[i], dq[i], qm[i], dqm[i]).eps);
+        let moving = self.inverse_dynamics_at(&q, &dq, &ddq.map(Dual64::from_re));
+        cholesky_solve_factored(l, inverse_diagonal, &(link_torque_rate - moving.map(|x| x.eps)))
     }
 }
 

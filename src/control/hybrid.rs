@@ -48,7 +48,7 @@
 use crate::arm::task::TaskArm;
 use crate::arm::{ArmParams, ArmState};
 use crate::math::jets::taylor_shift;
-use crate::math::linalg::{AutomaticDamping, RelativeDamping, automatic_damping, null_space_projector};
+use crate::math::linalg::{AutomaticDamping, RelativeDamping, automatic_damping};
 use crate::math::{Scalar, c};
 use crate::solver::{RhsError, rk4_with_first_slope};
 use nalgebra::{SMatrix, SVector};
@@ -184,7 +184,8 @@ impl<const N: usize, const M: usize, A: TaskArm<N, M>> HybridLaw<N, M, A> {
         if self_motion > 0.0 {
             xi -= dq * c::<T>(self_motion);
         }
-        Some((accel + null_space_projector(&jac, &pinv) * xi, manipulability))
+        // N ξ = ξ − J⁺(J ξ): no N×N projector.
+        Some((accel + xi - pinv * (jac * xi), manipulability))
     }
 
     /// Generator (5.5.4): q̈_ld.
@@ -218,8 +219,7 @@ impl<const N: usize, const M: usize, A: TaskArm<N, M>> HybridLaw<N, M, A> {
         if self.mode == Mode::Hybrid {
             accel += (dq_ld - dq) * c::<T>(self.gains.kappa_v) + (q_ld - q) * c::<T>(self.gains.kappa_p);
         }
-        let terms = self.model.terms(&pose, dq);
-        let rhs = terms.mass * accel + terms.bias + terms.gravity;
+        let rhs = self.model.inverse_dynamics(&pose, dq, &accel);
         Some((SVector::from_fn(|i, _| rhs[i] / c::<T>(self.model.drive(i).stiffness) + q[i]), manipulability))
     }
 
@@ -239,11 +239,9 @@ impl<const N: usize, const M: usize, A: TaskArm<N, M>> HybridLaw<N, M, A> {
     /// reference `xd = [x_d, ẋ_d, ẍ_d, x_d⁽³⁾, x_d⁽⁴⁾]`. `None` at a singularity.
     pub fn command(&self, meas: &ArmState<f64, N>, q_ld: &SVector<f64, N>, dq_ld: &SVector<f64, N>, xd: &[SVector<f64, M>; 5]) -> Option<Command<N, M>> {
         // 5.7.4 and 5.7.5: q̈_l on f64, q_l⁽³⁾ on the jet (q_l + q̇_l ε, q̇_l + q̈_l ε, q_m + q̇_m ε).
-        let pose = self.model.pose(&meas.q);
-        let ddq = self.link_acceleration_at(&pose, &meas.q, &meas.dq, &meas.qm, &meas.dqm)?;
+        // q̈_m does not enter: the model's springs have no damping.
+        let (ddq, d3q) = self.model.link_motion(meas, &SVector::zeros())?;
         let j1 = |v: &SVector<f64, N>, r: &SVector<f64, N>| SVector::<Dual64, N>::from_fn(|i, _| Dual64::new(v[i], r[i]));
-        let zero = SVector::<f64, N>::zeros();
-        let d3q = self.link_acceleration(&j1(&meas.q, &meas.dq), &j1(&meas.dq, &ddq), &j1(&meas.qm, &meas.dqm), &j1(&meas.dqm, &zero))?.map(|x| x.eps);
 
         // Generator and its rate.
         let xd3 = [xd[0], xd[1], xd[2]];
@@ -268,7 +266,7 @@ impl<const N: usize, const M: usize, A: TaskArm<N, M>> HybridLaw<N, M, A> {
             let drive = self.model.drive(i);
             drive.motor_inertia * (d2q_md[i] + g.k_vm * (dq_md[i] - meas.dqm[i]) + g.k_pm * (q_md[i] - meas.qm[i])) + drive.stiffness * (meas.qm[i] - meas.q[i])
         });
-        let e_x = xd[0] - self.model.tip(&pose);
+        let e_x = xd[0] - self.model.tip(&self.model.pose(&meas.q));
         Some(Command { tau, e_x, q_md, dq_md, d2q_md, ddq_ld, ddq_l: ddq, d3q_l: d3q, manipulability, manipulability_ld })
     }
 }

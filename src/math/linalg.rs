@@ -35,9 +35,14 @@ pub fn pseudo_inverse<T: Scalar, const M: usize, const N: usize>(jac: &SMatrix<T
 /// where nalgebra's general factorisation and solve cost several times the arithmetic.
 pub fn cholesky_solve<T: Scalar, const N: usize>(a: &SMatrix<T, N, N>, b: &SVector<T, N>) -> Option<SVector<T, N>> {
     let (l, inverse_diagonal) = cholesky_factor(a, N)?;
+    Some(cholesky_solve_factored(&l, &inverse_diagonal, b))
+}
+
+/// `A x = b` by the factor of [`cholesky_factor`] (for several right-hand sides).
+pub fn cholesky_solve_factored<T: Scalar, const N: usize>(l: &SMatrix<T, N, N>, inverse_diagonal: &SVector<T, N>, b: &SVector<T, N>) -> SVector<T, N> {
     // L y = b, then Lᵀ x = y.
     let mut x = *b;
-    forward_substitute(&l, &inverse_diagonal, &mut x, 0, N);
+    forward_substitute(l, inverse_diagonal, &mut x, 0, N);
     for i in (0..N).rev() {
         let mut sum = x[i];
         for k in i + 1..N {
@@ -45,7 +50,7 @@ pub fn cholesky_solve<T: Scalar, const N: usize>(a: &SMatrix<T, N, N>, b: &SVect
         }
         x[i] = sum * inverse_diagonal[i];
     }
-    Some(x)
+    x
 }
 
 /// The Cholesky factor L (lower triangle) of the leading `size`×`size` block of a symmetric

@@ -144,15 +144,15 @@ fn checked_model(robot: &RobotDescription) -> Result<(Vec<SpatialJoint>, Placeme
     let mut joints = Vec::with_capacity(robot.joints.len());
     for (i, j) in robot.joints.iter().enumerate() {
         let k = i + 1;
-        check(finite(&j.origin_xyz) && finite(&j.origin_rpy), format!("joint[{k}].origin ({:?}, {:?})", j.origin_xyz, j.origin_rpy), "finite")?;
+        check(finite(&j.origin_xyz) && finite(&j.origin_rpy), format!("joint[{k}].origin.xyz[1..3], .rpy[1..3] = ({:?}, {:?})", j.origin_xyz, j.origin_rpy), "finite")?;
         let axis = Vector3::from(j.axis);
-        check(finite(&j.axis) && axis.norm() > 0.0, format!("joint[{k}].axis = {:?}", j.axis), "finite and not zero")?;
+        check(finite(&j.axis) && axis.norm() > 0.0, format!("joint[{k}].axis[1..3] = {:?}", j.axis), "finite and not zero")?;
         let m = &j.inertia;
         check(m.mass.is_finite() && m.mass > 0.0, format!("link[{k}].mass = {}", m.mass), "finite and > 0")?;
-        check(finite(&m.com), format!("link[{k}].com = {:?}", m.com), "finite")?;
+        check(finite(&m.com), format!("link[{k}].com[1..3] = {:?}", m.com), "finite")?;
         let [xx, xy, xz, yy, yz, zz] = m.inertia;
         let tensor = Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz);
-        check(finite(&m.inertia) && is_physical_inertia(&tensor), format!("link[{k}].inertia = {:?}", m.inertia), "positive semi-definite with principal moments obeying the triangle inequality")?;
+        check(finite(&m.inertia) && is_physical_inertia(&tensor), format!("link[{k}].inertia.ixx, .ixy, .ixz, .iyy, .iyz, .izz = {:?}", m.inertia), "positive semi-definite with principal moments obeying the triangle inequality")?;
         j.drive.validate("", k)?;
         joints.push(SpatialJoint {
             origin: Placement::from_xyz_rpy(j.origin_xyz, j.origin_rpy),
@@ -161,7 +161,7 @@ fn checked_model(robot: &RobotDescription) -> Result<(Vec<SpatialJoint>, Placeme
             drive: j.drive,
         });
     }
-    check(finite(&robot.tip_xyz) && finite(&robot.tip_rpy), format!("tip.origin ({:?}, {:?})", robot.tip_xyz, robot.tip_rpy), "finite")?;
+    check(finite(&robot.tip_xyz) && finite(&robot.tip_rpy), format!("tip.origin.xyz[1..3], .rpy[1..3] = ({:?}, {:?})", robot.tip_xyz, robot.tip_rpy), "finite")?;
     check(finite(&robot.gravity), format!("gravity = {:?}", robot.gravity), "finite")?;
     check(robot.coulomb_velocity.is_finite() && robot.coulomb_velocity > 0.0, format!("friction.coulomb_velocity = {}", robot.coulomb_velocity), "finite and > 0")?;
     Ok((joints, Placement::from_xyz_rpy(robot.tip_xyz, robot.tip_rpy)))

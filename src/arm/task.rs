@@ -5,6 +5,7 @@
 //! trait; [`ArmParams`] (M = 2) and [`SpatialArm`] (M = 3) implement it.
 use super::drive::JointDrive;
 use super::spatial::kinematics::Frames;
+use super::spatial::model::check_drive;
 use super::spatial::{SpatialArm, crba, rnea};
 use super::{ArmParams, ArmState, DynamicsTerms, Pose};
 use crate::math::Scalar;
@@ -23,6 +24,17 @@ pub trait TaskArm<const N: usize, const M: usize>: Clone + std::fmt::Debug + Par
     fn tip_bias_acceleration<T: Scalar>(&self, pose: &Self::Pose<T>, dq: &SVector<T, N>) -> SVector<T, M>;
     /// D (with the rigid joints' rotors), C(q, q̇) and G(q).
     fn terms<T: Scalar>(&self, pose: &Self::Pose<T>, dq: &SVector<T, N>) -> DynamicsTerms<T, N>;
+    /// D alone, as [`Self::terms`] has it: the chapter-4 law evaluates it on third-order jets,
+    /// where C and G would be wasted work.
+    fn mass_matrix<T: Scalar>(&self, pose: &Self::Pose<T>) -> SMatrix<T, N, N>;
+    /// J̇(q, q̇) (M×N), whose product with q̇ is [`Self::tip_bias_acceleration`].
+    fn jacobian_rate<T: Scalar>(&self, pose: &Self::Pose<T>, dq: &SVector<T, N>) -> SMatrix<T, M, N>;
+    /// The unit direction of the last link, from the last joint's axis to the tip (planar:
+    /// (cos θ_N, sin θ_N)): the chapter-4 law reports its angle to the surface.
+    fn tip_link_direction(&self, pose: &Self::Pose<f64>) -> SVector<f64, M>;
+    /// Checks the model's numbers; an error names the parameter after `prefix`, as the FMU
+    /// tables name it (e.g. `model.link[2].mass`).
+    fn validate(&self, prefix: &str) -> Result<(), String>;
     fn drive(&self, i: usize) -> JointDrive;
     /// The stick band of the smoothed Coulomb friction.
     fn coulomb_velocity(&self) -> f64;
@@ -69,6 +81,22 @@ impl<const N: usize> TaskArm<N, 2> for ArmParams<N> {
         pose.recursive_terms(self, dq)
     }
 
+    fn mass_matrix<T: Scalar>(&self, pose: &Pose<T, N>) -> SMatrix<T, N, N> {
+        pose.recursive_mass_matrix(self)
+    }
+
+    fn jacobian_rate<T: Scalar>(&self, pose: &Pose<T, N>, dq: &SVector<T, N>) -> SMatrix<T, 2, N> {
+        pose.jacobian_rate(self, dq)
+    }
+
+    fn tip_link_direction(&self, pose: &Pose<f64, N>) -> SVector<f64, 2> {
+        pose.directions[N - 1]
+    }
+
+    fn validate(&self, prefix: &str) -> Result<(), String> {
+        ArmParams::validate(self, prefix)
+    }
+
     fn drive(&self, i: usize) -> JointDrive {
         ArmParams::drive(self, i)
     }
@@ -105,41 +133,59 @@ impl<const N: usize> TaskArm<N, 3> for SpatialArm<N> {
         pose.frames.tip_jacobian(self).fixed_rows::<3>(0).into_owned()
     }
 
-    /// `Σ_j q̇_j [ż_j × (p − o_j) + z_j × (ṗ − ȯ_j)]`, with z_j joint j's axis in the base
-    /// (ż_j = ω_j × z_j), o_j its origin and p the tip point, from one outward pass of the
-    /// frames' angular and origin velocities.
+    /// `Σ_j q̇_j J̇_j`, the columns of [`spatial_jacobian_rate_columns`] (the same operations).
     fn tip_bias_acceleration<T: Scalar>(&self, pose: &SpatialPose<T, N>, dq: &SVector<T, N>) -> Vector3<T> {
-        let frames = &pose.frames;
-        let (tip, _) = frames.tip(self);
-        let mut omega = [Vector3::<T>::zeros(); N];
-        let mut origin_velocity = [Vector3::<T>::zeros(); N];
-        let (mut w, mut v) = (Vector3::<T>::zeros(), Vector3::<T>::zeros());
-        for j in 0..N {
-            if j > 0 {
-                v += w.cross(&(frames.origin[j] - frames.origin[j - 1]));
-            }
-            w += frames.axis(self, j) * dq[j];
-            omega[j] = w;
-            origin_velocity[j] = v;
-        }
-        let tip_velocity = v + w.cross(&(tip - frames.origin[N - 1]));
+        let columns = spatial_jacobian_rate_columns(self, &pose.frames, dq);
         let mut acceleration = Vector3::<T>::zeros();
         for j in 0..N {
-            let axis = frames.axis(self, j);
-            let axis_rate = omega[j].cross(&axis);
-            acceleration += (axis_rate.cross(&(tip - frames.origin[j])) + axis.cross(&(tip_velocity - origin_velocity[j]))) * dq[j];
+            acceleration += columns[j] * dq[j];
         }
         acceleration
     }
 
     fn terms<T: Scalar>(&self, pose: &SpatialPose<T, N>, dq: &SVector<T, N>) -> DynamicsTerms<T, N> {
+        let mass = self.mass_matrix(pose);
+        let gravity = rnea::gravity_torques(self, &pose.q);
+        let bias = rnea::velocity_torques(self, &pose.q, dq);
+        DynamicsTerms { mass, bias, gravity }
+    }
+
+    fn mass_matrix<T: Scalar>(&self, pose: &SpatialPose<T, N>) -> SMatrix<T, N, N> {
         let mut mass = crba::mass_matrix(self, &pose.q);
         for i in (0..N).filter(|&i| !self.joints[i].drive.elastic) {
             mass[(i, i)] += T::from(self.joints[i].drive.motor_inertia);
         }
-        let gravity = rnea::gravity_torques(self, &pose.q);
-        let bias = rnea::velocity_torques(self, &pose.q, dq);
-        DynamicsTerms { mass, bias, gravity }
+        mass
+    }
+
+    fn jacobian_rate<T: Scalar>(&self, pose: &SpatialPose<T, N>, dq: &SVector<T, N>) -> SMatrix<T, 3, N> {
+        SMatrix::from_columns(&spatial_jacobian_rate_columns(self, &pose.frames, dq))
+    }
+
+    /// From the last joint's origin (on its axis) to the tip point; along the last joint's axis
+    /// where the two coincide.
+    fn tip_link_direction(&self, pose: &SpatialPose<f64, N>) -> Vector3<f64> {
+        let (tip, _) = pose.frames.tip(self);
+        let link = tip - pose.frames.origin[N - 1];
+        let length = link.norm();
+        if length > 0.0 { link / length } else { pose.frames.axis(self, N - 1) }
+    }
+
+    /// The spatial model is checked where it is built ([`SpatialArm::from_description`]); here
+    /// what a law may have changed since: the drives, the masses and the friction band.
+    fn validate(&self, prefix: &str) -> Result<(), String> {
+        for (i, joint) in self.joints.iter().enumerate() {
+            let mass = joint.body.mass;
+            if !(mass > 0.0 && mass.is_finite()) {
+                return Err(format!("{prefix}link[{}].mass = {mass} is invalid: it must be finite and > 0", i + 1));
+            }
+            check_drive(&joint.drive, i + 1).map_err(|e| format!("{prefix}{e}"))?;
+        }
+        let band = self.coulomb_velocity;
+        if !(band > 0.0 && band.is_finite()) {
+            return Err(format!("{prefix}friction.coulomb_velocity = {band} is invalid: it must be finite and > 0"));
+        }
+        Ok(())
     }
 
     fn drive(&self, i: usize) -> JointDrive {
@@ -155,6 +201,30 @@ impl<const N: usize> TaskArm<N, 3> for SpatialArm<N> {
     fn reach(&self) -> f64 {
         self.joints.iter().skip(1).map(|joint| joint.origin.translation.norm()).sum::<f64>() + self.tip.translation.norm()
     }
+}
+
+/// The columns `J̇_j = ż_j × (p − o_j) + z_j × (ṗ − ȯ_j)` of the spatial tip's J̇, with z_j joint
+/// j's axis in the base (ż_j = ω_j × z_j), o_j its origin and p the tip point, from one outward
+/// pass of the frames' angular and origin velocities.
+fn spatial_jacobian_rate_columns<T: Scalar, const N: usize>(arm: &SpatialArm<N>, frames: &Frames<T, N>, dq: &SVector<T, N>) -> [Vector3<T>; N] {
+    let (tip, _) = frames.tip(arm);
+    let mut omega = [Vector3::<T>::zeros(); N];
+    let mut origin_velocity = [Vector3::<T>::zeros(); N];
+    let (mut w, mut v) = (Vector3::<T>::zeros(), Vector3::<T>::zeros());
+    for j in 0..N {
+        if j > 0 {
+            v += w.cross(&(frames.origin[j] - frames.origin[j - 1]));
+        }
+        w += frames.axis(arm, j) * dq[j];
+        omega[j] = w;
+        origin_velocity[j] = v;
+    }
+    let tip_velocity = v + w.cross(&(tip - frames.origin[N - 1]));
+    std::array::from_fn(|j| {
+        let axis = frames.axis(arm, j);
+        let axis_rate = omega[j].cross(&axis);
+        axis_rate.cross(&(tip - frames.origin[j])) + axis.cross(&(tip_velocity - origin_velocity[j]))
+    })
 }
 
 #[cfg(test)]
@@ -192,18 +262,28 @@ mod tests {
                 }
             }
             assert!(ts.z.abs() < 1e-15 && bs.z.abs() < 1e-12 && js.row(2).amax() < 1e-15);
+            let (rp, rs) = (planar.jacobian_rate(&p, &dq), spatial.jacobian_rate(&s, &dq));
+            let (up, us) = (planar.tip_link_direction(&p), spatial.tip_link_direction(&s));
+            for k in 0..2 {
+                close(up[k], us[k], "last link");
+                for i in 0..4 {
+                    close(rp[(k, i)], rs[(k, i)], "J̇");
+                }
+            }
+            let (mp, ms) = (planar.mass_matrix(&p), spatial.mass_matrix(&s));
             let (dp, ds) = (planar.terms(&p, &dq), spatial.terms(&s, &dq));
             for i in 0..4 {
                 close(dp.bias[i], ds.bias[i], "C");
                 close(dp.gravity[i], ds.gravity[i], "G");
                 for j in 0..4 {
                     close(dp.mass[(i, j)], ds.mass[(i, j)], "D");
+                    assert!(mp[(i, j)] == dp.mass[(i, j)] && ms[(i, j)] == ds.mass[(i, j)], "D alone is the D of the terms");
                 }
             }
         }
     }
 
-    /// J̇q̇ of a 3-D arm is the time derivative of J along q + t q̇, times q̇ (jets).
+    /// J̇ of a 3-D arm is the time derivative of J along q + t q̇ (jets), and J̇q̇ its product with q̇.
     #[test]
     fn the_spatial_bias_acceleration_is_the_rate_of_the_jacobian() {
         let mut next = test_sequence(29);
@@ -216,9 +296,12 @@ mod tests {
         let q = SVector::<f64, 5>::from_fn(|_, _| 2.0 * next());
         let dq = SVector::<f64, 5>::from_fn(|_, _| next());
         let jet = SVector::<Dual64, 5>::from_fn(|i, _| Dual64::new(q[i], dq[i]));
-        let rate = arm.jacobian(&arm.pose(&jet)).map(|x| x.eps) * dq;
+        let jacobian_rate = arm.jacobian(&arm.pose(&jet)).map(|x| x.eps);
+        let rate = jacobian_rate * dq;
         let bias = arm.tip_bias_acceleration(&arm.pose(&q), &dq);
         assert!((rate - bias).amax() < 1e-12 * (1.0 + bias.amax()), "{rate} against {bias}");
+        let columns = arm.jacobian_rate(&arm.pose(&q), &dq);
+        assert!((columns - jacobian_rate).amax() < 1e-12 * (1.0 + jacobian_rate.amax()), "{columns} against {jacobian_rate}");
         // And on jets itself, as the laws take it: its real part is the f64 value.
         let on_jets = arm.tip_bias_acceleration(&arm.pose(&jet), &dq.map(|v| Dual64::new(v, 0.0)));
         assert!((on_jets.map(|x| x.re) - bias).amax() < 1e-14);

@@ -161,7 +161,7 @@ fn checked_model(robot: &RobotDescription) -> Result<(Vec<SpatialJoint>, Placeme
 }
 
 /// The drive's numbers, as the planar arm checks them (`ArmParams::validate`).
-fn check_drive(d: &JointDrive, k: usize) -> Result<(), String> {
+pub(crate) fn check_drive(d: &JointDrive, k: usize) -> Result<(), String> {
     let rule = |ok: bool, name: &str, value: f64, rule: &str| if ok && value.is_finite() { Ok(()) } else { Err(format!("{name} = {value} is invalid: it must be {rule}")) };
     rule(d.viscous >= 0.0, &format!("joint[{k}].viscous"), d.viscous, "finite and >= 0")?;
     rule(d.coulomb >= 0.0, &format!("joint[{k}].coulomb"), d.coulomb, "finite and >= 0")?;

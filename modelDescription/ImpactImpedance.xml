@@ -2,7 +2,7 @@
 <fmiModelDescription
   fmiVersion="2.0"
   modelName="ImpactImpedance"
-  guid="{f96523b6-3686-550e-bb3d-f94efaa1b20d}"
+  guid="{e9c20401-0c4f-5fa8-bdd3-3e6cd6e9a82f}"
   description="Augmented simplified impedance control of a rigid redundant planar arm that uses its self-motion to minimise the impact force on a surface (Lin 1993, ch. 4)"
   author="The flexarm developers"
   version="0.1.0"
@@ -103,11 +103,11 @@
     <ScalarVariable name="surface.normal[2]" valueReference="6" description="Unit normal n of the surface used by the objective L = 1/(nᵀJD⁻¹Jᵀn), y component (as the plant&apos;s surface.normal: length 1)" causality="parameter" variability="tunable" initial="exact">
       <Real unit="1" start="1.0"/>
     </ScalarVariable>
-    <ScalarVariable name="damping.alpha0" valueReference="7" description="Largest damping α₀ of the inverse of J_a near a singularity (2.3.14); 0 = exact inverse" causality="parameter" variability="tunable" initial="exact">
-      <Real unit="1" min="0.0" start="0.001"/>
+    <ScalarVariable name="damping.alpha0" valueReference="7" description="Largest damping α₀ of the inverse of J_a near a singularity (2.3.14), relative to the reach R (Σ link lengths): α₀R² is added to J_a J_aᵀ (1e-3 m² on the 3 m thesis arm); 0 = exact inverse" causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" min="0.0" start="0.00011111111111111112"/>
     </ScalarVariable>
-    <ScalarVariable name="damping.sigma0" valueReference="8" description="Damping starts below this smallest singular value σ₀ of J_a: α = α₀(1 − σ_min/σ₀)" causality="parameter" variability="tunable" initial="exact">
-      <Real unit="1" min="0.0" start="0.05"/>
+    <ScalarVariable name="damping.sigma0" valueReference="8" description="Damping starts below this smallest singular value of J_a, relative to the reach R (Σ link lengths): α = α₀R²(1 − σ_min/(σ₀R)) for σ_min &lt; σ₀R (σ₀R = 0.05 on the 3 m thesis arm)" causality="parameter" variability="tunable" initial="exact">
+      <Real unit="1" min="0.0" start="0.016666666666666666"/>
     </ScalarVariable>
     <ScalarVariable name="input_delay_steps" valueReference="9" description="Age of the inputs when outputs are read after doStep; old inputs are predicted to the current time (-1 = auto, 0 = current, 1 = one_step)" causality="parameter" variability="fixed" initial="exact">
       <Integer min="-1" max="1" start="-1"/>
@@ -265,7 +265,7 @@
     <ScalarVariable name="cond_Ja" valueReference="60" description="Condition number of the augmented Jacobian J_a" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
-    <ScalarVariable name="damping" valueReference="61" description="Damping α of the inverse of J_a (0: exact inverse)" causality="output" variability="continuous" initial="calculated">
+    <ScalarVariable name="damping" valueReference="61" description="Damping α added to J_a J_aᵀ in its inverse, α₀R²(1 − σ_min/(σ₀R)) (0: exact inverse)" causality="output" variability="continuous" initial="calculated">
       <Real unit="1"/>
     </ScalarVariable>
   </ModelVariables>

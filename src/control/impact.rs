@@ -2,7 +2,7 @@
 //!
 //! - Objective (4.6.2), the normalized impulsive force along the surface normal n:
 //!   `L(q) = 1 / (nᵀ J D⁻¹ Jᵀ n)` (kg; the arm's effective mass along n at the tip).
-//! - Augmentation (4.4.1): `z = N_e ∂L/∂q`, N_e (r×N, r = N − 2) orthonormal rows spanning the
+//! - Augmentation (4.4.1): `z = N_e ∂L/∂q`, N_e (r×N, r = N − M) orthonormal rows spanning the
 //!   null space of J; `y = [x; z]`, `J_a = [J; ∂z/∂q]` (N×N), `z_d = 0`: the self-motion is
 //!   steered to the stationary points of L along the self-motion manifold.
 //! - Inertia: `W = J_a D⁻¹ J_aᵀ`, `M = ρ W⁻¹` (ρ = 1: the arm's own inertia, 4.3.7).
@@ -18,7 +18,11 @@
 //!   finite where M degenerates at a singularity. `scale_with_rho`: K and B both scaled by ρ
 //!   (B ∝ ρ); otherwise K fixed (B ∝ √ρ).
 //!
-//! Derivatives, exact and from the one generic model ([`crate::arm`]): z is the s-derivative of
+//! One law, any arm: [`ImpactLaw`] is generic over its model `A: TaskArm<N, M>` and the task
+//! dimension M (the planar arm's tip, M = 2, by default; a spatial arm's tip position, M = 3);
+//! the surface normal, the contact force and the reference are M-vectors.
+//!
+//! Derivatives, exact and from the one generic model ([`TaskArm`]): z is the s-derivative of
 //! `H(q, s) = L(q + s N_e(q)ᵀ)` at s = 0, so one evaluation of H on num-dual's `HyperHyperDual64`
 //! with `q = q₀ + e_i ε₁ + q̇ ε₂`, `s = ε₃` yields L, ∂L/∂q_i, z (ε₃), the entry `∂z/∂q_i` of J_a
 //! (ε₁ε₃) and its time derivative, the entry of J̇_a (ε₁ε₂ε₃): third derivatives of the kinematics
@@ -28,17 +32,21 @@
 //! vector forms; nested `Dual<Dual<f64>>` do not (the impl requires the inner type to be a float).
 //! The trick above needs no nesting. ∂L/∂q and ∂²L/∂q² themselves come from `HyperDual64`.
 //!
-//! The null rows: for N = 3 (r = 1), N_e is the unit null vector of J (`null_vector_2x3`), its
-//! sign taken from the previous call ([`ImpactState`]) so that z and J_a stay continuous. For any
-//! N ≥ 3 it is [`null_space_rows`]: the previous rows projected onto the new null space and
-//! orthonormalised (equal to the above for r = 1); for r > 1 the basis is not unique, and this
-//! choice rotates it as little as possible from call to call; the set z = 0 is the same for every
-//! basis. N = 2 has no redundancy: y = x and J_a = J (plain simplified impedance control).
+//! The null rows: for N = 3 in the plane (r = 1), N_e is the unit null vector of J
+//! (`null_vector_2x3`), its sign taken from the previous call ([`ImpactState`]) so that z and
+//! J_a stay continuous. For any r ≥ 1 it is [`null_space_rows`]: the previous rows projected onto
+//! the new null space and orthonormalised (equal to the above for r = 1); for r > 1 the basis is
+//! not unique, and this choice rotates it as little as possible from call to call; the set z = 0
+//! is the same for every basis. N = M has no redundancy: y = x and J_a = J (plain simplified
+//! impedance control).
 //!
 //! Singularities: where J_a is (near) singular (on the thesis circle near (1, 0)) the law uses
 //! the damped inverse `J_aᵀ(J_a J_aᵀ + αI)⁻¹` (2.3.11) in place of J_a⁻¹, also inside M, with α
 //! fixed or automatic (2.3.14) `α = α₀(1 − σ_min/σ₀)` for σ_min(J_a) < σ₀, and reports it
-//! ([`ImpactCommand::damped`]). A rank-deficient J (the arm stretched) has no null space: error.
+//! ([`ImpactCommand::damped`]). α and σ₀ are given relative to the arm's reach R
+//! ([`TaskArm::reach`]): α in R² (it is added to J_a J_aᵀ, whose task block is in m²), σ₀ in R (a
+//! singular value of the task rows is a length), so that one default serves a 1 m arm and the
+//! 3 m thesis arm. A rank-deficient J (the arm stretched) has no null space: error.
 //!
 //! The controller model must be rigid (the chapter's assumption); its rotor inertias add to D.
 //!
@@ -47,32 +55,36 @@
 //! [90, −90, 0]° already satisfies it, and the S4 circle reaches (2, 0) with α ≈ 0, not at the
 //! thesis' 10°–15°, which is near the minimum (L(15°) ≈ 10.35–10.44 kg); see examples/s4_alpha.py.
 use crate::math::portable;
-use crate::arm::{self, ArmParams, Pose};
+use crate::arm::task::TaskArm;
+use crate::arm::ArmParams;
 use crate::math::linalg::{automatic_damping, cholesky_solve, damped_least_squares, initial_null_space_rows, null_space_rows, singular_value_range, symmetric_sqrt};
 use crate::math::{Scalar, c};
-use nalgebra::{SMatrix, SVector, Vector2};
+use nalgebra::{SMatrix, SVector};
 use num_dual::{Dual64, HyperDual64, HyperHyperDual64};
 use serde::{Deserialize, Serialize};
 
-/// How J_a⁻¹ is replaced by the damped inverse `J_aᵀ(J_a J_aᵀ + αI)⁻¹`.
+/// How J_a⁻¹ is replaced by the damped inverse `J_aᵀ(J_a J_aᵀ + αI)⁻¹`; α and σ₀ relative to
+/// the reach R of the law's model (α = value·R², σ₀ = value·R).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Damping {
-    /// A constant α ≥ 0; α = 0 is the exact inverse (an error where J_a is singular).
+    /// A constant α ≥ 0 (relative, times R²); α = 0 is the exact inverse (an error where J_a is
+    /// singular).
     Fixed(f64),
-    /// 2.3.14 with the smallest singular value h = σ_min(J_a): `α = α₀(1 − h/h₀)` for h < h₀,
-    /// else 0 (the exact inverse).
+    /// 2.3.14 with the smallest singular value h = σ_min(J_a): `α = α₀(1 − h/σ₀)` for h < σ₀,
+    /// else 0 (the exact inverse); `alpha0` relative (times R²), `sigma0` relative (times R).
     Automatic { alpha0: f64, sigma0: f64 },
 }
 
 impl Damping {
-    /// α₀ = 1e-3, σ₀ = 0.05: on the thesis circle σ_min(J_a) stays above 0.06 except near (1, 0).
-    pub const THESIS: Damping = Damping::Automatic { alpha0: 1e-3, sigma0: 0.05 };
+    /// α₀ = 1e-3 m², σ₀ = 0.05 m on the 3 m thesis arm: on the thesis circle σ_min(J_a) stays
+    /// above 0.06 except near (1, 0).
+    pub const THESIS: Damping = Damping::Automatic { alpha0: 1e-3 / 9.0, sigma0: 0.05 / 3.0 };
 }
 
 /// Impedance gains: the diagonal stiffness K of y = [x; z] and the mass ratio ρ of M = ρ W⁻¹.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ImpactGains<const N: usize> {
-    /// `K = diag(stiffness)`: N/m for the two tip rows; for each z row (z in kg/rad) the unit
+    /// `K = diag(stiffness)`: N/m for the M tip rows; for each z row (z in kg/rad) the unit
     /// that makes `J_aᵀ K e` a torque, N·m·rad³/kg².
     pub stiffness: SVector<f64, N>,
     /// ρ = 1: the simplified law; ρ ≠ 1: the conventional impedance baseline.
@@ -84,37 +96,43 @@ pub struct ImpactGains<const N: usize> {
 impl<const N: usize> ImpactGains<N> {
     /// Thesis §4.7: K = diag(1000, 1000, 28.1) (28.1 for every z row when N > 3), ρ = 1.
     pub fn thesis() -> Self {
-        Self { stiffness: SVector::from_fn(|i, _| if i < 2 { 1000.0 } else { 28.1 }), rho: 1.0, scale_with_rho: false }
+        Self::thesis_for_task(2)
+    }
+
+    /// The thesis' gains for a task of `task_dimension` rows: 1000 N/m on each, 28.1 on each z row.
+    pub fn thesis_for_task(task_dimension: usize) -> Self {
+        Self { stiffness: SVector::from_fn(|i, _| if i < task_dimension { 1000.0 } else { 28.1 }), rho: 1.0, scale_with_rho: false }
     }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ImpactOptions {
+pub struct ImpactOptions<const M: usize = 2> {
     /// Normal of the expected contact surface (any length ≠ 0; used normalised), pointing out
     /// of the workpiece: (0, 1) for the floor y ≤ 0.
-    pub normal: Vector2<f64>,
+    pub normal: SVector<f64, M>,
     pub damping: Damping,
 }
 
-/// The law with its own copy of the arm model.
+/// The law with its own copy of the arm model: planar (`A = ArmParams<N>`, a task of M = 2) or
+/// spatial (`SpatialArm<N>`, the tip position, M = 3); the formulas are the same.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ImpactLaw<const N: usize> {
-    pub model: ArmParams<N>,
+pub struct ImpactLaw<const N: usize, const M: usize = 2, A = ArmParams<N>> {
+    pub model: A,
     pub gains: ImpactGains<N>,
-    pub options: ImpactOptions,
+    pub options: ImpactOptions<M>,
 }
 
 /// What the law carries from call to call: the null rows N_e of the previous call, which fix
-/// the sign (r = 1) or orientation of the next ones. Rows 3…N (1-based) of the matrix hold N_e;
-/// rows 1–2 are zero. `None` before the first call.
+/// the sign (r = 1) or orientation of the next ones. Rows M+1…N (1-based) of the matrix hold
+/// N_e; rows 1–M are zero. `None` before the first call.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct ImpactState<const N: usize> {
+pub struct ImpactState<const N: usize, const M: usize = 2> {
     pub null_rows: Option<SMatrix<f64, N, N>>,
 }
 
 /// The augmented kinematics at one configuration and rate.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Augmented<const N: usize> {
+pub struct Augmented<const N: usize, const M: usize = 2> {
     /// `y = [x; z]`.
     pub y: SVector<f64, N>,
     pub jac: SMatrix<f64, N, N>,
@@ -122,15 +140,15 @@ pub struct Augmented<const N: usize> {
     /// L(q) (kg) and ∂L/∂q.
     pub impulse_mass: f64,
     pub impulse_mass_gradient: SVector<f64, N>,
-    /// N_e in rows 3…N, as in [`ImpactState`].
+    /// N_e in rows M+1…N, as in [`ImpactState`].
     pub null_rows: SMatrix<f64, N, N>,
 }
 
 /// What the law produces at one instant.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ImpactCommand<const N: usize> {
+pub struct ImpactCommand<const N: usize, const M: usize = 2> {
     pub tau: SVector<f64, N>,
-    /// `y = [x; z]` and `ẏ = J_a q̇`; z is `y[2..]` (one entry for N = 3).
+    /// `y = [x; z]` and `ẏ = J_a q̇`; z is `y[M..]` (one entry for the planar N = 3).
     pub y: SVector<f64, N>,
     pub dy: SVector<f64, N>,
     /// `e = y_d − y` with `z_d = 0`.
@@ -144,7 +162,7 @@ pub struct ImpactCommand<const N: usize> {
     /// σ_max/σ_min of J_a (finite: σ_min is floored at the smallest positive f64) and σ_min.
     pub condition: f64,
     pub sigma_min: f64,
-    /// The α of the damped inverse (0: exact) and whether it was used (the unit warns then).
+    /// The α of the damped inverse (absolute; 0: exact) and whether it was used (the unit warns then).
     pub damping_factor: f64,
     pub damped: bool,
     pub jac_aug: SMatrix<f64, N, N>,
@@ -158,49 +176,59 @@ pub struct ImpactCommand<const N: usize> {
     pub ddy: SVector<f64, N>,
     /// The state for the next call ([`ImpactLaw::command`] is pure: keep it once the instant is
     /// accepted, e.g. at the end of a communication step).
-    pub state: ImpactState<N>,
+    pub state: ImpactState<N, M>,
 }
 
-impl<const N: usize> ImpactCommand<N> {
-    /// The augmentation z = N_e ∂L/∂q (empty for N = 2).
+impl<const N: usize, const M: usize> ImpactCommand<N, M> {
+    /// The augmentation z = N_e ∂L/∂q (empty for N = M).
     pub fn z(&self) -> &[f64] {
-        &self.y.as_slice()[2..]
+        &self.y.as_slice()[M..]
     }
 }
 
-/// Number of augmentation rows r = N − 2.
-const fn redundancy(n: usize) -> usize {
-    n.saturating_sub(2)
+/// Number of augmentation rows r = N − M.
+const fn redundancy(n: usize, m: usize) -> usize {
+    n.saturating_sub(m)
 }
 
-/// N_e from rows 0..r (as [`null_space_rows`] has them) to rows 2..N (as the state and
+/// N_e from rows 0..r (as [`null_space_rows`] has them) to rows M..N (as the state and
 /// J_a have them).
-fn embed<const N: usize>(rows: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
-    SMatrix::from_fn(|i, k| if i >= 2 { rows[(i - 2, k)] } else { 0.0 })
+fn embed<const N: usize, const M: usize>(rows: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
+    SMatrix::from_fn(|i, k| if i >= M { rows[(i - M, k)] } else { 0.0 })
 }
 
 /// The inverse of [`embed`].
-fn extract<const N: usize>(embedded: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
-    SMatrix::from_fn(|i, k| if i < redundancy(N) { embedded[(i + 2, k)] } else { 0.0 })
+fn extract<const N: usize, const M: usize>(embedded: &SMatrix<f64, N, N>) -> SMatrix<f64, N, N> {
+    SMatrix::from_fn(|i, k| if i < redundancy(N, M) { embedded[(i + M, k)] } else { 0.0 })
+}
+
+/// "(x, y, …)" of a vector, for error messages.
+fn components<const M: usize>(v: &SVector<f64, M>) -> String {
+    let parts: Vec<String> = v.iter().map(|x| x.to_string()).collect();
+    format!("({})", parts.join(", "))
 }
 
 impl<const N: usize> ImpactLaw<N> {
     /// The thesis' chapter-4 setting: rigid thesis arm, K = diag(1000, 1000, 28.1), ρ = 1,
     /// the floor's normal (0, 1), automatic damping.
     pub fn thesis() -> Self {
-        Self {
-            model: ArmParams::thesis_rigid(),
-            gains: ImpactGains::thesis(),
-            options: ImpactOptions { normal: Vector2::new(0.0, 1.0), damping: Damping::THESIS },
-        }
+        Self::with_model(ArmParams::thesis_rigid(), SVector::<f64, 2>::new(0.0, 1.0))
+    }
+}
+
+impl<const N: usize, const M: usize, A: TaskArm<N, M>> ImpactLaw<N, M, A> {
+    /// The thesis' gains (1000 N/m on the task rows, 28.1 on each z row, ρ = 1) and damping on
+    /// `model`, for a surface of normal `normal`.
+    pub fn with_model(model: A, normal: SVector<f64, M>) -> Self {
+        Self { model, gains: ImpactGains::thesis_for_task(M), options: ImpactOptions { normal, damping: Damping::THESIS } }
     }
 
     /// Checks the law's parameters; errors name them (model ones after `model.`).
     pub fn validate(&self) -> Result<(), String> {
-        if N < 2 {
-            return Err(format!("the arm needs at least 2 joints (has {N})"));
+        if N < M {
+            return Err(format!("the arm needs at least {M} joints (has {N})"));
         }
-        if let Some(k) = (0..N).find(|&i| self.model.elastic[i]) {
+        if let Some(k) = (0..N).find(|&i| self.model.drive(i).elastic) {
             return Err(format!("model.joint[{}].elastic must be false: the chapter-4 law models a rigid arm", k + 1));
         }
         self.model.validate("model.")?;
@@ -214,8 +242,8 @@ impl<const N: usize> ImpactLaw<N> {
             return Err(format!("rho = {rho} is invalid: it must be finite and > 0"));
         }
         let n = self.options.normal;
-        if !(n.x.is_finite() && n.y.is_finite() && n.norm() > 0.0) {
-            return Err(format!("normal = ({}, {}) is invalid: it must be finite and not zero", n.x, n.y));
+        if !(n.iter().all(|x| x.is_finite()) && n.norm() > 0.0) {
+            return Err(format!("normal = {} is invalid: it must be finite and not zero", components(&n)));
         }
         match self.options.damping {
             Damping::Fixed(alpha) if !(alpha >= 0.0 && alpha.is_finite()) => {
@@ -228,17 +256,17 @@ impl<const N: usize> ImpactLaw<N> {
         }
     }
 
-    fn unit_normal<T: Scalar>(&self) -> Vector2<T> {
+    fn unit_normal<T: Scalar>(&self) -> SVector<T, M> {
         let n = self.options.normal / self.options.normal.norm();
-        Vector2::new(c::<T>(n.x), c::<T>(n.y))
+        n.map(c::<T>)
     }
 
     /// L(q) = 1/(nᵀ J D⁻¹ Jᵀ n) (4.6.2). `None` if D is not positive definite or the tip cannot
     /// move along n (L infinite).
     pub fn impulse_mass<T: Scalar>(&self, q: &SVector<T, N>) -> Option<T> {
-        let pose = Pose::new(q);
-        let v = pose.jacobian(&self.model).transpose() * self.unit_normal::<T>();
-        let mobility = v.dot(&cholesky_solve(&pose.recursive_mass_matrix(&self.model), &v)?);
+        let pose = self.model.pose(q);
+        let v = self.model.jacobian(&pose).transpose() * self.unit_normal::<T>();
+        let mobility = v.dot(&cholesky_solve(&self.model.mass_matrix(&pose), &v)?);
         (mobility.re() > 0.0).then(|| T::one() / mobility)
     }
 
@@ -278,10 +306,13 @@ impl<const N: usize> ImpactLaw<N> {
         )
     }
 
+    fn jacobian<T: Scalar>(&self, q: &SVector<T, N>) -> SMatrix<T, M, N> {
+        self.model.jacobian(&self.model.pose(q))
+    }
+
     /// N_e(q) continued from `reference` (rows 0..r).
     fn null_rows<T: Scalar>(&self, q: &SVector<T, N>, reference: &SMatrix<f64, N, N>) -> Result<SMatrix<T, N, N>, String> {
-        let jac = arm::jacobian(&self.model, q);
-        null_space_rows(&jac, reference, redundancy(N)).ok_or_else(|| self.kinematic_singularity(&q.map(|x| x.re())))
+        null_space_rows(&self.jacobian(q), reference, redundancy(N, M)).ok_or_else(|| self.kinematic_singularity(&q.map(|x| x.re())))
     }
 
     /// `L(q + s v)`; with v = N_e,row(q)ᵀ this is `H(q, s)`, whose s-derivative at s = 0 is z_row
@@ -291,26 +322,26 @@ impl<const N: usize> ImpactLaw<N> {
     }
 
     /// The null rows to continue from (rows 0..r): the state's, or a deterministic start.
-    fn reference(&self, state: &ImpactState<N>, q: &SVector<f64, N>) -> Result<SMatrix<f64, N, N>, String> {
+    fn reference(&self, state: &ImpactState<N, M>, q: &SVector<f64, N>) -> Result<SMatrix<f64, N, N>, String> {
         match &state.null_rows {
-            Some(rows) => Ok(extract(rows)),
-            None => initial_null_space_rows(&arm::jacobian(&self.model, q)).ok_or_else(|| self.kinematic_singularity(q)),
+            Some(rows) => Ok(extract::<N, M>(rows)),
+            None => initial_null_space_rows(&self.jacobian(q)).ok_or_else(|| self.kinematic_singularity(q)),
         }
     }
 
     /// y, J_a and J̇_a at (q, q̇), with N_e continued from `state`.
-    pub fn augmented(&self, state: &ImpactState<N>, q: &SVector<f64, N>, dq: &SVector<f64, N>) -> Result<Augmented<N>, String> {
+    pub fn augmented(&self, state: &ImpactState<N, M>, q: &SVector<f64, N>, dq: &SVector<f64, N>) -> Result<Augmented<N, M>, String> {
         let reference = self.reference(state, q)?;
-        let pose = Pose::new(q);
-        let jac = pose.jacobian(&self.model);
-        let rows = null_space_rows(&jac, &reference, redundancy(N)).ok_or_else(|| self.kinematic_singularity(q))?;
-        let tip = pose.tip(&self.model);
-        let jac_rate = pose.jacobian_rate(&self.model, dq);
+        let pose = self.model.pose(q);
+        let jac = self.model.jacobian(&pose);
+        let rows = null_space_rows(&jac, &reference, redundancy(N, M)).ok_or_else(|| self.kinematic_singularity(q))?;
+        let tip = self.model.tip(&pose);
+        let jac_rate = self.model.jacobian_rate(&pose, dq);
 
         let mut y = SVector::<f64, N>::zeros();
         let mut jac_aug = SMatrix::<f64, N, N>::zeros();
         let mut jac_aug_rate = SMatrix::<f64, N, N>::zeros();
-        for k in 0..2 {
+        for k in 0..M {
             y[k] = tip[k];
             jac_aug.set_row(k, &jac.row(k));
             jac_aug_rate.set_row(k, &jac_rate.row(k));
@@ -325,11 +356,11 @@ impl<const N: usize> ImpactLaw<N> {
             let rows = self.null_rows(&point, &reference)?;
             let lifted = rows.map(|x| HyperHyperDual64::new(x.re, x.eps1, x.eps2, 0.0, x.eps1eps2, 0.0, 0.0, 0.0));
             let point = SVector::<HyperHyperDual64, N>::from_fn(|k, _| HyperHyperDual64::new(q[k], unit(k), dq[k], 0.0, 0.0, 0.0, 0.0, 0.0));
-            for row in 0..redundancy(N) {
+            for row in 0..redundancy(N, M) {
                 let h = self.impulse_mass_along(&point, &lifted.row(row).transpose(), s)?;
-                y[2 + row] = h.eps3;
-                jac_aug[(2 + row, i)] = h.eps1eps3;
-                jac_aug_rate[(2 + row, i)] = h.eps1eps2eps3;
+                y[M + row] = h.eps3;
+                jac_aug[(M + row, i)] = h.eps1eps3;
+                jac_aug_rate[(M + row, i)] = h.eps1eps2eps3;
             }
         }
 
@@ -341,7 +372,7 @@ impl<const N: usize> ImpactLaw<N> {
             impulse_mass = l.re;
             gradient[i] = l.eps;
         }
-        Ok(Augmented { y, jac: jac_aug, jac_rate: jac_aug_rate, impulse_mass, impulse_mass_gradient: gradient, null_rows: embed(&rows) })
+        Ok(Augmented { y, jac: jac_aug, jac_rate: jac_aug_rate, impulse_mass, impulse_mass_gradient: gradient, null_rows: embed::<N, M>(&rows) })
     }
 
     /// `B = 2 K^½ (K^-½ M K^-½)^½ K^½` for the diagonal K: every mode of
@@ -358,16 +389,26 @@ impl<const N: usize> ImpactLaw<N> {
         if self.gains.scale_with_rho { self.gains.stiffness * self.gains.rho } else { self.gains.stiffness }
     }
 
+    /// The absolute α of the damped inverse at the smallest singular value `sigma_min` of J_a:
+    /// the relative settings times R² (α) and R (σ₀), R the model's reach.
+    pub fn damping_factor(&self, sigma_min: f64) -> f64 {
+        let reach = self.model.reach();
+        match self.options.damping {
+            Damping::Fixed(alpha) => alpha * (reach * reach),
+            Damping::Automatic { alpha0, sigma0 } => automatic_damping(sigma_min, alpha0 * (reach * reach), sigma0 * reach),
+        }
+    }
+
     /// The law at one instant: measured (q, q̇), measured contact force F_ext (on the tip, from
     /// the workpiece; it enters only for ρ ≠ 1) and the tip reference `xd = [x_d, ẋ_d, ẍ_d]`.
     pub fn command(
         &self,
-        state: &ImpactState<N>,
+        state: &ImpactState<N, M>,
         q: &SVector<f64, N>,
         dq: &SVector<f64, N>,
-        contact_force: &Vector2<f64>,
-        xd: &[Vector2<f64>; 3],
-    ) -> Result<ImpactCommand<N>, String> {
+        contact_force: &SVector<f64, M>,
+        xd: &[SVector<f64, M>; 3],
+    ) -> Result<ImpactCommand<N, M>, String> {
         let inputs = q.iter().chain(dq.iter()).chain(contact_force.iter()).chain(xd.iter().flat_map(|v| v.iter()));
         if !inputs.into_iter().all(|x| x.is_finite()) {
             return Err("an input of the impact law (q, dq, contact force or reference) is not finite".into());
@@ -377,30 +418,29 @@ impl<const N: usize> ImpactLaw<N> {
 
         let (sigma_min, sigma_max) = singular_value_range(&jac_a).ok_or_else(|| self.not_finite("the augmented Jacobian J_a", q))?;
         let condition = sigma_max / sigma_min.max(f64::MIN_POSITIVE);
-        let alpha = match self.options.damping {
-            Damping::Fixed(alpha) => alpha,
-            Damping::Automatic { alpha0, sigma0 } => automatic_damping(sigma_min, alpha0, sigma0),
-        };
+        let alpha = self.damping_factor(sigma_min);
         let inverse = if alpha > 0.0 { damped_least_squares(&jac_a, alpha) } else { jac_a.try_inverse() }.ok_or_else(|| {
             format!("the augmented Jacobian J_a is singular at q = {:?} and the damping is 0", q.as_slice())
         })?;
 
         let model = &self.model;
-        let terms = Pose::new(q).recursive_terms(model, dq);
+        let pose = model.pose(q);
+        let terms = model.terms(&pose, dq);
         let d = terms.mass;
-        let nonlinear = terms.bias + terms.gravity + arm::friction(model, dq);
+        let friction = SVector::<f64, N>::from_fn(|i, _| model.drive(i).smooth_friction_of(dq[i], model.coulomb_velocity()));
+        let nonlinear = terms.bias + terms.gravity + friction;
         let rho = self.gains.rho;
         let inertia = inverse.transpose() * d * inverse * rho;
         let stiffness = self.effective_stiffness();
         let damping_matrix = Self::critical_damping(&inertia, &stiffness).ok_or_else(|| self.not_finite("the task-space inertia", q))?;
 
-        let lift = |v: &Vector2<f64>| SVector::<f64, N>::from_fn(|i, _| if i < 2 { v[i] } else { 0.0 });
+        let lift = |v: &SVector<f64, M>| SVector::<f64, N>::from_fn(|i, _| if i < M { v[i] } else { 0.0 });
         let dy = jac_a * dq;
         let error = lift(&xd[0]) - aug.y;
         let rate_error = lift(&xd[1]) - dy;
         let feedforward = lift(&xd[2]) - jac_a_rate * dq;
-        // J: the first two rows of J_a.
-        let jac = SMatrix::<f64, 2, N>::from_fn(|i, k| jac_a[(i, k)]);
+        // J: the first M rows of J_a.
+        let jac = SMatrix::<f64, M, N>::from_fn(|i, k| jac_a[(i, k)]);
         let tau = jac_a.transpose() * (damping_matrix * rate_error + SMatrix::from_diagonal(&stiffness) * error) / rho
             + nonlinear
             + d * inverse * feedforward
@@ -413,11 +453,14 @@ impl<const N: usize> ImpactLaw<N> {
             .ok_or_else(|| format!("the model's inertia matrix is not positive definite at q = {:?}", q.as_slice()))?;
         let ddy = jac_a * ddq + jac_a_rate * dq;
 
-        let theta = arm::absolute_angles(q)[N - 1];
+        let link = model.tip_link_direction(&pose);
         let normal = self.unit_normal::<f64>();
-        let (sin, cos) = portable::sin_cos(theta);
-        let along = -(cos * normal.x + sin * normal.y);
-        let contact_angle = portable::asin(along.clamp(-1.0, 1.0)).to_degrees();
+        // u·n summed from the first term, as the planar cos·n_x + sin·n_y.
+        let mut dot = link[0] * normal[0];
+        for k in 1..M {
+            dot += link[k] * normal[k];
+        }
+        let contact_angle = portable::asin((-dot).clamp(-1.0, 1.0)).to_degrees();
 
         Ok(ImpactCommand {
             tau,
@@ -445,10 +488,10 @@ impl<const N: usize> ImpactLaw<N> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::arm::ArmState;
+    use crate::arm::{self, ArmState};
     use crate::control::trajectory::Path;
     use crate::math::linalg::null_vector_2x3;
-    use nalgebra::{Vector3, Vector4};
+    use nalgebra::{Vector2, Vector3, Vector4};
     use std::f64::consts::PI;
 
     fn deg(v: [f64; 3]) -> Vector3<f64> {

@@ -80,8 +80,16 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
             .vr()
     });
     let Damping::Automatic { alpha0: alpha0_start, sigma0: sigma0_start } = Damping::THESIS else { unreachable!("the thesis damping is automatic") };
-    let alpha0 = b.parameter("damping.alpha0", Some("1"), alpha0_start, "Largest damping α₀ of the inverse of J_a near a singularity (2.3.14); 0 = exact inverse").min(0.0).variability(tunable).vr();
-    let sigma0 = b.parameter("damping.sigma0", Some("1"), sigma0_start, "Damping starts below this smallest singular value σ₀ of J_a: α = α₀(1 − σ_min/σ₀)").min(0.0).variability(tunable).vr();
+    let alpha0 = b
+        .parameter("damping.alpha0", Some("1"), alpha0_start, "Largest damping α₀ of the inverse of J_a near a singularity (2.3.14), relative to the reach R (Σ link lengths): α₀R² is added to J_a J_aᵀ (1e-3 m² on the 3 m thesis arm); 0 = exact inverse")
+        .min(0.0)
+        .variability(tunable)
+        .vr();
+    let sigma0 = b
+        .parameter("damping.sigma0", Some("1"), sigma0_start, "Damping starts below this smallest singular value of J_a, relative to the reach R (Σ link lengths): α = α₀R²(1 − σ_min/(σ₀R)) for σ_min < σ₀R (σ₀R = 0.05 on the 3 m thesis arm)")
+        .min(0.0)
+        .variability(tunable)
+        .vr();
     let input_delay_steps = input_delay::add_parameter(&mut b);
     let model = ArmTable::add(&mut b, n, "model.", ArmRole::Model, MODEL_ROWS);
     for &vr in &model.motor_inertia {
@@ -105,7 +113,7 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
     let impulse_mass = b.output("L", Some("kg"), "Normalized impulsive force L = 1/(nᵀ J D⁻¹ Jᵀ n) (4.6.2): the effective mass along n at the tip").depends_on(&inputs).vr();
     let contact_angle = b.output("contact_angle", Some("rad"), "Angle between the last link and the surface (0: parallel)").display_unit("deg").depends_on(&inputs).vr();
     let cond_ja = b.output("cond_Ja", Some("1"), "Condition number of the augmented Jacobian J_a").depends_on(&inputs).vr();
-    let damping = b.output("damping", Some("1"), "Damping α of the inverse of J_a (0: exact inverse)").depends_on(&inputs).vr();
+    let damping = b.output("damping", Some("1"), "Damping α added to J_a J_aᵀ in its inverse, α₀R²(1 − σ_min/(σ₀R)) (0: exact inverse)").depends_on(&inputs).vr();
 
     let layout = Layout {
         stiffness, rho, scale_with_rho, normal, alpha0, sigma0, input_delay_steps, model, q, dq, contact_force, reference, input_groups,
@@ -129,7 +137,8 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
                       measurement), ρ ≠ 1 the conventional impedance baseline, which uses the measured contact force. B makes \
                       every mode critically damped. Derivatives of L up to ∂²L/∂q² and J̇_a come from num-dual numbers through \
                       the arm model shared with the plant. Near a singular J_a (the thesis circle near (1, 0)) the inverse is \
-                      damped (2.3.11, 2.3.14); the call then returns fmi2Warning with a log line, once per entry into the damped \
+                      damped (2.3.11, 2.3.14), with the region and the damping relative to the arm's reach R (Σ link lengths), \
+                      so that the defaults suit an arm of any size; the call then returns fmi2Warning with a log line, once per entry into the damped \
                       region. Where the law is undefined (a stretched arm: J loses rank and the self-motion with it, as \
                       fmpy's SSP runner's all-zero first inputs give) the torque is the model's gravity and bias \
                       compensation C + G, with fmi2Warning. Differences from the project's reading (control-laws.md): B is \
@@ -143,7 +152,7 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
                 eq("4.6.3", "τ = J_aᵀ(B(ẏ_d − J_a q̇) + K(y_d − y)) + C + G + F_f + D J_a⁻¹(ÿ_d − J̇_a q̇)", "simplified law, ρ = 1 (printed J q̈ read as J̇_a q̇)"),
                 eq("4.3.6", "τ = (1/ρ) J_aᵀ(B ė + K e) + C + G + F_f + D J_a⁻¹(ÿ_d − J̇_a q̇) + (1/ρ − 1) Jᵀ F_ext", "conventional impedance baseline, M = ρ W⁻¹; F_ext the measured contact force"),
                 eq("B", "B = 2 M^½ (M^-½ K M^-½)^½ M^½", "critical damping of every mode; K and B × ρ when scale_with_rho"),
-                eq("2.3.14", "J_a⁻¹ → J_aᵀ(J_a J_aᵀ + αI)⁻¹,  α = α₀(1 − σ_min/σ₀) for σ_min < σ₀", "damped inverse near a singular J_a"),
+                eq("2.3.14", "J_a⁻¹ → J_aᵀ(J_a J_aᵀ + αI)⁻¹,  α = α₀R²(1 − σ_min/(σ₀R)) for σ_min < σ₀R", "damped inverse near a singular J_a; α₀, σ₀ relative to the reach R = Σ link lengths"),
             ],
             example: "# wire FlexArm (q, dq, contact_force) and CartesianTrajectory (xd ... d4xd, shape = circle) to the inputs,\n\
                       # read tau right after setting the inputs (direct feedthrough), then doStep all units.\n\

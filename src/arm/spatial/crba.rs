@@ -1,7 +1,7 @@
 //! The joint-space inertia matrix M(q) of the spatial arm by the composite-rigid-body algorithm
 //! (Featherstone table 6.2), generic over the scalar: the rigid bodies alone, as
 //! [`super::rnea`] (no rotors).
-use super::kinematics::{hat, joint_rotation, lift3, lift_vector};
+use super::kinematics::{hat, joint_rotation, lift3, lift_vector, mul_constant_vector, mul_matrix, mul_vector};
 use super::model::SpatialArm;
 use crate::math::Scalar;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
@@ -23,13 +23,13 @@ pub fn mass_matrix<T: Scalar, const N: usize>(arm: &SpatialArm<N>, q: &SVector<T
     for i in (0..N).rev() {
         let axis = lift_vector::<T>(&arm.joints[i].axis);
         // F = I_c s = (I_O a, a × h).
-        let (mut n, mut f) = (rotational[i] * axis, axis.cross(&moment[i]));
+        let (mut n, mut f) = (mul_constant_vector(&rotational[i], &arm.joints[i].axis), axis.cross(&moment[i]));
         matrix[(i, i)] = axis.dot(&n);
         let mut j = i;
         while j > 0 {
             let (r, p) = (&rotation[j], lift_vector::<T>(&arm.joints[j].origin.translation));
-            f = r * f;
-            n = r * n + p.cross(&f);
+            f = mul_vector(r, &f);
+            n = mul_vector(r, &n) + p.cross(&f);
             j -= 1;
             let entry = lift_vector::<T>(&arm.joints[j].axis).dot(&n);
             matrix[(i, j)] = entry;
@@ -39,13 +39,13 @@ pub fn mass_matrix<T: Scalar, const N: usize>(arm: &SpatialArm<N>, q: &SVector<T
             // Move the composite body to the parent's frame: rotate, then shift the origin by p:
             // h' = h + m p, I' = I − (ĥ p̂ + p̂ ĥ) − m p̂ p̂.
             let (r, p) = (&rotation[i], lift_vector::<T>(&arm.joints[i].origin.translation));
-            let h = r * moment[i];
-            let inertia = r * rotational[i] * r.transpose();
+            let h = mul_vector(r, &moment[i]);
+            let inertia = mul_matrix(&mul_matrix(r, &rotational[i]), &r.transpose());
             let (h_hat, p_hat) = (hat(&h), hat(&p));
             let m = T::from(mass[i]);
             mass[i - 1] += mass[i];
             moment[i - 1] += h + p * m;
-            rotational[i - 1] += inertia - (h_hat * p_hat + p_hat * h_hat) - p_hat * p_hat * m;
+            rotational[i - 1] += inertia - (mul_matrix(&h_hat, &p_hat) + mul_matrix(&p_hat, &h_hat)) - mul_matrix(&p_hat, &p_hat) * m;
         }
     }
     matrix

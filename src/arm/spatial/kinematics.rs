@@ -17,6 +17,37 @@ pub(crate) fn lift_vector<T: Scalar>(v: &Vector3<f64>) -> Vector3<T> {
     v.map(c::<T>)
 }
 
+/// `a v`, `a b` and their forms with a constant factor, written out in nalgebra's order (column
+/// by column, `(a₀v₀ + a₁v₁) + a₂v₂`), so that f64 results are the same to the bit: nalgebra's
+/// generic product forms `α·a·v + β·y` entry by entry, three products of jets where one does,
+/// and a lifted constant multiplies jets by jets where a number would do (on third-order jets
+/// this was two thirds of the chapter-4 law's time on a 7-joint arm).
+#[inline]
+pub(crate) fn mul_vector<T: Scalar>(a: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
+    Vector3::from_fn(|i, _| a[(i, 0)] * v[0] + a[(i, 1)] * v[1] + a[(i, 2)] * v[2])
+}
+
+#[inline]
+pub(crate) fn mul_constant_vector<T: Scalar>(a: &Matrix3<T>, v: &Vector3<f64>) -> Vector3<T> {
+    Vector3::from_fn(|i, _| a[(i, 0)] * v[0] + a[(i, 1)] * v[1] + a[(i, 2)] * v[2])
+}
+
+#[inline]
+pub(crate) fn mul_matrix<T: Scalar>(a: &Matrix3<T>, b: &Matrix3<T>) -> Matrix3<T> {
+    Matrix3::from_fn(|i, j| a[(i, 0)] * b[(0, j)] + a[(i, 1)] * b[(1, j)] + a[(i, 2)] * b[(2, j)])
+}
+
+#[inline]
+pub(crate) fn mul_constant_matrix<T: Scalar>(a: &Matrix3<T>, b: &Matrix3<f64>) -> Matrix3<T> {
+    Matrix3::from_fn(|i, j| a[(i, 0)] * b[(0, j)] + a[(i, 1)] * b[(1, j)] + a[(i, 2)] * b[(2, j)])
+}
+
+/// `a b` for a constant `a`.
+#[inline]
+pub(crate) fn constant_mul_matrix<T: Scalar>(a: &Matrix3<f64>, b: &Matrix3<T>) -> Matrix3<T> {
+    Matrix3::from_fn(|i, j| b[(0, j)] * a[(i, 0)] + b[(1, j)] * a[(i, 1)] + b[(2, j)] * a[(i, 2)])
+}
+
 /// The cross-product matrix p̂ (p̂ x = p × x).
 #[inline]
 pub fn hat<T: Scalar>(p: &Vector3<T>) -> Matrix3<T> {
@@ -27,7 +58,7 @@ pub fn hat<T: Scalar>(p: &Vector3<T>) -> Matrix3<T> {
 #[inline]
 pub fn joint_rotation<T: Scalar>(joint: &SpatialJoint, q: T) -> Matrix3<T> {
     let (sin, cos) = portable::sin_cos(q);
-    lift3::<T>(&joint.origin.rotation) * axis_rotation(&joint.axis, sin, cos)
+    constant_mul_matrix(&joint.origin.rotation, &axis_rotation(&joint.axis, sin, cos))
 }
 
 /// Every joint frame in the base: rotation (the frame's axes in base coordinates) and origin.
@@ -44,8 +75,8 @@ impl<T: Scalar, const N: usize> Frames<T, N> {
         let (mut r, mut p) = (Matrix3::<T>::identity(), Vector3::<T>::zeros());
         for i in 0..N {
             let joint = &arm.joints[i];
-            p += r * lift_vector::<T>(&joint.origin.translation);
-            r *= joint_rotation(joint, q[i]);
+            p += mul_constant_vector(&r, &joint.origin.translation);
+            r = mul_matrix(&r, &joint_rotation(joint, q[i]));
             rotation[i] = r;
             origin[i] = p;
         }
@@ -55,13 +86,13 @@ impl<T: Scalar, const N: usize> Frames<T, N> {
     /// The tip frame in the base: (position, rotation).
     pub fn tip(&self, arm: &SpatialArm<N>) -> (Vector3<T>, Matrix3<T>) {
         let (r, p) = (&self.rotation[N - 1], &self.origin[N - 1]);
-        (p + r * lift_vector::<T>(&arm.tip.translation), r * lift3::<T>(&arm.tip.rotation))
+        (p + mul_constant_vector(r, &arm.tip.translation), mul_constant_matrix(r, &arm.tip.rotation))
     }
 
     /// Joint i's axis in base coordinates.
     #[inline]
     pub fn axis(&self, arm: &SpatialArm<N>, i: usize) -> Vector3<T> {
-        self.rotation[i] * lift_vector::<T>(&arm.joints[i].axis)
+        mul_constant_vector(&self.rotation[i], &arm.joints[i].axis)
     }
 
     /// The tip's Jacobian in base coordinates at the tip point (Pinocchio's

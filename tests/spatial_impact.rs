@@ -178,8 +178,8 @@ fn strike(rho: f64, scale_with_rho: bool, stiffness: f64, h: f64) -> Strike {
         if contact.is_none() {
             before = (-values.get(speed_vr), cmd.impulse_mass, cmd.contact_angle);
         }
-        for i in 0..7 {
-            values.set(tau_vr[i], cmd.tau[i]);
+        for (&vr, &tau) in tau_vr.iter().zip(cmd.tau.iter()) {
+            values.set(vr, tau);
         }
         plant.step(&mut values, t, h, &mut Vec::new()).unwrap_or_else(|e| panic!("ρ = {rho}, t = {t}: {e}"));
         let inside = values.get(depth_vr) > 0.0;

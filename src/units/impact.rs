@@ -179,6 +179,9 @@ fn layout_for<const N: usize>() -> Layout {
     build(N).1
 }
 
+/// The law's inputs at one instant: measured q, q̇, contact force and the reference jet x_d … x_d⁽⁴⁾.
+type Inputs<const N: usize> = (SVector<f64, N>, SVector<f64, N>, Vector2<f64>, [Vector2<f64>; 5]);
+
 /// The controller unit for N joints.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ImpactImpedance<const N: usize> {
@@ -227,7 +230,7 @@ impl<const N: usize> ImpactImpedance<N> {
 
     /// The measured (q, q̇), contact force and reference, predicted to the current time when they
     /// are one step old; a non-finite input is an error naming it.
-    fn inputs_now(&self, values: &Values) -> Result<(SVector<f64, N>, SVector<f64, N>, Vector2<f64>, [Vector2<f64>; 5]), UnitError> {
+    fn inputs_now(&self, values: &Values) -> Result<Inputs<N>, UnitError> {
         let l = &self.layout;
         let law = self.law.as_ref().ok_or_else(|| UnitError::Error("the controller is not initialized".into()))?;
         let (q, dq) = (finite_inputs::<N>(values, &l.q, "q")?, finite_inputs::<N>(values, &l.dq, "dq")?);
@@ -249,7 +252,7 @@ impl<const N: usize> ImpactImpedance<N> {
         Ok((q, dq, force, xd))
     }
 
-    fn command(&self, law: &ImpactLaw<N>, inputs: &(SVector<f64, N>, SVector<f64, N>, Vector2<f64>, [Vector2<f64>; 5])) -> Result<ImpactCommand<N>, String> {
+    fn command(&self, law: &ImpactLaw<N>, inputs: &Inputs<N>) -> Result<ImpactCommand<N>, String> {
         let (q, dq, force, xd) = inputs;
         law.command(&self.state, q, dq, force, &[xd[0], xd[1], xd[2]])
     }

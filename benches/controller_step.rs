@@ -104,11 +104,7 @@ struct Recorded {
     start: Vec<(u32, f64)>,
 }
 
-fn record(spec: &ModelSpec, family: &str, case: &str, tau: &[u32]) -> Recorded {
-    record_from(spec, family, case, tau, "")
-}
-
-/// [`record`] on the FMUs of `<dist>/<folder>` (a URDF build's).
+/// `folder`: the FMUs of `<dist>/<folder>` (a URDF build's), "" for the planar ones.
 fn record_from(spec: &ModelSpec, family: &str, case: &str, tau: &[u32], folder: &str) -> Recorded {
     use master::cosim::{Master, Method};
     use master::scenario::Scenario;

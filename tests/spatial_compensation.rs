@@ -203,18 +203,7 @@ fn the_jets_of_the_spatial_compensation_match_central_differences() {
             (s, x.1 + k.1 * h, x.2 + k.2 * h)
         };
         let advance = |x0: &X, dt: f64| -> X {
-            let n = 20;
-            let h = dt / n as f64;
-            let mut x = *x0;
-            for i in 0..n {
-                let t = t0 + i as f64 * h;
-                let k1 = rhs(t, &x);
-                let k2 = rhs(t + h / 2.0, &add(&x, &k1, h / 2.0));
-                let k3 = rhs(t + h / 2.0, &add(&x, &k2, h / 2.0));
-                let k4 = rhs(t + h, &add(&x, &k3, h));
-                x = add(&add(&add(&add(&x, &k1, h / 6.0), &k2, h / 3.0), &k3, h / 3.0), &k4, h / 6.0);
-            }
-            x
+            flexarm::solver::rk4_on(x0, t0, dt, 20, &rhs, &add)
         };
         let x0: X = (s0, c0.gamma, c0.dgamma);
         let at = command(t0, &x0);

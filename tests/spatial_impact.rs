@@ -282,18 +282,7 @@ fn the_derivatives_of_l_match_central_differences_along_the_closed_loop() {
     };
     let add = |x: &X, k: &X, h: f64| -> X { (x.0 + k.0 * h, x.1 + k.1 * h) };
     let advance = |dt: f64| -> X {
-        let n = 100;
-        let h = dt / n as f64;
-        let mut x = (q0, dq0);
-        for i in 0..n {
-            let t = t0 + i as f64 * h;
-            let k1 = rhs(t, &x);
-            let k2 = rhs(t + h / 2.0, &add(&x, &k1, h / 2.0));
-            let k3 = rhs(t + h / 2.0, &add(&x, &k2, h / 2.0));
-            let k4 = rhs(t + h, &add(&x, &k3, h));
-            x = add(&add(&add(&add(&x, &k1, h / 6.0), &k2, h / 3.0), &k3, h / 3.0), &k4, h / 6.0);
-        }
-        x
+        flexarm::solver::rk4_on(&(q0, dq0), t0, dt, 100, &rhs, &add)
     };
     let c0 = command(t0, &q0, &dq0);
     assert!(!c0.damped, "σ_min(J_a) = {}", c0.sigma_min);

@@ -1044,21 +1044,7 @@ mod tests {
         };
         let add = |x: &X<N>, k: &X<N>, h: f64| -> X<N> { (axpy(&x.0, &k.0, h), x.1 + k.1 * h, x.2 + k.2 * h) };
         let advance = |x0: &X<N>, dt: f64| -> X<N> {
-            let n = 200;
-            let h = dt / n as f64;
-            let mut x = *x0;
-            for i in 0..n {
-                let t = t0 + i as f64 * h;
-                let k1 = rhs(t, &x);
-                let k2 = rhs(t + h / 2.0, &add(&x, &k1, h / 2.0));
-                let k3 = rhs(t + h / 2.0, &add(&x, &k2, h / 2.0));
-                let k4 = rhs(t + h, &add(&x, &k3, h));
-                x = add(&x, &k1, h / 6.0);
-                x = add(&x, &k2, h / 3.0);
-                x = add(&x, &k3, h / 3.0);
-                x = add(&x, &k4, h / 6.0);
-            }
-            x
+            crate::solver::rk4_on(x0, t0, dt, 200, &rhs, &add)
         };
         let x0: X<N> = if direct { (*s0, c0.xi_p, c0.dxi_p) } else { (*s0, c0.gamma, c0.dgamma) };
         let at = command(t0, &x0);
@@ -1199,21 +1185,8 @@ mod tests {
         };
         let add = |x: &X, k: &X, h: f64| -> X { (axpy(&x.0, &k.0, h), x.1 + k.1 * h, x.2 + k.2 * h) };
         let integrate = |dt: f64| -> X {
-            let n = 100;
-            let h = dt / n as f64;
-            let mut x: X = (s0, c0.xi_p, c0.dxi_p);
-            for i in 0..n {
-                let t = t0 + i as f64 * h;
-                let k1 = rhs(t, &x);
-                let k2 = rhs(t + h / 2.0, &add(&x, &k1, h / 2.0));
-                let k3 = rhs(t + h / 2.0, &add(&x, &k2, h / 2.0));
-                let k4 = rhs(t + h, &add(&x, &k3, h));
-                x = add(&x, &k1, h / 6.0);
-                x = add(&x, &k2, h / 3.0);
-                x = add(&x, &k3, h / 3.0);
-                x = add(&x, &k4, h / 6.0);
-            }
-            x
+            let x0: X = (s0, c0.xi_p, c0.dxi_p);
+            crate::solver::rk4_on(&x0, t0, dt, 100, &rhs, &add)
         };
         let y = |t: f64, x: &X| {
             let cmd = command(t, x);

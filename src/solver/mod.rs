@@ -13,4 +13,4 @@ pub mod dopri5;
 pub mod rk4;
 
 pub use dopri5::*;
-pub use rk4::{rk4, rk4_with_first_slope};
+pub use rk4::{rk4, rk4_on, rk4_with_first_slope};

@@ -95,3 +95,23 @@ mod tests {
         assert!(rk4(|_, y: &Vector2<f64>| Ok(*y), 1.0, &mut y, 0.0, 1).is_err());
     }
 }
+
+/// Classical RK4 over `steps` equal steps from `t0` to `t0 + span`, on any state the caller can
+/// add to (`add(x, k, h)` = x + h·k): the reference closed loops of the laws' derivative checks,
+/// whose states are tuples of an arm's state and a controller's.
+pub fn rk4_on<X: Copy>(x0: &X, t0: f64, span: f64, steps: usize, rhs: impl Fn(f64, &X) -> X, add: impl Fn(&X, &X, f64) -> X) -> X {
+    let h = span / steps as f64;
+    let mut x = *x0;
+    for i in 0..steps {
+        let t = t0 + i as f64 * h;
+        let k1 = rhs(t, &x);
+        let k2 = rhs(t + h / 2.0, &add(&x, &k1, h / 2.0));
+        let k3 = rhs(t + h / 2.0, &add(&x, &k2, h / 2.0));
+        let k4 = rhs(t + h, &add(&x, &k3, h));
+        x = add(&x, &k1, h / 6.0);
+        x = add(&x, &k2, h / 3.0);
+        x = add(&x, &k3, h / 3.0);
+        x = add(&x, &k4, h / 6.0);
+    }
+    x
+}

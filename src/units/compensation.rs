@@ -1,6 +1,7 @@
 //! FlexCompensation: the chapter-6 controller (joints rigid or elastic; the redundancy resolved
-//! to cancel the torsion of the elastic joints) as a co-simulation unit. See
-//! [`crate::control::compensation`] for the law.
+//! to cancel the torsion of the elastic joints) as a co-simulation unit, for a planar arm (tip
+//! task m = 2) or, in a URDF build, the robot's arm in space (the tip position, m = 3); one unit
+//! over [`ControllerModel`], as [`super::hybrid`]. See [`crate::control::compensation`] for the law.
 //!
 //! `tau` and the diagnostics are direct-feedthrough outputs computed in `update_outputs` from
 //! the current inputs and the controller state (γ, γ̇; in the direct approach ξ_p, ξ̇_p) at the
@@ -9,22 +10,25 @@
 //!
 //! The table cannot depend on which joints are elastic (a parameter), so the per-elastic-joint
 //! diagnostics are indexed by joint: `q_md[i]`, `gamma[i]`, `torsion[i]` are 0 for a rigid joint
-//! i; `xi_p[k]` has one entry per redundant degree of freedom, k = 1 … N − 2.
-use super::arm_table::{ArmRole, ArmRow, ArmTable};
+//! i; `xi_p[k]` has one entry per redundant degree of freedom, k = 1 … N − m.
+use super::arm_table::ArmRow;
 use super::checks::{finite_inputs, finite_nonneg, item};
+use super::controller_model::{ControllerModel, ModelKind, ModelTable, Planar};
 use super::input_delay::{self, InputGroups, prediction_substeps};
-use super::reference::ReferenceInputs;
+use super::reference::{AXES, ReferenceInputs};
 use super::table::standard_log_categories;
 use super::{DefaultExperiment, Enumeration, LogEntry, ModelSpec, TableBuilder, Unit, UnitDoc, UnitError, Values, Variability};
-use crate::arm::ArmState;
+use crate::arm::spatial::RobotDescription;
+use crate::arm::{ArmParams, ArmState};
 use crate::control::delay::{DelayState, InputDelay, predict_arm, taylor_shift};
 use crate::control::compensation::{AutoDamping, Compensation, CompensationCommand, CompensationLaw, CompensationState, Gains, JacobianDamping, MotorLaw, Options, Secondary};
 use crate::solver::SolverOptions;
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Layout {
+/// Value references of the table, kept from the function that builds it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Layout<const M: usize = 2> {
     pub beta_p: u32,
     pub beta_v: u32,
     pub k_pm: u32,
@@ -43,15 +47,16 @@ pub struct Layout {
     pub solver_rtol: u32,
     pub solver_atol: u32,
     pub input_delay_steps: u32,
-    pub model: ArmTable,
+    /// The controller's own copy of the arm (`model.*`).
+    pub model: ModelTable,
     pub q: Vec<u32>,
     pub dq: Vec<u32>,
     pub qm: Vec<u32>,
     pub dqm: Vec<u32>,
-    pub reference: ReferenceInputs,
+    pub reference: ReferenceInputs<M>,
     pub input_groups: InputGroups,
     pub tau: Vec<u32>,
-    pub e_x: [u32; 2],
+    pub e_x: [u32; M],
     pub q_md: Vec<u32>,
     pub gamma: Vec<u32>,
     pub xi_p: Vec<u32>,
@@ -87,14 +92,27 @@ pub fn secondary() -> Enumeration {
 }
 
 /// The controller's model: which joints are elastic, their K_t and rotor inertias; no spring
-/// damping or friction (the law's q_l⁽³⁾ assumes none).
+/// damping or friction (the law's q_l⁽³⁾ assumes none). A spatial model has the robot's
+/// geometry, inertia and gravity in place of the first and last groups, and these drive rows.
 const MODEL_ROWS: &[&[ArmRow]] = {
     use ArmRow::*;
     &[&[Length, Mass, Com, Inertia], &[Elastic, Stiffness, MotorInertia], &[Gravity]]
 };
 
+/// The planar table.
 pub fn build(joints: usize) -> (ModelSpec, Layout) {
+    build_for::<2, Planar>(joints, None)
+}
+
+/// The table for a model of kind `K` (task dimension M); `robot` as in [`ModelKind`].
+pub fn build_for<const M: usize, K: ModelKind<M>>(joints: usize, robot: Option<&RobotDescription>) -> (ModelSpec, Layout<M>) {
     let n = joints;
+    // Degrees of redundancy: one ξ_p and one column of A each.
+    let r = n.saturating_sub(M);
+    // The parameter descriptions and the summary in the words of the model's kind; the planar
+    // ones are those the planar FMU has always had.
+    let planar = K::PLANAR;
+    let reach_words = if planar { "the sum of the link lengths" } else { "the stretched chain's length" };
     let mut b = TableBuilder::new();
     let g = Gains::THESIS;
     let o = Options::default();
@@ -114,14 +132,17 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
         "jacobian.alpha0",
         "1",
         o.jacobian_damping.alpha0_relative,
-        "Largest damping of J⁺ near a kinematic singularity, relative to the reach R (the sum of the link lengths): α₀ = jacobian.alpha0·R² [m²] is added to J Jᵀ (default 0.01/9: 0.01 m² on the 3 m thesis arm)",
+        &format!("Largest damping of J⁺ near a kinematic singularity, relative to the reach R ({reach_words}): α₀ = jacobian.alpha0·R² [m²] is added to J Jᵀ (default 0.01/9: 0.01 m² on the 3 m thesis arm)"),
     );
     let jacobian_w0 = gain(
         &mut b,
         "jacobian.w0",
         "1",
         o.jacobian_damping.w0_relative,
-        "Kinematic singular region, relative to the reach R (the sum of the link lengths): below the manipulability w₀ = (jacobian.w0·R)^m, w = sqrt(det(J Jᵀ)), m the task dimension, J⁺ is damped (jacobian.alpha0) and so is the self-motion (jacobian.self_motion) (default √0.35/3 = 0.1972: 0.35 m² on the 3 m thesis arm). At the defaults the S6 arm driven into its stretched pose keeps |tau| below 1e4 N.m",
+        &format!(
+            "Kinematic singular region, relative to the reach R ({reach_words}): below the manipulability w₀ = (jacobian.w0·R)^m, w = sqrt(det(J Jᵀ)), m the task dimension, J⁺ is damped (jacobian.alpha0) and so is the self-motion (jacobian.self_motion) (default √0.35/3 = 0.1972: 0.35 m² on the 3 m thesis arm){}",
+            if planar { ". At the defaults the S6 arm driven into its stretched pose keeps |tau| below 1e4 N.m" } else { "" }
+        ),
     );
     let jacobian_self_motion = gain(
         &mut b,
@@ -134,13 +155,16 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
     let lambda = gain(&mut b, "lambda", "1/s2", 0.0, "Gain λ of the joint-range term of the secondary criterion");
     let secondary_damping = gain(&mut b, "secondary.damping", "1/s", 5.0, "Damping κ of the remaining self-motion in the secondary criterion");
     let input_delay_steps = input_delay::add_parameter(&mut b);
-    let model = ArmTable::add(&mut b, n, "model.", ArmRole::Model, MODEL_ROWS);
-    // The thesis' chapter-6 arm: joints 1 … N−1 rigid, the last elastic.
-    for (i, &vr) in model.elastic.iter().enumerate() {
-        b.set_start(vr, if i + 1 == n { 1.0 } else { 0.0 });
+    let model = K::add(&mut b, n, robot, MODEL_ROWS);
+    // The planar default is the thesis' chapter-6 arm: joints 1 … N−1 rigid, the last elastic
+    // (a robot's model has the robot file's drives).
+    if let ModelTable::Planar(arm) = &model {
+        for (i, &vr) in arm.elastic.iter().enumerate() {
+            b.set_start(vr, if i + 1 == n { 1.0 } else { 0.0 });
+        }
     }
 
-    let pose: Vec<f64> = (0..n).map(super::plant::default_start_angle).collect();
+    let (pose, start_tip) = K::start_pose(n, robot);
     let per_joint = |b: &mut TableBuilder, name: &str, unit: &'static str, display: &'static str, start: &dyn Fn(usize) -> f64, what: &str| -> Vec<u32> {
         (0..n).map(|i| b.input(format!("{name}[{}]", i + 1), Some(unit), start(i), format!("{what} {}", i + 1)).display_unit(display).vr()).collect()
     };
@@ -148,7 +172,7 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
     let dq = per_joint(&mut b, "dq", "rad/s", "deg/s", &|_| 0.0, "Measured link rate of joint");
     let qm = per_joint(&mut b, "qm", "rad", "deg", &|i| pose[i], "Measured motor angle of joint");
     let dqm = per_joint(&mut b, "dqm", "rad/s", "deg/s", &|_| 0.0, "Measured motor rate of joint");
-    let reference = ReferenceInputs::add(&mut b, super::plant::default_tip(n));
+    let reference = ReferenceInputs::add(&mut b, start_tip);
     let measurements: Vec<u32> = q.iter().chain(&dq).chain(&qm).chain(&dqm).copied().collect();
     let references: Vec<u32> = reference.all().collect();
     let input_groups = InputGroups::new(&[&measurements, &references]);
@@ -165,12 +189,12 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
             .collect()
     };
     let tau = out(&mut b, "tau", n, "N.m", None, "Torque: on the link for a rigid joint (6.4.1), of the motor for an elastic one (6.4.4/6.4.5); joint");
-    let e_x = std::array::from_fn(|k| b.output(format!("e_x[{}]", k + 1), Some("m"), format!("Tip error x_d − Λ(q_l), {} component", ["x", "y"][k])).depends_on(&inputs).vr());
+    let e_x = std::array::from_fn(|k| b.output(format!("e_x[{}]", k + 1), Some("m"), format!("Tip error x_d − Λ(q_l), {} component", AXES[k])).depends_on(&inputs).vr());
     let q_md = out(&mut b, "q_md", n, "rad", Some("deg"), "Desired motor angle (6.4.2; 0 for a rigid joint) of joint");
     let gamma = out(&mut b, "gamma", n, "rad", Some("deg"), "State γ of 6.4.18 (0 for a rigid joint) of joint");
-    let xi_p = out(&mut b, "xi_p", n.saturating_sub(2), "rad/s2", None, "Self-motion coordinate ξ_p (ξ = P ξ_p), component");
+    let xi_p = out(&mut b, "xi_p", r, "rad/s2", None, "Self-motion coordinate ξ_p (ξ = P ξ_p), component");
     let coupling = (1..=n)
-        .flat_map(|i| (1..=n.saturating_sub(2)).map(move |k| (i, k)))
+        .flat_map(|i| (1..=r).map(move |k| (i, k)))
         .map(|(i, k)| {
             b.output(format!("A[{i},{k}]"), Some("kg.m2"), format!("Coupling A = [D21 D22] P, row of joint {i} (0 if rigid), column {k}: how self-motion k moves that joint's torque"))
                 .depends_on(&inputs)
@@ -195,33 +219,53 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
     let spec = ModelSpec {
         model_identifier: "FlexCompensation".into(),
         model_name: "FlexCompensation".into(),
-        description: "Redundancy resolution that cancels the torsion of the elastic joints of a planar arm with rigid and elastic joints (Lin 1993, ch. 6)".into(),
+        description: format!(
+            "Redundancy resolution that cancels the torsion of the elastic joints of {} with rigid and elastic joints (Lin 1993, ch. 6)",
+            if planar { "a planar arm".to_string() } else { format!("the {}", K::arm_words(n, robot)) }
+        ),
         variables: b.finish(),
         default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 6.0, tolerance: o.solver.rtol, step_size: 1e-3 },
         log_categories: standard_log_categories(false),
         // The master's tolerance is for the FMU's own integration, as in the plant.
         tolerance_parameter: Some(layout.solver_rtol),
         doc: UnitDoc {
-            summary: "The controller of chapter 6 of Z. Lin's thesis for an N-joint planar arm whose joints are each rigid or \
-                      elastic (model.joint[i].elastic). Rigid joints get the link torque 6.4.1, elastic joints a desired motor \
-                      angle 6.4.2 and the motor law 6.4.5 (or the baseline 6.4.4 that cancels the spring torque). The r = N − 2 \
+            summary: "The controller of chapter 6 of Z. Lin's thesis for {arm} whose joints are each rigid or \
+                      elastic ({elastic}). Rigid joints get the link torque 6.4.1, elastic joints a desired motor \
+                      angle 6.4.2 and the motor law 6.4.5 (or the baseline 6.4.4 that cancels the spring torque). The r = N − {m} \
                       redundant degrees of freedom are used to cancel the torsion: indirectly through the state γ of 6.4.18 and \
                       the damped least-squares solve 6.5.5 of A ξ_p = K_t γ with A = [D21 D22] P, or directly through 6.4.14. \
                       The damping α = α₀(1 − h/h₀) guards the algorithmic singularities A → 0. With rigid joints the model's \
                       q̈_l and q_l⁽³⁾ depend on the controller's own rigid-joint torque: it is computed on jets first and \
-                      differentiated through exactly (6.7). On the thesis arm (link 3's mass at its tip) A vanishes \
-                      identically (the elastic joint's inertia row is a combination of J's rows), so the compensation changes \
-                      nothing there; it acts when the mass is away from the tip. A is also ∝ sin q₂. See \
+                      differentiated through exactly (6.7). {vanishes}See \
                       control::compensation for the proofs and the reading of the OCR's equations. Diagnostics per elastic \
                       joint are indexed by joint (0 for rigid joints). Near a kinematic singularity (w = sqrt(det(J Jᵀ)) < \
-                      w₀ = (jacobian.w0·R)^m, R the reach, the sum of the link lengths, m the task dimension) J⁺ becomes the DLS Jᵀ(J Jᵀ + α_J I)⁻¹ \
+                      w₀ = (jacobian.w0·R)^m, R the reach, {reach}, m the task dimension) J⁺ becomes the DLS Jᵀ(J Jᵀ + α_J I)⁻¹ \
                       with α_J = jacobian.alpha0·R²·(1 − w²/w₀²)² and the \
                       resolved acceleration gets the self-motion damping −jacobian.self_motion·(1 − w²/w₀²)²(I − J*J) q̇_l: \
                       with ξ = 0 nothing else removes self-motion velocity, and an arm driven into a stretched pose would \
-                      whirl round it (|τ| reached 1e19 N·m with the former w₀ = 0.05 m²; at the defaults it stays below \
-                      1e4 N·m and the arm comes to rest). This is reported with fmi2Warning, as is α₀ = 0 near A = 0. Master types: {rule} (measurement group q, dq, qm, dqm; \
+                      whirl round it{whirl}. This is reported with fmi2Warning, as is α₀ = 0 near A = 0. Master types: {rule} (measurement group q, dq, qm, dqm; \
                       reference group xd … d4xd; the prediction uses substeps of at most 0.25 ms)."
-                .replace("{rule}", input_delay::RULE),
+                .replace("{rule}", input_delay::RULE)
+                .replace("{arm}", &if planar { "an N-joint planar arm".to_string() } else { format!("the {}, the tip position as the task,", K::arm_words(n, robot)) })
+                .replace("{elastic}", if planar { "model.joint[i].elastic" } else { "model.joint[i].elastic; the defaults are the robot file's drives" })
+                .replace("{m}", &M.to_string())
+                .replace(
+                    "{vanishes}",
+                    if planar {
+                        "On the thesis arm (link 3's mass at its tip) A vanishes identically (the elastic joint's inertia row is a \
+                         combination of J's rows), so the compensation changes nothing there; it acts when the mass is away from \
+                         the tip. A is also ∝ sin q₂. "
+                    } else {
+                        "A vanishes where an elastic joint's inertia row is a combination of J's rows (on the planar thesis arm, \
+                         with link 3's mass at its tip, identically): the compensation needs mass away from the tips; the \
+                         output A[i,k] shows its authority along a run. "
+                    },
+                )
+                .replace("{reach}", reach_words)
+                .replace(
+                    "{whirl}",
+                    if planar { " (|τ| reached 1e19 N·m with the former w₀ = 0.05 m²; at the defaults it stays below 1e4 N·m and the arm comes to rest)" } else { "" },
+                ),
             equations: vec![
                 eq("6.4.1", "τ_l1 = [D11 D12]{J⁺(ẍ_d + β_v ė + β_p e − J̇ q̇_l) + N ξ} + C_1 + G_1", "rigid joints"),
                 eq("6.4.2", "q_md = K_t⁻¹{[D21 D22]{J⁺(…) + N ξ} + C_2 + G_2 + K_t q_l2}", "elastic joints; rows include the rigid rotors' D_mr"),
@@ -231,9 +275,15 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
                 eq("6.5.5", "ξ_p = (αI + AᵀA)⁻¹ Aᵀ K_t γ,  ξ = P ξ_p,  A = [D21 D22] P", "DLS; α = α₀(1 − h/h₀) for h < h₀"),
                 eq("6.4.14", "Ψ₁ ξ̈_p + Ψ₂ ξ̇_p + Ψ₃ ξ_p = Γ", "direct approach, same DLS"),
             ],
-            example: "# wire FlexArm (q, dq, qm, dqm) and CartesianTrajectory (xd ... d4xd) to the inputs; set the\n\
-                      # model.joint[i].elastic flags like the plant's joint[i].elastic. See examples/s6_line.py."
-                .into(),
+            example: if planar {
+                "# wire FlexArm (q, dq, qm, dqm) and CartesianTrajectory (xd ... d4xd) to the inputs; set the\n\
+                 # model.joint[i].elastic flags like the plant's joint[i].elastic. See examples/s6_line.py."
+                    .into()
+            } else {
+                "# wire FlexArm (q, dq, qm, dqm) and CartesianTrajectory (xd ... d4xd, in 3-D) of the same robot's build to\n\
+                 # the inputs; the model.* start values are the robot's, as the plant's. See examples/s6_space.py."
+                    .into()
+            },
         },
     };
     (spec, layout)
@@ -243,15 +293,18 @@ pub fn spec(joints: usize) -> ModelSpec {
     build(joints).0
 }
 
-fn layout_for<const N: usize>() -> Layout {
-    build(N).1
+fn layout_for<const N: usize, const M: usize, A: ControllerModel<N, M>>() -> Layout<M> {
+    build_for::<M, A::Kind>(N, None).1
 }
 
+/// The controller unit for N joints, with a model of type A (planar by default).
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct FlexCompensation<const N: usize> {
-    #[serde(skip, default = "layout_for::<N>")]
-    layout: Layout,
-    law: Option<CompensationLaw<N>>,
+#[serde(bound = "A: ControllerModel<N, M>")]
+pub struct FlexCompensation<const N: usize, const M: usize = 2, A = ArmParams<N>> {
+    /// Derived from the table, so never part of a saved state.
+    #[serde(skip, default = "layout_for::<N, M, A>")]
+    layout: Layout<M>,
+    law: Option<CompensationLaw<N, M, A>>,
     state: Option<CompensationState<N>>,
     inputs: DelayState<N>,
     /// Warned about a damped J⁺ / an undamped A solve: warn again only after leaving.
@@ -259,14 +312,14 @@ pub struct FlexCompensation<const N: usize> {
     warned_undamped: bool,
 }
 
-impl<const N: usize> FlexCompensation<N> {
+impl<const N: usize, const M: usize, A: ControllerModel<N, M>> FlexCompensation<N, M, A> {
     fn read_delay(&self, values: &Values) -> Result<InputDelay, UnitError> {
         input_delay::read(values, self.layout.input_delay_steps)
     }
 
-    fn read_law(&self, values: &Values) -> Result<CompensationLaw<N>, UnitError> {
+    fn read_law(&self, values: &Values) -> Result<CompensationLaw<N, M, A>, UnitError> {
         let l = &self.layout;
-        let model = l.model.read::<N>(values)?;
+        let model = A::read(&l.model, values)?;
         let gains = Gains {
             beta_p: finite_nonneg(values, l.beta_p, "beta_p")?,
             beta_v: finite_nonneg(values, l.beta_v, "beta_v")?,
@@ -316,14 +369,14 @@ impl<const N: usize> FlexCompensation<N> {
         })
     }
 
-    fn parts(&self) -> Result<(&CompensationLaw<N>, &CompensationState<N>), UnitError> {
+    fn parts(&self) -> Result<(&CompensationLaw<N, M, A>, &CompensationState<N>), UnitError> {
         match (&self.law, &self.state) {
             (Some(law), Some(state)) => Ok((law, state)),
             _ => Err(UnitError::Error("the controller is not initialized".into())),
         }
     }
 
-    fn command(&self, values: &Values) -> Result<CompensationCommand<N>, UnitError> {
+    fn command(&self, values: &Values) -> Result<CompensationCommand<N, M>, UnitError> {
         let (law, state) = self.parts()?;
         let mut meas = self.measured(values)?;
         let mut xd = self.layout.reference.read(values)?;
@@ -341,7 +394,7 @@ impl<const N: usize> FlexCompensation<N> {
     fn output(&mut self, values: &mut Values, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         let cmd = self.command(values)?;
         let (law, _) = self.parts()?;
-        let elastic = law.model.elastic;
+        let elastic: [bool; N] = std::array::from_fn(|i| law.model.drive(i).elastic);
         let alpha0 = law.options.damping.alpha0;
         let h0 = law.options.damping.h0;
         let compensating = law.options.compensation != Compensation::Off;
@@ -360,8 +413,9 @@ impl<const N: usize> FlexCompensation<N> {
         for (index, &vr) in l.coupling.iter().enumerate() {
             values.set(vr, cmd.coupling[(index / r, index % r)]);
         }
-        values.set(l.e_x[0], cmd.e_x[0]);
-        values.set(l.e_x[1], cmd.e_x[1]);
+        for (&vr, &e) in l.e_x.iter().zip(cmd.e_x.iter()) {
+            values.set(vr, e);
+        }
         values.set(l.damping, cmd.damping);
         values.set(l.measure, cmd.measure);
         if cmd.jacobian_damped && !self.warned_jacobian {
@@ -388,12 +442,12 @@ impl<const N: usize> FlexCompensation<N> {
 const MEASUREMENTS: usize = 0;
 const REFERENCE: usize = 1;
 
-impl<const N: usize> Unit for FlexCompensation<N> {
+impl<const N: usize, const M: usize, A: ControllerModel<N, M>> Unit for FlexCompensation<N, M, A> {
     fn spec_for(joints: usize) -> ModelSpec {
-        spec(joints)
+        build_for::<M, A::Kind>(joints, None).0
     }
     fn new() -> Self {
-        Self { layout: layout_for::<N>(), law: None, state: None, inputs: DelayState::new(InputDelay::Auto), warned_jacobian: false, warned_undamped: false }
+        Self { layout: layout_for::<N, M, A>(), law: None, state: None, inputs: DelayState::new(InputDelay::Auto), warned_jacobian: false, warned_undamped: false }
     }
     fn initialize(&mut self, values: &mut Values, _start_time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         let law = self.read_law(values)?;

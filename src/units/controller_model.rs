@@ -41,6 +41,9 @@ impl ModelTable {
 /// compiled for (tables are built for any number of joints). `robot` is the robot a URDF build
 /// is for (`None`: the one this library has embedded, [`default_robot`]); planar kinds ignore it.
 pub trait ModelKind<const M: usize> {
+    /// The planar arm table (link lengths, point-mass links in the plane): a unit's texts may
+    /// then speak of links and their lengths.
+    const PLANAR: bool;
     /// Adds the `model.*` block. `rows` are the law's rows of the planar arm table; a spatial
     /// model has the robot's geometry and inertia instead of the planar geometry rows, and of
     /// the rest the drive rows `rows` name.
@@ -66,6 +69,7 @@ pub struct Planar;
 pub struct Spatial;
 
 impl ModelKind<2> for Planar {
+    const PLANAR: bool = true;
     fn add(b: &mut TableBuilder, joints: usize, _robot: Option<&RobotDescription>, rows: &[&[ArmRow]]) -> ModelTable {
         ModelTable::Planar(ArmTable::add(b, joints, MODEL_PREFIX, ArmRole::Model, rows))
     }
@@ -78,6 +82,7 @@ impl ModelKind<2> for Planar {
 }
 
 impl ModelKind<3> for Spatial {
+    const PLANAR: bool = false;
     fn add(b: &mut TableBuilder, joints: usize, robot: Option<&RobotDescription>, rows: &[&[ArmRow]]) -> ModelTable {
         use ArmRow::*;
         let drive_rows: Vec<Vec<ArmRow>> = rows

@@ -20,6 +20,8 @@ use flexarm::arm::task::TaskArm;
 use flexarm::control::compensation::{Compensation, CompensationLaw, CompensationState, MotorLaw, Options};
 use flexarm::control::trajectory::Path;
 use flexarm::math::timing::TimingLaw;
+use flexarm::units::compensation::{FlexCompensation, build_for};
+use flexarm::units::controller_model::Spatial;
 use flexarm::units::spatial_plant::{SpatialPlant, table};
 use flexarm::units::{Unit, Values};
 use nalgebra::{SVector, Vector3};
@@ -245,5 +247,108 @@ fn the_jets_of_the_spatial_compensation_match_central_differences() {
             assert!(fine < 1e-4, "t0 = {t0}: {name}: relative error {fine:e}");
             assert!(ratio > 3.5 && ratio < 4.5, "t0 = {t0}: {name}: error ratio {ratio} (∝ δ² gives 4)");
         }
+    }
+}
+
+/// The spatial FlexCompensation unit (its model the robot table of a build for this arm) in the
+/// loop gives the law's torque bit for bit over 0.5 s, as a Gauss–Seidel master drives it; a
+/// non-finite input and a model parameter the description cannot have are errors naming the
+/// variable, as in the planar unit.
+#[test]
+fn the_spatial_unit_is_the_law_and_names_bad_values() {
+    let description = arm4();
+    let model = SpatialArm::<4>::from_description(&description).unwrap();
+    let path = line(&model);
+    let law = law(&model, Compensation::Indirect, MotorLaw::Compensate);
+    // The table a build for this robot exports; the unit's own layout (the library's default
+    // robot, 4 joints) has the same value references.
+    let (spec, layout) = build_for::<3, Spatial>(4, Some(&description));
+    assert_eq!(spec.by_name("model.joint[4].elastic").unwrap().start, Some(1.0));
+    assert_eq!(spec.by_name("model.joint[3].elastic").unwrap().start, Some(0.0));
+    assert!(spec.by_name("xi_p[1]").is_some() && spec.by_name("xi_p[2]").is_none() && spec.by_name("A[4,1]").is_some() && spec.by_name("e_x[3]").is_some());
+    let mut values = spec.start_values();
+    let inputs: Vec<u32> = [&layout.q, &layout.dq, &layout.qm, &layout.dqm].iter().flat_map(|v| v.iter().copied()).chain(layout.reference.all()).collect();
+    let set_inputs = |values: &mut Values, s: &ArmState<f64, 4>, t: f64| {
+        for i in 0..4 {
+            values.set(layout.q[i], s.q[i]);
+            values.set(layout.dq[i], s.dq[i]);
+            values.set(layout.qm[i], s.qm[i]);
+            values.set(layout.dqm[i], s.dqm[i]);
+        }
+        let xd = path.sample(t);
+        for (d, row) in layout.reference.0.iter().enumerate() {
+            for (k, &vr) in row.iter().enumerate() {
+                values.set(vr, xd[d][k]);
+            }
+        }
+    };
+
+    let (plant_spec, _) = table(&description);
+    let mut plant_values: Values = plant_spec.start_values();
+    let vr = |name: &str| plant_spec.by_name(name).unwrap().value_reference;
+    let q0 = start();
+    for k in 0..4 {
+        plant_values.set(vr(&format!("q_start[{}]", k + 1)), q0[k]);
+    }
+    let mut plant = SpatialPlant::<4>::new();
+    plant.initialize(&mut plant_values, 0.0, &mut Vec::new()).unwrap();
+    let mut unit = FlexCompensation::<4, 3, SpatialArm<4>>::new();
+    let mut log = Vec::new();
+    set_inputs(&mut values, plant.state(), 0.0);
+    unit.initialize(&mut values, 0.0, &mut log).unwrap();
+    let mut state = law.initial_state(&q0).unwrap();
+    let h = 1e-3;
+    let mut largest_a = 0.0f64;
+    for k in 0..=500 {
+        let t = k as f64 * h;
+        let s = *plant.state();
+        if k > 0 {
+            set_inputs(&mut values, &s, t);
+            unit.inputs_set(&inputs);
+            unit.update_outputs(&mut values, t, &mut log).unwrap();
+        }
+        let cmd = law.command(&state, &s, &path.sample(t)).unwrap();
+        for i in 0..4 {
+            assert_eq!(values.get(layout.tau[i]).to_bits(), cmd.tau[i].to_bits(), "t = {t}: tau[{}]", i + 1);
+        }
+        for m in 0..3 {
+            assert_eq!(values.get(layout.e_x[m]).to_bits(), cmd.e_x[m].to_bits(), "t = {t}: e_x[{}]", m + 1);
+        }
+        assert_eq!(values.get(layout.coupling[3]).to_bits(), cmd.coupling[(3, 0)].to_bits(), "t = {t}: A[4,1]");
+        assert_eq!(values.get(layout.torsion[3]), cmd.torsion[3]);
+        assert_eq!(values.get(layout.torsion[0]), 0.0, "a rigid joint has no torsion");
+        largest_a = largest_a.max(cmd.coupling.amax());
+        if k == 500 {
+            break;
+        }
+        for i in 0..4 {
+            plant_values.set(vr(&format!("tau[{}]", i + 1)), cmd.tau[i]);
+        }
+        state = law.advance(&state, &s, &cmd.tau, h).unwrap();
+        unit.step(&mut values, t, h, &mut log).unwrap();
+        plant.step(&mut plant_values, t, h, &mut Vec::new()).unwrap();
+    }
+    assert!(largest_a > 0.1, "max|A| = {largest_a}");
+    assert!(log.is_empty(), "{log:?}");
+
+    // A non-finite input names itself; the unit keeps its state.
+    let mut bad = values.clone();
+    bad.set(layout.dqm[3], f64::NAN);
+    let e = unit.update_outputs(&mut bad, 0.5, &mut log).unwrap_err();
+    assert!(e.to_string().contains("dqm[4]"), "{e}");
+    let mut again = values.clone();
+    unit.update_outputs(&mut again, 0.5, &mut log).unwrap();
+    assert_eq!(again, values);
+    // Model parameters the description cannot have name the model's variable.
+    let robot = layout.model.spatial().unwrap();
+    for (vr, value, name) in [
+        (robot.joints[1].mass, -1.0, "model.link[2].mass"),
+        (robot.drives.stiffness[3], 0.0, "model.joint[4].stiffness"),
+        (robot.drives.motor_inertia[3], f64::NAN, "model.motor[4].inertia"),
+    ] {
+        let mut bad = values.clone();
+        bad.set(vr, value);
+        let e = FlexCompensation::<4, 3, SpatialArm<4>>::new().initialize(&mut bad, 0.0, &mut log).unwrap_err();
+        assert!(e.to_string().contains(name), "{name}: {e}");
     }
 }

@@ -1,7 +1,8 @@
-//! A chapter-5 scenario (S5-line, S5-ellipse) run by a Rust master through the `fmi` crate:
-//! the trajectory, plant and controller FMUs of `examples/scenarios/<family>.toml` in the
-//! Gauss–Seidel loop of `examples/_scenario.py` (or a Jacobi loop), with the summary of
-//! `examples/s5_line.py` and its CSV.
+//! A chapter-5 or chapter-6 scenario (S5-line, S5-ellipse, S5-space; S6-line, S6-space) run by a
+//! Rust master through the `fmi` crate: the trajectory, plant and controller FMUs of
+//! `examples/scenarios/<family>.toml` in the Gauss–Seidel loop of `examples/_scenario.py` (or a
+//! Jacobi loop), with the summary and the CSV of `examples/s5_line.py` (of `examples/s6_line.py`
+//! when the controller is FlexCompensation).
 //!
 //! ```sh
 //! cargo run --release --example s5_master -- examples/scenarios/s5_line.toml hybrid \
@@ -19,7 +20,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use master::cosim::{Master, Method};
-use master::s5;
+use master::{s5, s6};
 use master::scenario::Scenario;
 
 const USAGE: &str = "usage: s5_master <scenario.toml> <case> [--dist dist] [--step h] [--start-time t0] [--csv out.csv] [--jacobi] [--all-outputs] [--exact]";
@@ -87,11 +88,13 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     for note in master.notes() {
         println!("note: {note}");
     }
+    let chapter6 = s6::is_chapter6(&master);
     let (record, n) = if args.all_outputs {
         (master.outputs(), master.array_len("plant", "q"))
     } else {
         let n = s5::joints(&master)?;
-        (s5::record_list(n, s5::task_dimension(&master)), n)
+        let m = s5::task_dimension(&master);
+        (if chapter6 { s6::record_list(n, m) } else { s5::record_list(n, m) }, n)
     };
     let clock = Instant::now();
     let data = master.run(&record)?;
@@ -108,7 +111,11 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         data.time.len() - 1
     );
     if !args.all_outputs {
-        println!("{}", s5::summary(&args.case, &s5::Metrics::of(&data, n)?));
+        if chapter6 {
+            println!("{}", s6::summary(&args.case, &s6::Metrics::of(&data, n, s5::task_dimension(&master))?));
+        } else {
+            println!("{}", s5::summary(&args.case, &s5::Metrics::of(&data, n)?));
+        }
     }
     if let Some(path) = &args.csv {
         if args.exact { data.write_exact_csv(path)? } else { data.write_csv(path)? }

@@ -6,11 +6,13 @@
 //! - [`cosim`]: loads the FMUs and runs the Gauss–Seidel loop of `examples/_scenario.py` call for
 //!   call (so that both masters give the same numbers), or a Jacobi loop.
 //! - [`s5`]: the chapter-5 record list, metrics and summary table of `examples/s5_line.py`.
+//! - [`s6`]: the chapter-6 ones of `examples/s6_line.py`.
 // Each includer uses only part of the module.
 #![allow(dead_code)]
 
 pub mod cosim;
 pub mod s5;
+pub mod s6;
 pub mod scenario;
 
 use std::fmt::Write as _;
@@ -51,7 +53,8 @@ impl Trajectory {
         Ok(self.values.chunks_exact(self.columns.len()).map(|row| row[j]).collect())
     }
 
-    /// The CSV of `_scenario.save_csv`: a `time,<columns>` header, then numbers as C's `%.12e`.
+    /// The CSV of `_scenario.save_csv`: a `time,<columns>` header (the comma of a matrix
+    /// element's name, `A[1,2]`, written as `;`), then numbers as C's `%.12e`.
     pub fn to_csv(&self) -> String {
         self.csv_with(format_e12)
     }
@@ -67,7 +70,7 @@ impl Trajectory {
         out.push_str("time");
         for c in &self.columns {
             out.push(',');
-            out.push_str(c);
+            out.push_str(&c.replace(',', ";"));
         }
         out.push('\n');
         for (t, row) in self.time.iter().zip(self.values.chunks_exact(self.columns.len().max(1))) {

@@ -72,3 +72,33 @@ class SpatialChain:
         jac = self.jacobian(q)
         projector = np.eye(len(q)) - np.linalg.pinv(jac) @ jac
         return float(np.linalg.norm(projector @ (np.asarray(q_desired) - np.asarray(q))))
+
+
+def plot_arm_3d(ax, chain: SpatialChain, data, q, snapshot_every, limits=None):
+    """A run in 3-D on the matplotlib 3-D axes ax: the arm (base, joint origins, tip) drawn every
+    snapshot_every seconds (grey), the desired path x_d (dashed) and the tip (red), from the
+    recorded traj.xd[1..3] and plant.tip[1..3]. limits: ((x0, x1), (y0, y1), (z0, z1)); None: the
+    smallest cube round everything drawn, so that the axes have equal scales."""
+    t = data['time']
+    every = max(1, int(round(snapshot_every / (t[1] - t[0]))))
+    drawn = []
+    for i in range(0, len(t), every):
+        points = np.vstack([np.zeros(3), chain.points(q[i])])
+        ax.plot(points[:, 0], points[:, 1], points[:, 2], '-o', color='0.55', markersize=2.5, linewidth=1.2)
+        drawn.append(points)
+    xd = np.column_stack([data[f'traj.xd[{k}]'] for k in (1, 2, 3)])
+    tip = np.column_stack([data[f'plant.tip[{k}]'] for k in (1, 2, 3)])
+    ax.plot(xd[:, 0], xd[:, 1], xd[:, 2], '--', color='k', label='$x_d$')
+    ax.plot(tip[:, 0], tip[:, 1], tip[:, 2], color='tab:red', label='tip')
+    ax.set_xlabel('x [m]')
+    ax.set_ylabel('y [m]')
+    ax.set_zlabel('z [m]')
+    ax.set_box_aspect((1, 1, 1))
+    if limits is None:
+        everything = np.vstack(drawn + [xd, tip])
+        low, high = everything.min(axis=0), everything.max(axis=0)
+        centre, half = (low + high) / 2, 0.55 * (high - low).max()
+        limits = [(c - half, c + half) for c in centre]
+    ax.set_xlim(*limits[0])
+    ax.set_ylim(*limits[1])
+    ax.set_zlim(*limits[2])

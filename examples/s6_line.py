@@ -25,14 +25,17 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CASES = ['compensation', 'direct', 'baseline_645', 'baseline_644']
 
 
-def record_list(n):
-    rec = ['traj.xd[1]', 'traj.xd[2]', 'plant.tip[1]', 'plant.tip[2]']
+def record_list(n, m=2):
+    """What the scripts record for n joints and a tip task of m coordinates (2: planar, 3: in
+    space); r = n − m redundant coordinates ξ_p and columns of A. examples/master/s6.rs has the
+    same list."""
+    rec = [f'traj.xd[{k}]' for k in range(1, m + 1)] + [f'plant.tip[{k}]' for k in range(1, m + 1)]
     for s in ('q', 'qm'):
         rec += [f'plant.{s}[{i}]' for i in range(1, n + 1)]
     for s in ('tau', 'q_md', 'gamma'):
         rec += [f'ctrl.{s}[{i}]' for i in range(1, n + 1)]
-    rec += [f'ctrl.xi_p[{k}]' for k in range(1, n - 1)]
-    rec += [f'ctrl.A[{i},{k}]' for i in range(1, n + 1) for k in range(1, n - 1)]
+    rec += [f'ctrl.xi_p[{k}]' for k in range(1, n - m + 1)]
+    rec += [f'ctrl.A[{i},{k}]' for i in range(1, n + 1) for k in range(1, n - m + 1)]
     rec += ['ctrl.damping', 'ctrl.measure']
     return rec
 
@@ -41,13 +44,13 @@ def columns(data, prefix, count):
     return np.column_stack([data[f'{prefix}[{i}]'] for i in range(1, count + 1)])
 
 
-def metrics(data, n, elastic):
-    ex = np.column_stack([data['traj.xd[1]'] - data['plant.tip[1]'], data['traj.xd[2]'] - data['plant.tip[2]']])
+def metrics(data, n, elastic, m=2):
+    ex = np.column_stack([data[f'traj.xd[{k}]'] - data[f'plant.tip[{k}]'] for k in range(1, m + 1)])
     exn = np.linalg.norm(ex, axis=1)
     q, qm = columns(data, 'plant.q', n), columns(data, 'plant.qm', n)
     q_md, tau = columns(data, 'ctrl.q_md', n), columns(data, 'ctrl.tau', n)
-    a = np.column_stack([data[f'ctrl.A[{i},{k}]'] for i in range(1, n + 1) for k in range(1, n - 1)])
-    xi_p = columns(data, 'ctrl.xi_p', n - 2)
+    a = np.column_stack([data[f'ctrl.A[{i},{k}]'] for i in range(1, n + 1) for k in range(1, n - m + 1)])
+    xi_p = columns(data, 'ctrl.xi_p', n - m)
     torsion = np.degrees(np.abs(qm - q)).max(axis=0)
     return {
         'max_abs_ex_m': float(exn.max()),
@@ -63,30 +66,36 @@ def metrics(data, n, elastic):
     }
 
 
+def plot_time_panels(panels, data, n, elastic, m=2):
+    """The five time panels of a case's figure: torsion, torque, γ, ξ_p, and α with h."""
+    t = data['time']
+    q, qm = columns(data, 'plant.q', n), columns(data, 'plant.qm', n)
+    tau = columns(data, 'ctrl.tau', n)
+    for i in range(n):
+        if elastic[i]:
+            panels[0].plot(t, np.degrees(qm[:, i] - q[:, i]), label=f'joint {i + 1}')
+        panels[1].plot(t, tau[:, i], label=f'joint {i + 1}')
+        if elastic[i]:
+            panels[2].plot(t, data[f'ctrl.gamma[{i + 1}]'], label=f'γ, joint {i + 1}')
+    for k in range(1, n - m + 1):
+        panels[3].plot(t, data[f'ctrl.xi_p[{k}]'], label=f'ξ_p[{k}]')
+    panels[4].plot(t, data['ctrl.damping'], label='α')
+    panels[4].plot(t, data['ctrl.measure'], label='h')
+    label_panels(panels, ['torsion $q_m - q_l$ [deg]', 'torque [N·m]', 'γ [rad]', 'ξ_p', 'damping α, measure h'])
+
+
 def plot_case(data, n, elastic, lengths, out_dir, case, title, snapshot_every=0.5, dpi=100):
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
 
-    t = data['time']
-    q, qm = columns(data, 'plant.q', n), columns(data, 'plant.qm', n)
-    tau = columns(data, 'ctrl.tau', n)
+    q = columns(data, 'plant.q', n)
     fig, axes = plt.subplots(2, 3, figsize=(15, 8))
     ax = axes[0, 0]
     plot_arm_path(ax, data, q, lengths, snapshot_every)
     ax.set_title('tip path, arm every %g s' % snapshot_every)
     ax.legend(fontsize=8)
-    for i in range(n):
-        if elastic[i]:
-            axes[0, 1].plot(t, np.degrees(qm[:, i] - q[:, i]), label=f'joint {i + 1}')
-        axes[0, 2].plot(t, tau[:, i], label=f'joint {i + 1}')
-        if elastic[i]:
-            axes[1, 0].plot(t, data[f'ctrl.gamma[{i + 1}]'], label=f'γ, joint {i + 1}')
-    for k in range(1, n - 1):
-        axes[1, 1].plot(t, data[f'ctrl.xi_p[{k}]'], label=f'ξ_p[{k}]')
-    axes[1, 2].plot(t, data['ctrl.damping'], label='α')
-    axes[1, 2].plot(t, data['ctrl.measure'], label='h')
-    label_panels(axes.flat[1:], ['torsion $q_m - q_l$ [deg]', 'torque [N·m]', 'γ [rad]', 'ξ_p', 'damping α, measure h'])
+    plot_time_panels(list(axes.flat[1:]), data, n, elastic)
     fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(os.path.join(out_dir, f'{case}.png'), dpi=dpi)

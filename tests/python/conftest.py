@@ -41,6 +41,7 @@ URDF_ROBOTS = {
     "xarm7": ("robot-data", "xarm_description/urdf/xarm7.urdf", "link7", None),
     "arm4": ("project", "examples/robots/arm4.urdf", "tool0", "examples/robots/arm4.toml"),
     "arm7": ("project", "examples/robots/arm7.urdf", "tool0", "examples/robots/arm7.toml"),
+    "arm4s6": ("project", "examples/robots/arm4s6.urdf", "tool0", "examples/robots/arm4s6.toml"),
 }
 
 

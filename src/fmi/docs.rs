@@ -147,7 +147,8 @@ fn escape_pre(text: &str) -> String {
 mod tests {
     #[test]
     fn escapes_and_lists_every_variable() {
-        for spec in crate::units::catalog(3).into_iter().chain([crate::units::trajectory::spec::<3>(3)]) {
+        let robot = crate::units::spatial_plant::default_robot(4);
+        for spec in crate::units::catalog(3).into_iter().chain(crate::units::catalog_for(4, Some(&robot))) {
             let html = super::documentation_html(&spec);
             for v in &spec.variables {
                 assert!(html.contains(&format!("<code>{}</code>", super::escape(&v.name))), "{}", v.name);

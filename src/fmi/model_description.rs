@@ -350,10 +350,11 @@ mod tests {
         assert_eq!(escape("a<b & \"c\""), "a&lt;b &amp; &quot;c&quot;");
     }
 
-    /// Every unit's table, and the trajectory's for a spatial robot (D = 3).
+    /// Every unit's table, and those of a URDF build (here the 4-joint thesis arm in space: the
+    /// spatial plant, the trajectory in 3-D and the controllers with the robot as their model).
     fn every_table() -> Vec<ModelSpec> {
         let mut specs = crate::units::catalog(3);
-        specs.push(crate::units::trajectory::spec::<3>(3));
+        specs.extend(crate::units::catalog_for(4, Some(&crate::units::spatial_plant::default_robot(4))));
         specs
     }
 

@@ -394,14 +394,13 @@ impl<const N: usize, const M: usize, A: ControllerModel<N, M>> FlexCompensation<
     fn output(&mut self, values: &mut Values, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         let cmd = self.command(values)?;
         let (law, _) = self.parts()?;
-        let elastic: [bool; N] = std::array::from_fn(|i| law.model.drive(i).elastic);
         let alpha0 = law.options.damping.alpha0;
         let h0 = law.options.damping.h0;
         let compensating = law.options.compensation != Compensation::Off;
         let l = &self.layout;
         for i in 0..N {
             values.set(l.tau[i], cmd.tau[i]);
-            let (q_md, gamma, torsion) = if elastic[i] { (cmd.q_md[i], cmd.gamma[i], cmd.torsion[i]) } else { (0.0, 0.0, 0.0) };
+            let (q_md, gamma, torsion) = if law.model.drive(i).elastic { (cmd.q_md[i], cmd.gamma[i], cmd.torsion[i]) } else { (0.0, 0.0, 0.0) };
             values.set(l.q_md[i], q_md);
             values.set(l.gamma[i], gamma);
             values.set(l.torsion[i], torsion);

@@ -1,7 +1,8 @@
 """S6-space (examples/scenarios/s6_space.toml, examples/s6_space.py): the chapter-6 law on arm4s6, a
 4-joint arm in space with joints 1–3 rigid and joint 4 elastic, through every master: the fmpy
 Gauss–Seidel loop of the script, the Rust master (the same numbers to the last digit) and libcosim
-from the SSP packages of the arm4s6 build (Jacobi); the spatial FlexCompensation's FMI-level checks.
+from the SSP packages of the arm4s6 build (Jacobi) and fmpy's SSP runner; the spatial
+FlexCompensation's FMI-level checks.
 
 The issue's figures (h = 1 ms, compensation case): max |A| ≥ 0.1 along the run, a lower peak torsion
 than ξ = 0 with law 6.4.5, max |e_x| ≤ 1e-3 m; both reductions (against 6.4.5 and 6.4.4) are printed.
@@ -149,3 +150,14 @@ def test_the_spatial_controller_names_a_non_finite_input_and_a_bad_model_paramet
         print(fmu.log_text())
         assert error_naming(needle), (needle, fmu.messages)
         slave.freeInstance()
+
+
+def test_fmpys_ssp_runner_runs_the_compensation_package(arm4s6, summary):
+    """fmpy's SSP runner runs the package to the end (S5-space's arm7 package ends in a clean
+    fmi2Discard there: test_s5_space.py), with max |e_x| within twice the Gauss–Seidel figure."""
+    _, s = summary
+    run = masters.run_fmpy_ssp(str(arm4s6 / "ssp" / "s6_space_compensation.ssp"), SCENARIO["step"], SCENARIO["stop_time"])
+    assert len(run["time"]) == round(SCENARIO["stop_time"] / SCENARIO["step"])
+    error = masters.max_tip_error(run)
+    print(f"fmpy SSP runner S6-space compensation: max |e_x| = {error:.6e} m, Gauss-Seidel {s['compensation']['max_abs_ex_m']:.6e} m")
+    assert error <= 2 * s["compensation"]["max_abs_ex_m"]

@@ -140,8 +140,8 @@ pub fn build_for<const M: usize, K: ModelKind<M>>(joints: usize, robot: Option<&
         "1",
         o.jacobian_damping.w0_relative,
         &format!(
-            "Kinematic singular region, relative to the reach R ({reach_words}): below the manipulability w₀ = (jacobian.w0·R)^m, w = sqrt(det(J Jᵀ)), m the task dimension, J⁺ is damped (jacobian.alpha0) and so is the self-motion (jacobian.self_motion) (default √0.35/3 = 0.1972: 0.35 m² on the 3 m thesis arm){}",
-            if planar { ". At the defaults the S6 arm driven into its stretched pose keeps |tau| below 1e4 N.m" } else { "" }
+            "Kinematic singular region, relative to the reach R ({reach_words}): below the manipulability w₀ = (jacobian.w0·R)^m, w = sqrt(det(J Jᵀ)), m the task dimension, J⁺ is damped (jacobian.alpha0) and so is the self-motion (jacobian.self_motion) (default √0.35/3 = 0.1972: 0.35 m² on the 3 m thesis arm{}",
+            if planar { "). At the defaults the S6 arm driven into its stretched pose keeps |tau| below 1e4 N.m" } else { " in the plane; for the tip position w and w₀ are in m³)" }
         ),
     );
     let jacobian_self_motion = gain(
@@ -221,7 +221,7 @@ pub fn build_for<const M: usize, K: ModelKind<M>>(joints: usize, robot: Option<&
         model_name: "FlexCompensation".into(),
         description: format!(
             "Redundancy resolution that cancels the torsion of the elastic joints of {} with rigid and elastic joints (Lin 1993, ch. 6)",
-            if planar { "a planar arm".to_string() } else { format!("the {}", K::arm_words(n, robot)) }
+            if planar { "a planar arm".to_string() } else { format!("the {},", K::arm_words(n, robot)) }
         ),
         variables: b.finish(),
         default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 6.0, tolerance: o.solver.rtol, step_size: 1e-3 },

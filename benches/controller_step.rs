@@ -105,7 +105,7 @@ struct Recorded {
 }
 
 /// `folder`: the FMUs of `<dist>/<folder>` (a URDF build's), "" for the planar ones.
-fn record_from(spec: &ModelSpec, family: &str, case: &str, tau: &[u32], folder: &str) -> Recorded {
+fn record_from(spec: &ModelSpec, family: &str, case: &str, tau: &[u32], folder: &str, own: bool) -> Recorded {
     use master::cosim::{Master, Method};
     use master::scenario::Scenario;
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
@@ -113,6 +113,7 @@ fn record_from(spec: &ModelSpec, family: &str, case: &str, tau: &[u32], folder: 
     let scenario = Scenario::from_file(&root.join("examples/scenarios").join(format!("{family}.toml"))).expect("scenario loads");
     let inputs: Vec<&flexarm::units::Variable> = spec.variables.iter().filter(|v| v.causality == Causality::Input && v.kind == Kind::Real).collect();
     let names: Vec<String> = inputs.iter().map(|v| format!("ctrl.{}", v.name)).chain(tau.iter().map(|&vr| format!("ctrl.{}", spec.variables[vr as usize].name))).collect();
+    let names = if own { names } else { names[..inputs.len()].iter().cloned().chain(names[..tau.len()].iter().cloned()).collect() };
     let master = Master::load(&scenario, &dist, case, Method::GaussSeidel, None, None)
         .unwrap_or_else(|e| panic!("{family} {case}: {e} (build the FMUs into {} first: ./dev bench does)", dist.display()));
     let run = master.run(&names).expect("closed-loop run");
@@ -120,7 +121,7 @@ fn record_from(spec: &ModelSpec, family: &str, case: &str, tau: &[u32], folder: 
     let rows: Vec<Vec<f64>> = run.values.chunks(width).map(|row| row[..inputs.len()].to_vec()).collect();
     let torques = run.values.chunks(width).map(|row| row[inputs.len()..].to_vec()).collect();
     // The FMU's value references are the unit's (one variable table for both).
-    let start = master.start_values("ctrl").expect("the scenario has a ctrl unit");
+    let start = if own { master.start_values("ctrl").expect("the scenario has a ctrl unit") } else { Vec::new() };
     Recorded { inputs: inputs.iter().map(|v| v.value_reference).collect(), rows, torques, start }
 }
 
@@ -133,12 +134,14 @@ fn dist() -> PathBuf {
 /// run, point by point, as a Gauss–Seidel master sets them; also whether it reproduced that
 /// run's torques exactly (it must: same inputs, same state, same code).
 fn replay<U: Unit>(spec: ModelSpec, delay_vr: u32, tau: &[u32], family: &str, case: &str) -> (f64, bool) {
-    replay_from::<U>(spec, delay_vr, tau, family, case, "")
+    replay_from::<U>(spec, delay_vr, tau, family, case, "", true)
 }
 
-/// [`replay`] on the FMUs of `<dist>/<folder>`.
-fn replay_from<U: Unit>(spec: ModelSpec, delay_vr: u32, tau: &[u32], family: &str, case: &str, folder: &str) -> (f64, bool) {
-    let recorded = record_from(&spec, family, case, tau, folder);
+/// [`replay`] on the FMUs of `<dist>/<folder>`; `own` = false: `U` is not the scenario's
+/// controller but takes the same inputs (its defaults, not the scenario's start values; its
+/// torques are its own, so "reproduced" is false).
+fn replay_from<U: Unit>(spec: ModelSpec, delay_vr: u32, tau: &[u32], family: &str, case: &str, folder: &str, own: bool) -> (f64, bool) {
+    let recorded = record_from(&spec, family, case, tau, folder, own);
     let h = 1e-3;
     let mut samples = Vec::new();
     let mut identical = true;
@@ -228,6 +231,9 @@ fn spatial() {
     println!("| controller | scenario | median (µs) | target (µs) | torques of the closed loop reproduced |");
     println!("|---|---|---:|---:|---|");
     let (spec, l) = build_for::<3, Spatial>(7, Some(&robot));
-    let (hybrid, same) = replay_from::<HybridCartesianJoint<7, 3, SpatialArm<7>>>(spec, l.input_delay_steps, &l.tau, "s5_space", "hybrid", "arm7");
+    let (hybrid, same) = replay_from::<HybridCartesianJoint<7, 3, SpatialArm<7>>>(spec, l.input_delay_steps, &l.tau, "s5_space", "hybrid", "arm7", true);
     println!("| HybridCartesianJoint | S5-space hybrid | {:.2} | 10 | {} |", hybrid / 1e3, if same { "bit for bit" } else { "NO" });
+    let (spec, l) = flexarm::units::compensation::build_for::<3, Spatial>(7, Some(&robot));
+    let (flex, _) = replay_from::<flexarm::units::compensation::FlexCompensation<7, 3, SpatialArm<7>>>(spec, l.input_delay_steps, &l.tau, "s5_space", "hybrid", "arm7", false);
+    println!("| FlexCompensation | S5-space's inputs (the hybrid run's) | {:.2} | 25 | (another law) |", flex / 1e3);
 }

@@ -10,6 +10,7 @@ use super::{TableBuilder, UnitError, Values};
 use crate::arm::spatial::{RobotDescription, SpatialArm};
 use crate::arm::task::TaskArm;
 use crate::arm::ArmParams;
+use nalgebra::SVector;
 use serde::{Serialize, de::DeserializeOwned};
 
 /// The model block of a controller's table.
@@ -55,7 +56,17 @@ pub trait ModelKind<const M: usize> {
 pub trait ControllerModel<const N: usize, const M: usize>: TaskArm<N, M> + Serialize + DeserializeOwned {
     type Kind: ModelKind<M>;
     /// The model the parameters describe, validated; an error names the variable.
-    fn read(table: &ModelTable, values: &Values) -> Result<Self, UnitError>;
+    fn read(table: &ModelTable, values: &Values) -> Result<Self, UnitError> {
+        Self::read_with(table, values, &|_| {})
+    }
+    /// As [`Self::read`], with `settle` applied to the drives before validation (a rigid model,
+    /// whose table has no spring rows to read the joint kinds from).
+    fn read_with(table: &ModelTable, values: &Values, settle: &dyn Fn(&mut ArmParams<N>)) -> Result<Self, UnitError>;
+    /// C(q, q̇) q̇ + G(q): the torque that holds the model where a law is undefined.
+    fn bias_and_gravity(&self, q: &SVector<f64, N>, dq: &SVector<f64, N>) -> SVector<f64, N> {
+        let terms = self.terms(&self.pose(q), dq);
+        terms.bias + terms.gravity
+    }
 }
 
 pub const MODEL_PREFIX: &str = "model.";
@@ -104,19 +115,23 @@ fn robot_or_default(joints: usize, robot: Option<&RobotDescription>) -> RobotDes
 
 impl<const N: usize> ControllerModel<N, 2> for ArmParams<N> {
     type Kind = Planar;
-    fn read(table: &ModelTable, values: &Values) -> Result<Self, UnitError> {
+    fn read_with(table: &ModelTable, values: &Values, settle: &dyn Fn(&mut ArmParams<N>)) -> Result<Self, UnitError> {
         match table {
-            ModelTable::Planar(arm) => arm.read::<N>(values),
+            ModelTable::Planar(arm) => arm.read_with::<N>(values, settle),
             ModelTable::Spatial(_) => Err(UnitError::Error("a planar model read from a spatial table".into())),
         }
+    }
+    /// By the closed-form planar dynamics (`arm::bias_forces`, `arm::gravity_forces`).
+    fn bias_and_gravity(&self, q: &SVector<f64, N>, dq: &SVector<f64, N>) -> SVector<f64, N> {
+        crate::arm::bias_forces(self, q, dq) + crate::arm::gravity_forces(self, q)
     }
 }
 
 impl<const N: usize> ControllerModel<N, 3> for SpatialArm<N> {
     type Kind = Spatial;
-    fn read(table: &ModelTable, values: &Values) -> Result<Self, UnitError> {
+    fn read_with(table: &ModelTable, values: &Values, settle: &dyn Fn(&mut ArmParams<N>)) -> Result<Self, UnitError> {
         match table {
-            ModelTable::Spatial(robot) => robot.read::<N>(values),
+            ModelTable::Spatial(robot) => robot.read_with::<N>(values, settle),
             ModelTable::Planar(_) => Err(UnitError::Error("a spatial model read from a planar table".into())),
         }
     }

@@ -1,41 +1,46 @@
-//! ImpactImpedance: the chapter-4 augmented simplified impedance controller (rigid arm, r = N − 2
+//! ImpactImpedance: the chapter-4 augmented simplified impedance controller (rigid arm, r = N − M
 //! redundant degrees of freedom used to minimise the impulsive force on a surface) as a
-//! co-simulation unit. See [`crate::control::impact`] for the law.
+//! co-simulation unit, for a planar arm (tip task M = 2) or, in a URDF build, the robot's arm in
+//! space (the tip position, M = 3); one unit over [`ControllerModel`]. See
+//! [`crate::control::impact`] for the law.
 //!
 //! `tau` is a direct-feedthrough output computed in `update_outputs` from the current inputs.
 //! The only controller state is the orientation of the null rows N_e, kept continuous from one
 //! communication point to the next; it is committed by `step`, so that reading outputs twice, or
 //! in Initialization Mode, changes nothing.
-use super::arm_table::{ArmRole, ArmRow, ArmTable};
+use super::arm_table::ArmRow;
 use super::checks::{finite, finite_inputs, finite_nonneg};
+use super::controller_model::{ControllerModel, ModelKind, ModelTable, Planar};
 use super::input_delay::{self, InputGroups, prediction_substeps};
-use super::reference::ReferenceInputs;
+use super::reference::{AXES, ReferenceInputs};
 use super::table::standard_log_categories;
 use super::{DefaultExperiment, LogEntry, ModelSpec, TableBuilder, Unit, UnitDoc, UnitError, Values, Variability};
-use crate::arm::ArmState;
+use crate::arm::spatial::RobotDescription;
+use crate::arm::{ArmParams, ArmState};
 use crate::control::delay::{DelayState, InputDelay, predict_arm_with_force, taylor_shift};
 use crate::control::impact::{Damping, ImpactCommand, ImpactGains, ImpactLaw, ImpactOptions, ImpactState};
-use nalgebra::{SVector, Vector2};
+use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
 
 /// Value references of the table.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Layout {
+#[derive(Clone, Debug, PartialEq)]
+pub struct Layout<const M: usize = 2> {
     pub stiffness: Vec<u32>,
     pub rho: u32,
     pub scale_with_rho: u32,
-    pub normal: [u32; 2],
+    pub normal: [u32; M],
     pub alpha0: u32,
     pub sigma0: u32,
     pub input_delay_steps: u32,
-    pub model: ArmTable,
+    /// The controller's own copy of the arm (`model.*`).
+    pub model: ModelTable,
     pub q: Vec<u32>,
     pub dq: Vec<u32>,
-    pub contact_force: [u32; 2],
-    pub reference: ReferenceInputs,
+    pub contact_force: [u32; M],
+    pub reference: ReferenceInputs<M>,
     pub input_groups: InputGroups,
     pub tau: Vec<u32>,
-    pub e_x: [u32; 2],
+    pub e_x: [u32; M],
     pub z: Vec<u32>,
     pub impulse_mass: u32,
     pub contact_angle: u32,
@@ -43,8 +48,9 @@ pub struct Layout {
     pub damping: u32,
 }
 
-/// The controller's model: a rigid arm (no spring rows); rotor inertia 0 by default, as the
-/// thesis' chapter-4 arm, whose L at α = 0 is the tip mass.
+/// The controller's model: a rigid arm (no spring rows); in the plane rotor inertia 0 by
+/// default, as the thesis' chapter-4 arm, whose L at α = 0 is the tip mass. A spatial model
+/// keeps the drive rows of these (rotor inertia, friction) with the robot's values.
 const MODEL_ROWS: &[&[ArmRow]] = {
     use ArmRow::*;
     &[&[Length, Mass, Com, Inertia, MotorInertia, Viscous, Coulomb], &[CoulombVelocity], &[Gravity]]
@@ -54,16 +60,23 @@ const MODEL_ROWS: &[&[ArmRow]] = {
 const K_TASK: f64 = 1000.0;
 const K_SELF_MOTION: f64 = 28.1;
 
+/// The planar table.
 pub fn build(joints: usize) -> (ModelSpec, Layout) {
+    build_for::<2, Planar>(joints, None)
+}
+
+/// The table for a model of kind `K` (task dimension M); `robot` as in [`ModelKind`].
+pub fn build_for<const M: usize, K: ModelKind<M>>(joints: usize, robot: Option<&RobotDescription>) -> (ModelSpec, Layout<M>) {
     let n = joints;
+    let planar = M == 2;
     let mut b = TableBuilder::new();
     let tunable = Variability::Tunable;
     let stiffness: Vec<u32> = (1..=n)
         .map(|i| {
-            let (start, what) = if i <= 2 {
-                (K_TASK, format!("Stiffness K of task coordinate {} (tip {})", i, ["x", "y"][i - 1]))
+            let (start, what) = if i <= M {
+                (K_TASK, format!("Stiffness K of task coordinate {} (tip {})", i, AXES[i - 1]))
             } else {
-                (K_SELF_MOTION, format!("Stiffness K of the self-motion coordinate z[{}]", i - 2))
+                (K_SELF_MOTION, format!("Stiffness K of the self-motion coordinate z[{}]", i - M))
             };
             b.parameter(format!("K[{i}]"), Some("N/m"), start, what).min(0.0).variability(tunable).vr()
         })
@@ -74,42 +87,47 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
         .variability(tunable)
         .vr();
     let normal = std::array::from_fn(|k| {
-        let start = [0.0, 1.0][k];
-        b.parameter(format!("surface.normal[{}]", k + 1), Some("1"), start, format!("Unit normal n of the surface used by the objective L = 1/(nᵀJD⁻¹Jᵀn), {} component (as the plant's surface.normal: length 1)", ["x", "y"][k]))
+        let start = if k == M - 1 { 1.0 } else { 0.0 };
+        b.parameter(format!("surface.normal[{}]", k + 1), Some("1"), start, format!("Unit normal n of the surface used by the objective L = 1/(nᵀJD⁻¹Jᵀn), {} component (as the plant's surface.normal: length 1)", AXES[k]))
             .variability(tunable)
             .vr()
     });
+    // The reach R: Σ link lengths in the plane; in space the model's reach (TaskArm::reach).
+    let (reach, thesis_reach) = if planar { ("(Σ link lengths)", " (1e-3 m² on the 3 m thesis arm)") } else { ("of the model", "") };
     let Damping::Automatic { alpha0: alpha0_start, sigma0: sigma0_start } = Damping::THESIS else { unreachable!("the thesis damping is automatic") };
     let alpha0 = b
-        .parameter("damping.alpha0", Some("1"), alpha0_start, "Largest damping α₀ of the inverse of J_a near a singularity (2.3.14), relative to the reach R (Σ link lengths): α₀R² is added to J_a J_aᵀ (1e-3 m² on the 3 m thesis arm); 0 = exact inverse")
+        .parameter("damping.alpha0", Some("1"), alpha0_start, format!("Largest damping α₀ of the inverse of J_a near a singularity (2.3.14), relative to the reach R {reach}: α₀R² is added to J_a J_aᵀ{thesis_reach}; 0 = exact inverse"))
         .min(0.0)
         .variability(tunable)
         .vr();
+    let sigma_thesis = if planar { " (σ₀R = 0.05 on the 3 m thesis arm)" } else { "" };
     let sigma0 = b
-        .parameter("damping.sigma0", Some("1"), sigma0_start, "Damping starts below this smallest singular value of J_a, relative to the reach R (Σ link lengths): α = α₀R²(1 − σ_min/(σ₀R)) for σ_min < σ₀R (σ₀R = 0.05 on the 3 m thesis arm)")
+        .parameter("damping.sigma0", Some("1"), sigma0_start, format!("Damping starts below this smallest singular value of J_a, relative to the reach R {reach}: α = α₀R²(1 − σ_min/(σ₀R)) for σ_min < σ₀R{sigma_thesis}"))
         .min(0.0)
         .variability(tunable)
         .vr();
     let input_delay_steps = input_delay::add_parameter(&mut b);
-    let model = ArmTable::add(&mut b, n, "model.", ArmRole::Model, MODEL_ROWS);
-    for &vr in &model.motor_inertia {
-        b.set_start(vr, 0.0);
+    let model = K::add(&mut b, n, robot, MODEL_ROWS);
+    if let ModelTable::Planar(arm) = &model {
+        for &vr in &arm.motor_inertia {
+            b.set_start(vr, 0.0);
+        }
     }
+    let (start_pose, start_tip) = K::start_pose(n, robot);
 
-    let start_pose: Vec<f64> = (0..n).map(super::plant::default_start_angle).collect();
     let q: Vec<u32> = (1..=n).map(|i| b.input(format!("q[{i}]"), Some("rad"), start_pose[i - 1], format!("Measured angle of joint {i}")).display_unit("deg").vr()).collect();
     let dq: Vec<u32> = (1..=n).map(|i| b.input(format!("dq[{i}]"), Some("rad/s"), 0.0, format!("Measured rate of joint {i}")).display_unit("deg/s").vr()).collect();
     let contact_force = std::array::from_fn(|k| {
-        b.input(format!("contact_force[{}]", k + 1), Some("N"), 0.0, format!("Measured force of the surface on the tip, {} component (used for ρ ≠ 1)", ["x", "y"][k])).vr()
+        b.input(format!("contact_force[{}]", k + 1), Some("N"), 0.0, format!("Measured force of the surface on the tip, {} component (used for ρ ≠ 1)", AXES[k])).vr()
     });
-    let reference = ReferenceInputs::add(&mut b, super::plant::default_tip(n));
-    let measurements: Vec<u32> = q_dq_force(&q, &dq, &contact_force).collect();
+    let reference = ReferenceInputs::add(&mut b, start_tip);
+    let measurements: Vec<u32> = q.iter().chain(&dq).chain(contact_force.iter()).copied().collect();
     let references: Vec<u32> = reference.all().collect();
     let input_groups = InputGroups::new(&[&measurements, &references]);
     let inputs: Vec<u32> = measurements.iter().chain(&references).copied().collect();
     let tau = (1..=n).map(|i| b.output(format!("tau[{i}]"), Some("N.m"), format!("Joint torque {i}")).depends_on(&inputs).vr()).collect();
-    let e_x = std::array::from_fn(|k| b.output(format!("e_x[{}]", k + 1), Some("m"), format!("Tip error x_d − Λ(q), {} component", ["x", "y"][k])).depends_on(&inputs).vr());
-    let z = (1..=n.saturating_sub(2)).map(|j| b.output(format!("z[{j}]"), Some("kg/rad"), format!("Self-motion coordinate z[{j}] = N_e ∂L/∂q (driven to 0)")).depends_on(&inputs).vr()).collect();
+    let e_x = std::array::from_fn(|k| b.output(format!("e_x[{}]", k + 1), Some("m"), format!("Tip error x_d − Λ(q), {} component", AXES[k])).depends_on(&inputs).vr());
+    let z = (1..=n.saturating_sub(M)).map(|j| b.output(format!("z[{j}]"), Some("kg/rad"), format!("Self-motion coordinate z[{j}] = N_e ∂L/∂q (driven to 0)")).depends_on(&inputs).vr()).collect();
     let impulse_mass = b.output("L", Some("kg"), "Normalized impulsive force L = 1/(nᵀ J D⁻¹ Jᵀ n) (4.6.2): the effective mass along n at the tip").depends_on(&inputs).vr();
     let contact_angle = b.output("contact_angle", Some("rad"), "Angle between the last link and the surface (0: parallel)").display_unit("deg").depends_on(&inputs).vr();
     let cond_ja = b.output("cond_Ja", Some("1"), "Condition number of the augmented Jacobian J_a").depends_on(&inputs).vr();
@@ -120,24 +138,35 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
         tau, e_x, z, impulse_mass, contact_angle, cond_ja, damping,
     };
     let eq = |n: &str, f: &str, e: &str| (n.to_string(), f.to_string(), e.to_string());
+    let (arm, description) = if planar {
+        ("an N-joint rigid planar arm".to_string(), "Augmented simplified impedance control of a rigid redundant planar arm that uses its self-motion to minimise the impact force on a surface (Lin 1993, ch. 4)".to_string())
+    } else {
+        let words = K::arm_words(n, robot);
+        (
+            format!("the {words}, rigid, with the tip position as the task (M = 3, r = N − 3)"),
+            format!("Augmented simplified impedance control of the redundant {words}, rigid, that uses its self-motion to minimise the impact force on a surface (Lin 1993, ch. 4)"),
+        )
+    };
+    let singular_words = if planar { "Near a singular J_a (the thesis circle near (1, 0))" } else { "Near a singular J_a" };
+    let reach_words = if planar { "the arm's reach R (Σ link lengths)" } else { "the model's reach R" };
     let spec = ModelSpec {
         model_identifier: "ImpactImpedance".into(),
         model_name: "ImpactImpedance".into(),
-        description: "Augmented simplified impedance control of a rigid redundant planar arm that uses its self-motion to minimise the impact force on a surface (Lin 1993, ch. 4)".into(),
+        description,
         variables: b.finish(),
         default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 2.8, tolerance: 1e-8, step_size: 1e-3 },
         log_categories: standard_log_categories(false),
         tolerance_parameter: None,
         doc: UnitDoc {
-            summary: "The controller of chapter 4 of Z. Lin's thesis for an N-joint rigid planar arm that is to touch a surface \
+            summary: "The controller of chapter 4 of Z. Lin's thesis for {arm} that is to touch a surface \
                       with unit normal n. The redundancy is used to minimise L = 1/(nᵀJD⁻¹Jᵀn), the tip's effective mass along n, \
                       which the impulsive force of an impact is proportional to: the augmentation z = N_e ∂L/∂q (N_e: orthonormal \
                       rows spanning the null space of J, kept continuous along a run) is driven to 0 with the task coordinates x. \
                       The desired inertia is M = ρ W⁻¹ with W = J_a D⁻¹ J_aᵀ; ρ = 1 gives the simplified law (no force \
                       measurement), ρ ≠ 1 the conventional impedance baseline, which uses the measured contact force. B makes \
                       every mode critically damped. Derivatives of L up to ∂²L/∂q² and J̇_a come from num-dual numbers through \
-                      the arm model shared with the plant. Near a singular J_a (the thesis circle near (1, 0)) the inverse is \
-                      damped (2.3.11, 2.3.14), with the region and the damping relative to the arm's reach R (Σ link lengths), \
+                      the arm model shared with the plant. {singular} the inverse is \
+                      damped (2.3.11, 2.3.14), with the region and the damping relative to {reach}, \
                       so that the defaults suit an arm of any size; the call then returns fmi2Warning with a log line, once per entry into the damped \
                       region. Where the law is undefined (a stretched arm: J loses rank and the self-motion with it, as \
                       fmpy's SSP runner's all-zero first inputs give) the torque is the model's gravity and bias \
@@ -145,6 +174,9 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
                       evaluated as 2K^½(K^-½MK^-½)^½K^½, equal to 2M^½(M^-½KM^-½)^½M^½ but finite where M degenerates. \
                       Master types: {rule} (measurement group q, dq, contact_force, predicted with the contact force held; \
                       reference group xd … d4xd; prediction substeps of at most 0.25 ms)."
+                .replace("{arm}", &arm)
+                .replace("{singular}", singular_words)
+                .replace("{reach}", reach_words)
                 .replace("{rule}", input_delay::RULE),
             equations: vec![
                 eq("4.6.2", "L(q) = 1 / (nᵀ J D⁻¹ Jᵀ n)", "normalized impulsive force along the surface normal n"),
@@ -152,19 +184,26 @@ pub fn build(joints: usize) -> (ModelSpec, Layout) {
                 eq("4.6.3", "τ = J_aᵀ(B(ẏ_d − J_a q̇) + K(y_d − y)) + C + G + F_f + D J_a⁻¹(ÿ_d − J̇_a q̇)", "simplified law, ρ = 1 (printed J q̈ read as J̇_a q̇)"),
                 eq("4.3.6", "τ = (1/ρ) J_aᵀ(B ė + K e) + C + G + F_f + D J_a⁻¹(ÿ_d − J̇_a q̇) + (1/ρ − 1) Jᵀ F_ext", "conventional impedance baseline, M = ρ W⁻¹; F_ext the measured contact force"),
                 eq("B", "B = 2 M^½ (M^-½ K M^-½)^½ M^½", "critical damping of every mode; K and B × ρ when scale_with_rho"),
-                eq("2.3.14", "J_a⁻¹ → J_aᵀ(J_a J_aᵀ + αI)⁻¹,  α = α₀R²(1 − σ_min/(σ₀R)) for σ_min < σ₀R", "damped inverse near a singular J_a; α₀, σ₀ relative to the reach R = Σ link lengths"),
+                eq(
+                    "2.3.14",
+                    "J_a⁻¹ → J_aᵀ(J_a J_aᵀ + αI)⁻¹,  α = α₀R²(1 − σ_min/(σ₀R)) for σ_min < σ₀R",
+                    if planar { "damped inverse near a singular J_a; α₀, σ₀ relative to the reach R = Σ link lengths" } else { "damped inverse near a singular J_a; α₀, σ₀ relative to the model's reach R" },
+                ),
             ],
-            example: "# wire FlexArm (q, dq, contact_force) and CartesianTrajectory (xd ... d4xd, shape = circle) to the inputs,\n\
-                      # read tau right after setting the inputs (direct feedthrough), then doStep all units.\n\
-                      # See examples/s4_impact.py."
-                .into(),
+            example: if planar {
+                "# wire FlexArm (q, dq, contact_force) and CartesianTrajectory (xd ... d4xd, shape = circle) to the inputs,\n\
+                 # read tau right after setting the inputs (direct feedthrough), then doStep all units.\n\
+                 # See examples/s4_impact.py."
+                    .into()
+            } else {
+                "# wire FlexArm (q, dq, contact_force) and CartesianTrajectory (xd ... d4xd, shape = line) to the inputs,\n\
+                 # read tau right after setting the inputs (direct feedthrough), then doStep all units.\n\
+                 # See examples/s4_space.py."
+                    .into()
+            },
         },
     };
     (spec, layout)
-}
-
-fn q_dq_force<'a>(q: &'a [u32], dq: &'a [u32], force: &'a [u32; 2]) -> impl Iterator<Item = u32> + 'a {
-    q.iter().chain(dq).chain(force.iter()).copied()
 }
 
 pub fn spec(joints: usize) -> ModelSpec {
@@ -175,23 +214,24 @@ pub fn spec(joints: usize) -> ModelSpec {
 const MEASUREMENTS: usize = 0;
 const REFERENCE: usize = 1;
 
-fn layout_for<const N: usize>() -> Layout {
-    build(N).1
+fn layout_for<const N: usize, const M: usize, A: ControllerModel<N, M>>() -> Layout<M> {
+    build_for::<M, A::Kind>(N, None).1
 }
 
 /// The law's inputs at one instant: measured q, q̇, contact force and the reference jet x_d … x_d⁽⁴⁾.
-type Inputs<const N: usize> = (SVector<f64, N>, SVector<f64, N>, Vector2<f64>, [Vector2<f64>; 5]);
+type Inputs<const N: usize, const M: usize> = (SVector<f64, N>, SVector<f64, N>, SVector<f64, M>, [SVector<f64, M>; 5]);
 
-/// The controller unit for N joints.
+/// The controller unit for N joints, with a model of type A (planar by default).
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct ImpactImpedance<const N: usize> {
-    #[serde(skip, default = "layout_for::<N>")]
-    layout: Layout,
-    law: Option<ImpactLaw<N>>,
+#[serde(bound = "A: ControllerModel<N, M>")]
+pub struct ImpactImpedance<const N: usize, const M: usize = 2, A = ArmParams<N>> {
+    #[serde(skip, default = "layout_for::<N, M, A>")]
+    layout: Layout<M>,
+    law: Option<ImpactLaw<N, M, A>>,
     /// The null rows accepted at the last communication point.
-    state: ImpactState<N>,
+    state: ImpactState<N, M>,
     /// Those of the outputs computed since, committed by the next step.
-    pending: Option<ImpactState<N>>,
+    pending: Option<ImpactState<N, M>>,
     /// The damped inverse was in use at the last output: warn once per entry.
     damped: bool,
     /// The law was undefined at the last output (fallback torque): warn once per entry.
@@ -199,19 +239,24 @@ pub struct ImpactImpedance<const N: usize> {
     inputs: DelayState<N>,
 }
 
-impl<const N: usize> ImpactImpedance<N> {
-    fn read_law(&self, values: &Values) -> Result<ImpactLaw<N>, UnitError> {
+impl<const N: usize, const M: usize, A: ControllerModel<N, M>> ImpactImpedance<N, M, A> {
+    fn read_law(&self, values: &Values) -> Result<ImpactLaw<N, M, A>, UnitError> {
         let l = &self.layout;
-        let model = l.model.read_with::<N>(values, |arm| arm.elastic = SVector::repeat(false))?;
+        // A rigid model: the table has no spring rows to read the joint kinds from.
+        let model = A::read_with(&l.model, values, &|arm: &mut ArmParams<N>| arm.elastic = SVector::repeat(false))?;
         let mut stiffness = SVector::<f64, N>::zeros();
         for i in 0..N {
             stiffness[i] = finite(values, l.stiffness[i], &format!("K[{}]", i + 1))?;
+        }
+        let mut normal = SVector::<f64, M>::zeros();
+        for k in 0..M {
+            normal[k] = finite(values, l.normal[k], &format!("surface.normal[{}]", k + 1))?;
         }
         let law = ImpactLaw {
             model,
             gains: ImpactGains { stiffness, rho: finite(values, l.rho, "rho")?, scale_with_rho: values.flag(l.scale_with_rho) },
             options: ImpactOptions {
-                normal: Vector2::new(finite(values, l.normal[0], "surface.normal[1]")?, finite(values, l.normal[1], "surface.normal[2]")?),
+                normal,
                 damping: Damping::Automatic {
                     alpha0: finite_nonneg(values, l.alpha0, "damping.alpha0")?,
                     sigma0: finite_nonneg(values, l.sigma0, "damping.sigma0")?,
@@ -222,7 +267,7 @@ impl<const N: usize> ImpactImpedance<N> {
         // (a master wiring a different vector), not a choice of scale.
         let n = law.options.normal;
         if (n.norm() - 1.0).abs() > 1e-9 {
-            return Err(UnitError::Error(format!("surface.normal = ({}, {}) is invalid: it must be a unit vector (its length is {})", n.x, n.y, n.norm())));
+            return Err(UnitError::Error(format!("surface.normal = {} is invalid: it must be a unit vector (its length is {})", components(&n), n.norm())));
         }
         law.validate().map_err(UnitError::Error)?;
         Ok(law)
@@ -230,13 +275,13 @@ impl<const N: usize> ImpactImpedance<N> {
 
     /// The measured (q, q̇), contact force and reference, predicted to the current time when they
     /// are one step old; a non-finite input is an error naming it.
-    fn inputs_now(&self, values: &Values) -> Result<Inputs<N>, UnitError> {
+    fn inputs_now(&self, values: &Values) -> Result<Inputs<N, M>, UnitError> {
         let l = &self.layout;
         let law = self.law.as_ref().ok_or_else(|| UnitError::Error("the controller is not initialized".into()))?;
         let (q, dq) = (finite_inputs::<N>(values, &l.q, "q")?, finite_inputs::<N>(values, &l.dq, "dq")?);
-        let force = Vector2::new(values.get(l.contact_force[0]), values.get(l.contact_force[1]));
-        if !(force.x.is_finite() && force.y.is_finite()) {
-            return Err(UnitError::Error(format!("input contact_force = ({}, {}) is not finite", force.x, force.y)));
+        let force = SVector::<f64, M>::from_fn(|k, _| values.get(l.contact_force[k]));
+        if !force.iter().all(|x| x.is_finite()) {
+            return Err(UnitError::Error(format!("input contact_force = {} is not finite", components(&force))));
         }
         let mut xd = l.reference.read(values)?;
         let (mut q, mut dq) = (q, dq);
@@ -252,20 +297,21 @@ impl<const N: usize> ImpactImpedance<N> {
         Ok((q, dq, force, xd))
     }
 
-    fn command(&self, law: &ImpactLaw<N>, inputs: &Inputs<N>) -> Result<ImpactCommand<N>, String> {
+    fn command(&self, law: &ImpactLaw<N, M, A>, inputs: &Inputs<N, M>) -> Result<ImpactCommand<N, M>, String> {
         let (q, dq, force, xd) = inputs;
         law.command(&self.state, q, dq, force, &[xd[0], xd[1], xd[2]])
     }
 
-    fn write(&self, values: &mut Values, cmd: &ImpactCommand<N>) {
+    fn write(&self, values: &mut Values, cmd: &ImpactCommand<N, M>) {
         let l = &self.layout;
         for i in 0..N {
             values.set(l.tau[i], cmd.tau[i]);
         }
-        values.set(l.e_x[0], cmd.error[0]);
-        values.set(l.e_x[1], cmd.error[1]);
+        for k in 0..M {
+            values.set(l.e_x[k], cmd.error[k]);
+        }
         for (j, &vr) in l.z.iter().enumerate() {
-            values.set(vr, cmd.y[j + 2]);
+            values.set(vr, cmd.y[j + M]);
         }
         values.set(l.impulse_mass, cmd.impulse_mass);
         values.set(l.contact_angle, cmd.contact_angle.to_radians());
@@ -274,16 +320,17 @@ impl<const N: usize> ImpactImpedance<N> {
     }
 
     /// Where the law is undefined: the model's C + G (bounded), no self-motion diagnostics.
-    fn fallback(&self, values: &mut Values, law: &ImpactLaw<N>, q: &SVector<f64, N>, dq: &SVector<f64, N>, xd: &Vector2<f64>) {
+    fn fallback(&self, values: &mut Values, law: &ImpactLaw<N, M, A>, q: &SVector<f64, N>, dq: &SVector<f64, N>, xd: &SVector<f64, M>) {
         let l = &self.layout;
-        let tau = crate::arm::bias_forces(&law.model, q, dq) + crate::arm::gravity_forces(&law.model, q);
+        let tau = law.model.bias_and_gravity(q, dq);
         let tau = if tau.iter().all(|x| x.is_finite()) { tau } else { SVector::zeros() };
         for i in 0..N {
             values.set(l.tau[i], tau[i]);
         }
-        let e = xd - crate::arm::tip(&law.model, q);
-        values.set(l.e_x[0], e.x);
-        values.set(l.e_x[1], e.y);
+        let e = xd - law.model.tip(&law.model.pose(q));
+        for k in 0..M {
+            values.set(l.e_x[k], e[k]);
+        }
         for &vr in &l.z {
             values.set(vr, 0.0);
         }
@@ -330,25 +377,29 @@ impl<const N: usize> ImpactImpedance<N> {
         self.pending = Some(cmd.state);
         Ok(())
     }
+
+    /// The state before initialization.
+    fn fresh(layout: Layout<M>) -> Self {
+        Self { layout, law: None, state: ImpactState::default(), pending: None, damped: false, undefined: false, inputs: DelayState::new(InputDelay::Auto) }
+    }
 }
 
-impl<const N: usize> Unit for ImpactImpedance<N> {
+/// "(x, y, …)" of a vector, for error messages.
+fn components<const M: usize>(v: &SVector<f64, M>) -> String {
+    let parts: Vec<String> = v.iter().map(|x| x.to_string()).collect();
+    format!("({})", parts.join(", "))
+}
+
+impl<const N: usize, const M: usize, A: ControllerModel<N, M>> Unit for ImpactImpedance<N, M, A> {
     fn spec_for(joints: usize) -> ModelSpec {
-        spec(joints)
+        build_for::<M, A::Kind>(joints, None).0
     }
     fn new() -> Self {
-        Self {
-            layout: layout_for::<N>(),
-            law: None,
-            state: ImpactState::default(),
-            pending: None,
-            damped: false,
-            undefined: false,
-            inputs: DelayState::new(InputDelay::Auto),
-        }
+        Self::fresh(layout_for::<N, M, A>())
     }
     fn initialize(&mut self, values: &mut Values, _start_time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
-        let mut next = Self::new();
+        // A fresh state, keeping the layout (rebuilding the table is not free).
+        let mut next = Self::fresh(self.layout.clone());
         next.law = Some(next.read_law(values)?);
         next.inputs = DelayState::new(input_delay::read(values, next.layout.input_delay_steps)?);
         next.output(values, log)?;
@@ -437,7 +488,7 @@ mod tests {
         let e = ImpactImpedance::<3>::new().initialize(&mut bad, 0.0, &mut log).unwrap_err();
         assert!(e.to_string().contains("rho"), "{e}");
         let mut bad = spec.start_values();
-        bad.set(layout.model.mass[1], 0.0);
+        bad.set(layout.model.planar().unwrap().mass[1], 0.0);
         let e = ImpactImpedance::<3>::new().initialize(&mut bad, 0.0, &mut log).unwrap_err();
         assert!(e.to_string().contains("model.link[2].mass"), "{e}");
     }

@@ -109,6 +109,7 @@ macro_rules! with_spatial_units {
             $crate::units::spatial_plant::SpatialPlant<{ $N }>,
             $crate::units::trajectory::CartesianTrajectory<3>,
             $crate::units::hybrid::HybridCartesianJoint<{ $N }, 3, $crate::arm::spatial::SpatialArm<{ $N }>>,
+            $crate::units::impact::ImpactImpedance<{ $N }, 3, $crate::arm::spatial::SpatialArm<{ $N }>>,
         ]
     };
 }
@@ -127,6 +128,7 @@ pub fn catalog_for(joints: usize, robot: Option<&crate::arm::spatial::RobotDescr
             spatial_plant::table(robot).0,
             <trajectory::CartesianTrajectory<3> as Unit>::spec_for(joints),
             hybrid::build_for::<3, controller_model::Spatial>(joints, Some(robot)).0,
+            impact::build_for::<3, controller_model::Spatial>(joints, Some(robot)).0,
         ],
         None => planar_catalog(joints),
     }

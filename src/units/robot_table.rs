@@ -91,8 +91,14 @@ impl RobotTable {
     /// The description the parameters now say (names from the table's robot). The drives'
     /// checks name their variables with the prefix.
     pub fn read_description<const N: usize>(&self, values: &Values) -> Result<RobotDescription, UnitError> {
+        self.read_description_with::<N>(values, &|_| {})
+    }
+
+    /// As [`Self::read_description`], with `settle` applied to the drives as read (e.g. every
+    /// joint rigid, for a block without the `elastic` rows).
+    pub fn read_description_with<const N: usize>(&self, values: &Values, settle: &dyn Fn(&mut ArmParams<N>)) -> Result<RobotDescription, UnitError> {
         let vector3 = |vrs: &[u32; 3]| vrs.map(|vr| values.get(vr));
-        let drives: ArmParams<N> = self.drives.read(values)?;
+        let drives: ArmParams<N> = self.drives.read_with(values, settle)?;
         let mut robot = self.robot.clone();
         for (i, (joint, jl)) in robot.joints.iter_mut().zip(&self.joints).enumerate() {
             joint.origin_xyz = vector3(&jl.origin_xyz);
@@ -110,6 +116,11 @@ impl RobotTable {
 
     /// The arm the parameters describe, validated; an error names the variable with the prefix.
     pub fn read<const N: usize>(&self, values: &Values) -> Result<SpatialArm<N>, UnitError> {
-        SpatialArm::<N>::from_description(&self.read_description::<N>(values)?).map_err(|e| UnitError::Error(format!("{}{e}", self.prefix)))
+        self.read_with::<N>(values, &|_| {})
+    }
+
+    /// As [`Self::read`], with `settle` applied to the drives ([`Self::read_description_with`]).
+    pub fn read_with<const N: usize>(&self, values: &Values, settle: &dyn Fn(&mut ArmParams<N>)) -> Result<SpatialArm<N>, UnitError> {
+        SpatialArm::<N>::from_description(&self.read_description_with::<N>(values, settle)?).map_err(|e| UnitError::Error(format!("{}{e}", self.prefix)))
     }
 }

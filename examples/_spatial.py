@@ -72,3 +72,23 @@ class SpatialChain:
         jac = self.jacobian(q)
         projector = np.eye(len(q)) - np.linalg.pinv(jac) @ jac
         return float(np.linalg.norm(projector @ (np.asarray(q_desired) - np.asarray(q))))
+
+
+def plot_arm_3d(ax, chain: SpatialChain, t, q, xd, tip, snapshot_every=1.0, z_range=None):
+    """A 3-D view on ax (a projection='3d' axes): the arm (base, joint origins, tip) every
+    snapshot_every s, x_d dashed and the tip path; equal axes of the chain's reach, centred on
+    the base in x and y, from z_range (default 0 to the reach) in z."""
+    every = max(1, int(round(snapshot_every / (t[1] - t[0]))))
+    for i in range(0, len(t), every):
+        points = np.vstack([np.zeros(3), chain.points(q[i])])
+        ax.plot(points[:, 0], points[:, 1], points[:, 2], '-o', color='0.55', markersize=2.5, linewidth=1.2)
+    ax.plot(xd[:, 0], xd[:, 1], xd[:, 2], '--', color='k', label='$x_d$')
+    ax.plot(tip[:, 0], tip[:, 1], tip[:, 2], color='tab:red', label='tip')
+    ax.set_xlabel('x [m]')
+    ax.set_ylabel('y [m]')
+    ax.set_zlabel('z [m]')
+    ax.set_box_aspect((1, 1, 1))
+    reach = chain.reach
+    ax.set_xlim(-0.5 * reach, 0.5 * reach)
+    ax.set_ylim(-0.5 * reach, 0.5 * reach)
+    ax.set_zlim(*(z_range or (0, reach)))

@@ -8,6 +8,8 @@
 //!     [--dist dist] [--step 1e-3] [--start-time 0] [--csv out.csv] [--jacobi] [--all-outputs] [--exact]
 //! ```
 //!
+//! A chapter-4 scenario (S4-impact, S4-space: the controller ImpactImpedance) records the list of
+//! `examples/s4_space.py` and prints the first impact's figures ([`master::s4`]).
 //! `--all-outputs` runs any scenario file (S4, S6 too): it records every Real output of every
 //! unit and prints no chapter-5 summary. `--exact` writes the CSV's numbers in the shortest form
 //! that reads back to the same double, so that runs on two platforms compare bit for bit.
@@ -19,7 +21,7 @@ use std::process::ExitCode;
 use std::time::Instant;
 
 use master::cosim::{Master, Method};
-use master::s5;
+use master::{s4, s5};
 use master::scenario::Scenario;
 
 const USAGE: &str = "usage: s5_master <scenario.toml> <case> [--dist dist] [--step h] [--start-time t0] [--csv out.csv] [--jacobi] [--all-outputs] [--exact]";
@@ -87,8 +89,12 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     for note in master.notes() {
         println!("note: {note}");
     }
+    let impact = !args.all_outputs && s4::is_impact(&master);
     let (record, n) = if args.all_outputs {
         (master.outputs(), master.array_len("plant", "q"))
+    } else if impact {
+        let n = master.array_len("plant", "q");
+        (s4::record_list(n, s5::task_dimension(&master)), n)
     } else {
         let n = s5::joints(&master)?;
         (s5::record_list(n, s5::task_dimension(&master)), n)
@@ -107,7 +113,13 @@ fn run(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         master.stop_time() / wall,
         data.time.len() - 1
     );
-    if !args.all_outputs {
+    if impact {
+        let stiffness = scenario.case.get(&args.case).and_then(|c| c.get("plant")).and_then(|p| p.get("surface.stiffness")).and_then(|k| k.as_float());
+        match stiffness {
+            Some(k) => println!("{}", s4::summary(&args.case, s4::Metrics::of(&data, s5::task_dimension(&master), k)?.as_ref())),
+            None => println!("{}: no surface.stiffness in the case, no impact figures", args.case),
+        }
+    } else if !args.all_outputs {
         println!("{}", s5::summary(&args.case, &s5::Metrics::of(&data, n)?));
     }
     if let Some(path) = &args.csv {

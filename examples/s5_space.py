@@ -21,7 +21,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _scenario import joints_of, load_scenario, save_csv, scenario_simulation  # noqa: E402
-from _spatial import SpatialChain  # noqa: E402
+from _spatial import SpatialChain, plot_arm_3d  # noqa: E402
 from s5_line import arrays, metrics, plot_errors, print_table, record_list  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -53,22 +53,9 @@ def plot_path_3d(data, n, chain, out_dir, case, title, snapshot_every=1.0, dpi=1
     t, ex, q, qm, q_ld, q_md, tau = arrays(data, n)
     fig = plt.figure(figsize=(7, 6.5))
     ax = fig.add_subplot(projection='3d')
-    every = max(1, int(round(snapshot_every / (t[1] - t[0]))))
-    for i in range(0, len(t), every):
-        points = np.vstack([np.zeros(3), chain.points(q[i])])
-        ax.plot(points[:, 0], points[:, 1], points[:, 2], '-o', color='0.55', markersize=2.5, linewidth=1.2)
     xd = np.column_stack([data[f'traj.xd[{k}]'] for k in (1, 2, 3)])
     tip = np.column_stack([data[f'plant.tip[{k}]'] for k in (1, 2, 3)])
-    ax.plot(xd[:, 0], xd[:, 1], xd[:, 2], '--', color='k', label='$x_d$')
-    ax.plot(tip[:, 0], tip[:, 1], tip[:, 2], color='tab:red', label='tip')
-    ax.set_xlabel('x [m]')
-    ax.set_ylabel('y [m]')
-    ax.set_zlabel('z [m]')
-    ax.set_box_aspect((1, 1, 1))
-    reach = chain.reach
-    ax.set_xlim(-0.5 * reach, 0.5 * reach)
-    ax.set_ylim(-0.5 * reach, 0.5 * reach)
-    ax.set_zlim(0, reach)
+    plot_arm_3d(ax, chain, t, q, xd, tip, snapshot_every)
     ax.set_title(f'{title}: the arm every {snapshot_every:g} s')
     ax.legend()
     fig.tight_layout()

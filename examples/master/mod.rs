@@ -10,6 +10,7 @@
 #![allow(dead_code)]
 
 pub mod cosim;
+pub mod s4;
 pub mod s5;
 pub mod scenario;
 

@@ -41,6 +41,7 @@ URDF_ROBOTS = {
     "xarm7": ("robot-data", "xarm_description/urdf/xarm7.urdf", "link7", None),
     "arm4": ("project", "examples/robots/arm4.urdf", "tool0", "examples/robots/arm4.toml"),
     "arm7": ("project", "examples/robots/arm7.urdf", "tool0", "examples/robots/arm7.toml"),
+    "panda_like": ("project", "examples/robots/panda_like.urdf", "tool0", "examples/robots/panda_like.toml"),
 }
 
 

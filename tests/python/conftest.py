@@ -42,6 +42,7 @@ URDF_ROBOTS = {
     "arm4": ("project", "examples/robots/arm4.urdf", "tool0", "examples/robots/arm4.toml"),
     "arm7": ("project", "examples/robots/arm7.urdf", "tool0", "examples/robots/arm7.toml"),
     "arm4s6": ("project", "examples/robots/arm4s6.urdf", "tool0", "examples/robots/arm4s6.toml"),
+    "panda_like": ("project", "examples/robots/panda_like.urdf", "tool0", "examples/robots/panda_like.toml"),
 }
 
 

@@ -72,6 +72,34 @@ fn arm6() -> RobotDescription {
     )
 }
 
+/// A rigid drive: the motor on the link, its 0.5 kg·m² rotor added to the link's inertia.
+const RIGID: JointDrive = JointDrive { elastic: false, stiffness: 0.0, damping: 0.0, motor_inertia: 0.5, viscous: 0.0, coulomb: 0.0 };
+
+/// A 5-joint arm with mixed joints, of assumed proportions (no particular robot): base yaw
+/// about z, shoulder and elbow pitch about y (upper arm 0.4 m, forearm 0.35 m), a forearm roll
+/// about the forearm's z and a wrist pitch about y (0.1 m to the tip), links of 2.5, 2.5, 1.5,
+/// 0.8 and 0.3 kg. Joints 2 (shoulder) and 4 (forearm roll) are rigid ([`RIGID`]): the law gives
+/// them the link level's torque directly; joints 1 and 3 have the thesis' soft drives, the
+/// wrist pitch [`WRIST`]'s. A position task of m = 3, r = 2.
+fn arm5_mixed() -> RobotDescription {
+    let (z, y) = ([0.0, 0.0, 1.0], [0.0, 1.0, 0.0]);
+    let rod = |mass: f64, length: f64| {
+        let (across, along) = (mass * (3.0 * 0.04f64.powi(2) + length * length) / 12.0, mass * 0.04f64.powi(2) / 2.0);
+        [across, 0.0, 0.0, across, 0.0, along]
+    };
+    robot(
+        "arm5_mixed",
+        vec![
+            joint(0, [0.0, 0.0, 0.1], z, 2.5, [0.0, 0.0, 0.0], rod(2.5, 0.1)),
+            JointDescription { drive: RIGID, ..joint(1, [0.0, 0.1, 0.0], y, 2.5, [0.0, 0.0, 0.2], rod(2.5, 0.4)) },
+            joint(2, [0.0, -0.1, 0.4], y, 1.5, [0.0, 0.0, 0.175], rod(1.5, 0.35)),
+            JointDescription { drive: RIGID, ..joint(3, [0.0, 0.0, 0.35], z, 0.8, [0.0, 0.0, 0.05], rod(0.8, 0.1)) },
+            JointDescription { drive: WRIST, ..joint(4, [0.0, 0.0, 0.1], y, 0.3, [0.0, 0.0, 0.05], rod(0.3, 0.1)) },
+        ],
+        [0.0, 0.0, 0.1],
+    )
+}
+
 fn vr(spec: &ModelSpec, name: &str) -> u32 {
     spec.by_name(name).unwrap_or_else(|| panic!("no variable {name}")).value_reference
 }
@@ -152,5 +180,18 @@ fn s5_space_on<const N: usize>(robot: &RobotDescription, q0: [f64; N]) -> f64 {
 fn a_six_joint_arm_tracks_s5_spaces_circle() {
     let error = s5_space_on::<6>(&arm6(), [-0.2, -0.5, -1.2, 0.3, 1.8, 0.9]);
     println!("arm6: max |e_x| {error:.3e} m");
+    assert!(error <= 2e-5, "max |e_x| = {error:e}");
+}
+
+#[test]
+fn a_five_joint_arm_with_mixed_joints_tracks_s5_spaces_circle() {
+    let robot = arm5_mixed();
+    let q0 = [0.3, 0.5, 1.2, 0.4, 0.9];
+    let model = SpatialArm::<5>::from_description(&robot).unwrap();
+    let jac = model.jacobian(&model.pose(&SVector::from(q0)));
+    let h = (jac * jac.transpose()).determinant().sqrt();
+    println!("arm5 (joints 2, 4 rigid): h^(1/3) = {:.3} m at the start, singular region below R/3 = {:.3} m", h.cbrt(), model.reach() / 3.0);
+    let error = s5_space_on::<5>(&robot, q0);
+    println!("arm5 (joints 2, 4 rigid): max |e_x| {error:.3e} m");
     assert!(error <= 2e-5, "max |e_x| = {error:e}");
 }

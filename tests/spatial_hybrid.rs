@@ -123,10 +123,38 @@ fn the_hybrid_law_tracks_a_circle_in_space_on_an_elastic_seven_joint_arm() {
 /// the law), with an error ∝ δ², as the planar law's do (src/control/hybrid.rs).
 #[test]
 fn the_jets_of_the_spatial_law_match_central_differences() {
+    let errors = jet_errors(&arm7());
+    println!("relative differences at δ = 2e-4 and 1e-4: {errors:?}");
+    check_jet_errors(&errors);
+}
+
+/// The same on arm7 with joints 2, 4 and 6 rigid (their rotors on the links): the rigid joints'
+/// torques are the link level's, so q_l⁽³⁾ carries their rate; q_md, q̇_md, q̈_md are 0 there.
+#[test]
+fn the_jets_of_the_spatial_law_match_central_differences_with_mixed_joints() {
+    let mut robot = arm7();
+    for i in [1, 3, 5] {
+        robot.joints[i].drive = JointDrive { elastic: false, stiffness: 0.0, motor_inertia: 0.5, ..robot.joints[i].drive };
+    }
+    let errors = jet_errors(&robot);
+    println!("mixed joints: relative differences at δ = 2e-4 and 1e-4: {errors:?}");
+    check_jet_errors(&errors);
+}
+
+fn check_jet_errors(errors: &[[f64; 4]]) {
+    for k in 0..4 {
+        let ratio = errors[0][k] / errors[1][k];
+        assert!(errors[1][k] < 1e-4, "quantity {k}: {errors:?}");
+        assert!((3.0..5.0).contains(&ratio), "quantity {k}: error ratio {ratio} (δ² gives 4): {errors:?}");
+    }
+}
+
+/// The relative differences between the jets and central differences at δ = 2e-4 and 1e-4:
+/// q̇_md, q̈_md, q_l⁽³⁾, q̈_ld.
+fn jet_errors(robot: &RobotDescription) -> Vec<[f64; 4]> {
     use flexarm::arm::fast::FrictionLaw;
     use flexarm::arm::spatial::aba;
-    let robot = arm7();
-    let model = SpatialArm::<7>::from_description(&robot).unwrap();
+    let model = SpatialArm::<7>::from_description(robot).unwrap();
     let mut law = HybridLaw::<7, 3, SpatialArm<7>>::with_model(model.clone());
     law.criterion = Criterion::JointRange { lambda: 0.2 };
     let q0 = SVector::<f64, 7>::from_column_slice(&[0.1, 0.6, -0.1, -1.2, 0.2, 0.9, 0.1]);
@@ -135,7 +163,11 @@ fn the_jets_of_the_spatial_law_match_central_differences() {
     let t0 = 1.5;
     let gravity = flexarm::arm::spatial::rnea::gravity_torques(&model, &q0);
     let wiggle = SVector::<f64, 7>::from_column_slice(&[0.03, -0.02, 0.05, 0.01, -0.04, 0.02, 0.03]);
-    let s0 = ArmState { q: q0, dq: wiggle * 3.0, qm: q0 + gravity / 100.0 + wiggle * 0.1, dqm: wiggle * 2.0 };
+    let mut s0 = ArmState { q: q0, dq: wiggle * 3.0, qm: q0 + gravity / 100.0 + wiggle * 0.1, dqm: wiggle * 2.0 };
+    // A rigid joint's motor is its link.
+    for i in (0..7).filter(|&i| !robot.joints[i].drive.elastic) {
+        (s0.qm[i], s0.dqm[i]) = (s0.q[i], s0.dq[i]);
+    }
     let (q_ld0, dq_ld0) = (q0 + wiggle * 0.05, wiggle * 2.5);
     type X = (ArmState<f64, 7>, SVector<f64, 7>, SVector<f64, 7>);
     let rhs = |t: f64, x: &X| -> X {
@@ -176,12 +208,7 @@ fn the_jets_of_the_spatial_law_match_central_differences() {
             (fd(&xp.2, &xm.2) - c0.ddq_ld).amax() / c0.ddq_ld.amax(),
         ]);
     }
-    println!("relative differences at δ = 2e-4 and 1e-4: {errors:?}");
-    for k in 0..4 {
-        let ratio = errors[0][k] / errors[1][k];
-        assert!(errors[1][k] < 1e-4, "quantity {k}: {errors:?}");
-        assert!((3.0..5.0).contains(&ratio), "quantity {k}: error ratio {ratio} (δ² gives 4): {errors:?}");
-    }
+    errors
 }
 
 /// The controllers' prediction of old inputs (`control::delay::predict_arm`) runs on the spatial

@@ -82,6 +82,26 @@ pub trait TaskArm<const N: usize, const M: usize>: Clone + std::fmt::Debug + Par
         let (ddq, _) = self.accelerations(&self.pose(&state.q), state, &SVector::zeros())?;
         Some((ddq, self.link_acceleration_rate(state, &ddq, ddqm)?))
     }
+
+    /// As [`Self::link_motion`], under the motor torques `tau` (they reach the links of the
+    /// rigid joints only: an elastic joint's link feels its spring), whose rate τ̇ is
+    /// `torque_rate(q̈)`, asked once q̈ is known (a law's torque on a rigid joint depends on the
+    /// measured rates, whose own rate is q̈). By default [`Self::accelerations`] on f64, then on
+    /// first-order jets.
+    fn driven_link_motion(
+        &self,
+        state: &ArmState<f64, N>,
+        ddqm: &SVector<f64, N>,
+        tau: &SVector<f64, N>,
+        torque_rate: impl FnOnce(&SVector<f64, N>) -> Option<SVector<f64, N>>,
+    ) -> Option<(SVector<f64, N>, SVector<f64, N>)> {
+        let (ddq, _) = self.accelerations(&self.pose(&state.q), state, tau)?;
+        let dtau = torque_rate(&ddq)?;
+        let jet = |v: &SVector<f64, N>, rate: &SVector<f64, N>| SVector::<Dual64, N>::from_fn(|i, _| Dual64::new(v[i], rate[i]));
+        let moving = ArmState { q: jet(&state.q, &state.dq), dq: jet(&state.dq, &ddq), qm: jet(&state.qm, &state.dqm), dqm: jet(&state.dqm, ddqm) };
+        let d3q = self.accelerations(&self.pose(&moving.q), &moving, &jet(tau, &dtau))?.0.map(|x| x.eps);
+        Some((ddq, d3q))
+    }
 }
 
 impl<const N: usize> TaskArm<N, 2> for ArmParams<N> {
@@ -207,6 +227,25 @@ impl<const N: usize> TaskArm<N, 3> for SpatialArm<N> {
         Some((ddq, self.rate_by_newton_euler(state, &ddq, ddqm, &l, &inverse_diagonal)))
     }
 
+    /// As [`Self::link_motion`]: D factored once, C + G and the rate by Newton–Euler passes.
+    fn driven_link_motion(
+        &self,
+        state: &ArmState<f64, N>,
+        ddqm: &SVector<f64, N>,
+        tau: &SVector<f64, N>,
+        torque_rate: impl FnOnce(&SVector<f64, N>) -> Option<SVector<f64, N>>,
+    ) -> Option<(SVector<f64, N>, SVector<f64, N>)> {
+        let (l, inverse_diagonal) = cholesky_factor(&self.mass_matrix_at(&state.q), N)?;
+        let link_torque = SVector::<f64, N>::from_fn(|i, _| self.driven_link_torque(i, tau[i], state.q[i], state.dq[i], state.qm[i], state.dqm[i]));
+        let ddq = cholesky_solve_factored(&l, &inverse_diagonal, &(link_torque - rnea::bias_torques(self, &state.q, &state.dq)));
+        let dtau = torque_rate(&ddq)?;
+        let jet = |v: &SVector<f64, N>, rate: &SVector<f64, N>| SVector::<Dual64, N>::from_fn(|i, _| Dual64::new(v[i], rate[i]));
+        let (q, dq, qm, dqm, tau) = (jet(&state.q, &state.dq), jet(&state.dq, &ddq), jet(&state.qm, &state.dqm), jet(&state.dqm, ddqm), jet(tau, &dtau));
+        let link_torque_rate = SVector::<f64, N>::from_fn(|i, _| self.driven_link_torque(i, tau[i], q[i], dq[i], qm[i], dqm[i]).eps);
+        let moving = self.inverse_dynamics_at(&q, &dq, &ddq.map(Dual64::from_re));
+        Some((ddq, cholesky_solve_factored(&l, &inverse_diagonal, &(link_torque_rate - moving.map(|x| x.eps)))))
+    }
+
     fn drive(&self, i: usize) -> JointDrive {
         self.joints[i].drive
     }
@@ -246,6 +285,13 @@ impl<const N: usize> SpatialArm<N> {
     fn link_torque<T: Scalar>(&self, i: usize, q: T, dq: T, qm: T, dqm: T) -> T {
         let drive = &self.joints[i].drive;
         if drive.elastic { drive.spring_torque_of(q, dq, qm, dqm) } else { -drive.smooth_friction_of(dq, self.coulomb_velocity) }
+    }
+
+    /// Joint i's link-side torque under the motor torque `tau`: the spring of an elastic joint,
+    /// `tau` less the (smoothed) friction for a rigid one.
+    fn driven_link_torque<T: Scalar>(&self, i: usize, tau: T, q: T, dq: T, qm: T, dqm: T) -> T {
+        let drive = &self.joints[i].drive;
+        if drive.elastic { drive.spring_torque_of(q, dq, qm, dqm) } else { tau - drive.smooth_friction_of(dq, self.coulomb_velocity) }
     }
 
     /// Differentiating `D q̈ + C + G = u` along the motion: `D q⁽³⁾ = u̇ − (∂/∂q (D q̈ + C + G) q̇

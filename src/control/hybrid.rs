@@ -1,4 +1,5 @@
-//! Chapter 5: hybrid Cartesian–joint control of a redundant arm whose joints are all elastic.
+//! Chapter 5: hybrid Cartesian–joint control of a redundant arm with elastic joints (the
+//! thesis' arm has every joint elastic; any joint may be rigid, see below).
 //!
 //! Three nested loops (thesis §5.5.2):
 //! - generator (5.5.4), integrated by the caller from `q_ld(0) = q_l(0)`, `q̇_ld(0) = 0`:
@@ -14,6 +15,18 @@
 //! the same model code; `q_ld⁽³⁾` is the generator on a first-order jet; then `q_md` itself is
 //! evaluated on second-order jets of all its arguments. Every formula is written once, generic
 //! over [`Scalar`].
+//!
+//! Rigid joints (the project's extension; the thesis' chapter 5 has every joint elastic). The
+//! link level's bracket is the desired link torque `T = D a* + C + G`, a* the bracket of 5.5.5
+//! and D with the rigid joints' rotors (6.3.1) ([`HybridLaw::desired_link_torque`]). An elastic
+//! joint's spring is to deliver T_i: `q_md,i = q_l,i + T_i/K_i` and the motor law 5.3.4, as
+//! above. A rigid joint's motor delivers it directly: `τ_i = T_i + F_i(q̇_l,i)`, F the model's
+//! smooth friction (none in the unit's model), and its q_md, q̇_md, q̈_md are 0 (as
+//! FlexCompensation has them). The model's q̈_l then has the rigid joints' link torques T_i
+//! instead of 0, and q_l⁽³⁾ their rates Ṫ_i, which need q̈_l: in that order, T on f64, q̈_l
+//! (5.7.4 with u_i = T_i), Ṫ on first-order jets of (q_l, q̇_l + q̈_l ε, q_ld, q̇_ld + q̈_ld ε,
+//! x_d … x_d⁽³⁾), q_l⁽³⁾, then the q_md jets ([`TaskArm::driven_link_motion`]). With every
+//! joint elastic the law evaluates exactly what it did before rigid joints were allowed.
 //!
 //! ξ: minimum joint acceleration (ξ = 0) or the joint-range criterion (5.8.1)
 //! `ξ = −λ ∇(½ Σ q_i²) = −λ q`, at q_ld in the generator and at the measured q_l in q_md.
@@ -116,6 +129,8 @@ pub const DEFAULT_SELF_MOTION_DAMPING: f64 = 20.0;
 /// What the law produces at one instant.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Command<const N: usize, const M: usize = 2> {
+    /// Motor torques: 5.3.4 for an elastic joint, `T_i` plus the model's friction for a rigid
+    /// one. `q_md`, `dq_md`, `d2q_md` are 0 for a rigid joint.
     pub tau: SVector<f64, N>,
     pub e_x: SVector<f64, M>,
     pub q_md: SVector<f64, N>,
@@ -123,7 +138,8 @@ pub struct Command<const N: usize, const M: usize = 2> {
     pub d2q_md: SVector<f64, N>,
     /// Generator output q̈_ld at the current controller state.
     pub ddq_ld: SVector<f64, N>,
-    /// Model link acceleration (5.7.4) and its rate (5.7.5) at the measured state.
+    /// Model link acceleration (5.7.4) and its rate (5.7.5) at the measured state, under the
+    /// rigid joints' torques (`tau`; none reaches an elastic joint's link).
     pub ddq_l: SVector<f64, N>,
     pub d3q_l: SVector<f64, N>,
     /// Manipulability sqrt(det(JJᵀ)) at the measured links (link level) and at q_ld (generator):
@@ -214,17 +230,52 @@ impl<const N: usize, const M: usize, A: TaskArm<N, M>> HybridLaw<N, M, A> {
         dq_ld: &SVector<T, N>,
         xd: &[SVector<T, M>; 3],
     ) -> Option<(SVector<T, N>, f64)> {
+        let (torque, manipulability) = self.desired_link_torque(q, dq, q_ld, dq_ld, xd)?;
+        let q_md = SVector::from_fn(|i, _| {
+            let drive = self.model.drive(i);
+            if drive.elastic { torque[i] / c::<T>(drive.stiffness) + q[i] } else { T::zero() }
+        });
+        Some((q_md, manipulability))
+    }
+
+    /// The link level's desired link torque `T = D a* + C + G` (D with the rigid joints'
+    /// rotors), a* the bracket of 5.5.5 (the naive 5.5.2 without κ), and the manipulability at
+    /// q. An elastic joint's spring is to deliver it (q_md = q + T_i/K_i); a rigid joint's motor
+    /// delivers it directly.
+    pub fn desired_link_torque<T: Scalar>(
+        &self,
+        q: &SVector<T, N>,
+        dq: &SVector<T, N>,
+        q_ld: &SVector<T, N>,
+        dq_ld: &SVector<T, N>,
+        xd: &[SVector<T, M>; 3],
+    ) -> Option<(SVector<T, N>, f64)> {
         let pose = self.model.pose(q);
         let (mut accel, manipulability) = self.resolved_acceleration_at(&pose, q, dq, xd)?;
         if self.mode == Mode::Hybrid {
             accel += (dq_ld - dq) * c::<T>(self.gains.kappa_v) + (q_ld - q) * c::<T>(self.gains.kappa_p);
         }
-        let rhs = self.model.inverse_dynamics(&pose, dq, &accel);
-        Some((SVector::from_fn(|i, _| rhs[i] / c::<T>(self.model.drive(i).stiffness) + q[i]), manipulability))
+        Some((self.model.inverse_dynamics(&pose, dq, &accel), manipulability))
+    }
+
+    /// The motor torques of the rigid joints, `T_i` plus the model's (smooth) friction at the
+    /// link rate q̇_i, so that the link feels T_i; 0 for an elastic joint.
+    fn rigid_torques<T: Scalar>(&self, torque: &SVector<T, N>, dq: &SVector<T, N>) -> SVector<T, N> {
+        let coulomb_velocity = self.model.coulomb_velocity();
+        SVector::from_fn(|i, _| {
+            let drive = self.model.drive(i);
+            if drive.elastic { T::zero() } else { torque[i] + drive.smooth_friction_of(dq[i], coulomb_velocity) }
+        })
+    }
+
+    /// Whether the model has a rigid joint.
+    fn has_rigid_joint(&self) -> bool {
+        (0..N).any(|i| !self.model.drive(i).elastic)
     }
 
     /// Model link acceleration (5.7.4) `q̈_l = D⁻¹(K(q_m − q_l) − C − G)` through the arm's
-    /// forward dynamics (motor torques and tip force zero: they do not enter the link side).
+    /// forward dynamics, motor torques and tip force zero (an elastic joint's motor torque does
+    /// not enter the link side; a rigid joint's does, and [`Self::command`] includes it).
     pub fn link_acceleration<T: Scalar>(&self, q: &SVector<T, N>, dq: &SVector<T, N>, qm: &SVector<T, N>, dqm: &SVector<T, N>) -> Option<SVector<T, N>> {
         self.link_acceleration_at(&self.model.pose(q), q, dq, qm, dqm)
     }
@@ -238,9 +289,6 @@ impl<const N: usize, const M: usize, A: TaskArm<N, M>> HybridLaw<N, M, A> {
     /// The whole law at one instant: measured state, controller state (q_ld, q̇_ld) and the
     /// reference `xd = [x_d, ẋ_d, ẍ_d, x_d⁽³⁾, x_d⁽⁴⁾]`. `None` at a singularity.
     pub fn command(&self, meas: &ArmState<f64, N>, q_ld: &SVector<f64, N>, dq_ld: &SVector<f64, N>, xd: &[SVector<f64, M>; 5]) -> Option<Command<N, M>> {
-        // 5.7.4 and 5.7.5: q̈_l on f64, q_l⁽³⁾ on the jet (q_l + q̇_l ε, q̇_l + q̈_l ε, q_m + q̇_m ε).
-        // q̈_m does not enter: the model's springs have no damping.
-        let (ddq, d3q) = self.model.link_motion(meas, &SVector::zeros())?;
         let j1 = |v: &SVector<f64, N>, r: &SVector<f64, N>| SVector::<Dual64, N>::from_fn(|i, _| Dual64::new(v[i], r[i]));
 
         // Generator and its rate.
@@ -248,6 +296,25 @@ impl<const N: usize, const M: usize, A: TaskArm<N, M>> HybridLaw<N, M, A> {
         let (ddq_ld, manipulability_ld) = self.resolved_acceleration(q_ld, dq_ld, &xd3)?;
         let x1 = |k: usize| SVector::<Dual64, M>::from_fn(|a, _| Dual64::new(xd[k][a], xd[k + 1][a]));
         let d3q_ld = self.generator(&j1(q_ld, dq_ld), &j1(dq_ld, &ddq_ld), &[x1(0), x1(1), x1(2)])?.map(|x| x.eps);
+
+        // 5.7.4 and 5.7.5: q̈_l on f64, q_l⁽³⁾ on the jet (q_l + q̇_l ε, q̇_l + q̈_l ε, q_m + q̇_m ε).
+        // q̈_m does not enter: the model's springs have no damping. All joints elastic: no motor
+        // torque reaches the links. A rigid joint's motor torque does: T_i (plus friction) from
+        // the link level on f64 first, its rate on first-order jets once q̈_l is known.
+        let (ddq, d3q, rigid_tau) = if self.has_rigid_joint() {
+            let (torque, _) = self.desired_link_torque(&meas.q, &meas.dq, q_ld, dq_ld, &xd3)?;
+            let rigid_tau = self.rigid_torques(&torque, &meas.dq);
+            let torque_rate = |ddq: &SVector<f64, N>| {
+                let dq1 = j1(&meas.dq, ddq);
+                let (torque, _) = self.desired_link_torque(&j1(&meas.q, &meas.dq), &dq1, &j1(q_ld, dq_ld), &j1(dq_ld, &ddq_ld), &[x1(0), x1(1), x1(2)])?;
+                Some(self.rigid_torques(&torque, &dq1).map(|x| x.eps))
+            };
+            let (ddq, d3q) = self.model.driven_link_motion(meas, &SVector::zeros(), &rigid_tau, torque_rate)?;
+            (ddq, d3q, Some(rigid_tau))
+        } else {
+            let (ddq, d3q) = self.model.link_motion(meas, &SVector::zeros())?;
+            (ddq, d3q, None)
+        };
 
         // q_md on second-order jets: (q_md, q̇_md, q̈_md).
         let j2 = |a: &SVector<f64, N>, b: &SVector<f64, N>, cc: &SVector<f64, N>| SVector::<Dual2_64, N>::from_fn(|i, _| Dual2_64::new(a[i], b[i], cc[i]));
@@ -264,6 +331,9 @@ impl<const N: usize, const M: usize, A: TaskArm<N, M>> HybridLaw<N, M, A> {
         let g = &self.gains;
         let tau = SVector::from_fn(|i, _| {
             let drive = self.model.drive(i);
+            if let Some(rigid_tau) = rigid_tau.as_ref().filter(|_| !drive.elastic) {
+                return rigid_tau[i];
+            }
             drive.motor_inertia * (d2q_md[i] + g.k_vm * (dq_md[i] - meas.dqm[i]) + g.k_pm * (q_md[i] - meas.qm[i])) + drive.stiffness * (meas.qm[i] - meas.q[i])
         });
         let e_x = xd[0] - self.model.tip(&self.model.pose(&meas.q));
@@ -473,8 +543,26 @@ pub(crate) mod tests {
     #[test]
     fn jets_match_central_differences() {
         let law = HybridLaw { criterion: Criterion::JointRange { lambda: 0.2 }, ..HybridLaw::<3>::thesis() };
+        check_jets(&law);
+    }
+
+    /// The same with joint 2 rigid (its 0.5 kg·m² rotor on the link): its torque is the link
+    /// level's, so q_l⁽³⁾ carries its rate.
+    #[test]
+    fn jets_match_central_differences_with_a_rigid_joint() {
+        let mut law = HybridLaw { criterion: Criterion::JointRange { lambda: 0.2 }, ..HybridLaw::<3>::thesis() };
+        law.model.elastic[1] = false;
+        law.model.motor_inertia[1] = 0.5;
+        check_jets(&law);
+    }
+
+    fn check_jets(law: &HybridLaw<3>) {
         let path = Path::ellipse(Vector2::new(1.6, 0.0), Vector2::new(0.4, 0.25), 0.0, true, 2.0, 10.0, 1.0, TimingLaw::Nonic);
-        let (s0, q_ld0, dq_ld0, _) = sample_state();
+        let (mut s0, q_ld0, dq_ld0, _) = sample_state();
+        // A rigid joint's motor is its link.
+        for i in (0..3).filter(|&i| !law.model.elastic[i]) {
+            (s0.qm[i], s0.dqm[i]) = (s0.q[i], s0.dq[i]);
+        }
         let t0 = 0.8;
         // Continuous closed loop as one ODE in (plant, q_ld, q̇_ld), integrated by fine RK4 from t0.
         type X = (ArmState<f64, 3>, Vector3<f64>, Vector3<f64>);
@@ -527,6 +615,7 @@ pub(crate) mod tests {
             ];
             errs.push(e);
         }
+        eprintln!("relative differences at δ = 2e-4 and 1e-4 (q̇_md, q̈_md, q_l⁽³⁾, q̈_ld, q_ld⁽³⁾), elastic {:?}: {errs:?}", law.model.elastic.as_slice());
         for k in 0..5 {
             assert!(errs[1][k] < 1e-3, "quantity {k}: {:?}", errs);
             let ratio = errs[0][k] / errs[1][k];

@@ -1,4 +1,5 @@
-//! HybridCartesianJoint: the chapter-5 controller (all joints elastic) as a co-simulation unit,
+//! HybridCartesianJoint: the chapter-5 controller (elastic joints; a rigid joint gets the link
+//! level's torque directly, see [`crate::control::hybrid`]) as a co-simulation unit,
 //! for a planar arm (tip task m = 2) or, in a URDF build, the robot's arm in space (the tip
 //! position, m = 3); one unit over [`ControllerModel`]. See [`crate::control::hybrid`] for the law.
 //!
@@ -68,11 +69,12 @@ pub const MEASUREMENTS: usize = 0;
 /// Input group of the reference jet.
 pub const REFERENCE: usize = 1;
 
-/// The arm parameters the law uses; the model has no spring damping or friction and every
-/// joint elastic (the missing rows take [`crate::arm::ArmParams::thesis`]).
+/// The arm parameters the law uses: which joints are elastic (by default every one), their
+/// springs and rotors; the model has no spring damping or friction (the missing rows take
+/// [`crate::arm::ArmParams::thesis`]'s values, zero).
 const MODEL_ROWS: &[&[ArmRow]] = {
     use ArmRow::*;
-    &[&[Length], &[Mass], &[Com], &[Inertia], &[Stiffness], &[MotorInertia], &[Gravity]]
+    &[&[Length], &[Mass], &[Com], &[Inertia], &[Elastic], &[Stiffness], &[MotorInertia], &[Gravity]]
 };
 
 /// The planar table.
@@ -165,7 +167,7 @@ pub fn build_for<const M: usize, K: ModelKind<M>>(joints: usize, robot: Option<&
             })
             .collect()
     };
-    let tau = out(&mut b, "tau", "N.m", None, "Motor torque (5.3.4) of joint", Some(&all_inputs));
+    let tau = out(&mut b, "tau", "N.m", None, "Motor torque (5.3.4; the link torque T_i if rigid) of joint", Some(&all_inputs));
     let e_x = std::array::from_fn(|k| {
         b.output(format!("e_x[{}]", k + 1), Some("m"), format!("Tip error x_d − Λ(q_l), {} component (of the predicted values when the inputs are old)", AXES[k]))
             .depends_on(&ex_inputs)
@@ -173,7 +175,7 @@ pub fn build_for<const M: usize, K: ModelKind<M>>(joints: usize, robot: Option<&
     });
     let q_ld = out(&mut b, "q_ld", "rad", Some("deg"), "Desired link angle (state of 5.5.4) of joint", None);
     let dq_ld = out(&mut b, "dq_ld", "rad/s", Some("deg/s"), "Desired link rate (state of 5.5.4) of joint", None);
-    let q_md = out(&mut b, "q_md", "rad", Some("deg"), "Desired motor angle (5.5.5) of joint", Some(&all_inputs));
+    let q_md = out(&mut b, "q_md", "rad", Some("deg"), "Desired motor angle (5.5.5; 0 for a rigid joint) of joint", Some(&all_inputs));
     let dq_md = out(&mut b, "dq_md", "rad/s", Some("deg/s"), "Desired motor rate (exact time derivative of 5.5.5) of joint", Some(&all_inputs));
     let d2q_md = out(&mut b, "d2q_md", "rad/s2", Some("deg/s2"), "Desired motor acceleration (exact 2nd time derivative of 5.5.5) of joint", Some(&all_inputs));
 
@@ -185,13 +187,17 @@ pub fn build_for<const M: usize, K: ModelKind<M>>(joints: usize, robot: Option<&
     };
     let eq = |n: &str, f: &str, e: &str| (n.to_string(), f.to_string(), e.to_string());
     let summary = format!(
-        "The controller of chapter 5 of Z. Lin's thesis for the {arm} with every joint elastic, the tip position as the task: \
+        "The controller of chapter 5 of Z. Lin's thesis for the {arm} with elastic joints, the tip position as the task: \
          a generator integrates the desired link motion q_ld (5.5.4) from q_ld(0) = q_l(0) (the inputs at \
          fmi2ExitInitializationMode), q̇_ld(0) = 0; a link level gives the desired motor angle q_md (5.5.5) \
          (or the naive 5.5.2 with mode = 2); a motor level gives the torque (5.3.4). q̇_md and q̈_md are exact: \
          the model's q̈_l (5.7.4), q_l⁽³⁾ (5.7.5) and q_ld⁽³⁾ are propagated as dual-number jets through the \
          same arm code the plant uses. The controller has its own copy of the model (model.*), so that model \
-         mismatch can be studied; it has no spring damping or friction. Inside doStep the reference is the \
+         mismatch can be studied; it has no spring damping or friction. Rigid joints (model.joint[k].elastic = false; \
+         the thesis' arm, and the default, has every joint elastic): the link level's bracket is the desired link \
+         torque T = D a* + C + G (D with the rigid rotors); an elastic joint's spring delivers it (q_md = q_l + T_i/K_i \
+         and 5.3.4), a rigid joint's motor directly (tau = T_i; q_md, dq_md, d2q_md are 0 there), and the model's \
+         q̈_l and q_l⁽³⁾ carry the rigid joints' T and its exact rate. Inside doStep the reference is the \
          Taylor polynomial of x_d from the sampled x_d…x_d⁽⁴⁾, and q_ld is integrated by RK4. The gains, λ and \
          the damping parameters are tunable: set between steps, they act from the next output. \
          Master types: {rule} Input groups: the measurements q, dq, qm, dqm, and the reference xd … d4xd. \
@@ -221,7 +227,7 @@ pub fn build_for<const M: usize, K: ModelKind<M>>(joints: usize, robot: Option<&
     let spec = ModelSpec {
         model_identifier: "HybridCartesianJoint".into(),
         model_name: "HybridCartesianJoint".into(),
-        description: format!("Hybrid Cartesian-joint control of the redundant {} with all joints elastic (Lin 1993, ch. 5)", K::arm_words(n, robot)),
+        description: format!("Hybrid Cartesian-joint control of the redundant {} with elastic joints (Lin 1993, ch. 5; rigid joints take the link torque directly)", K::arm_words(n, robot)),
         variables: b.finish(),
         default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 6.0, tolerance: 1e-8, step_size: 1e-3 },
         log_categories: standard_log_categories(false),
@@ -233,8 +239,9 @@ pub fn build_for<const M: usize, K: ModelKind<M>>(joints: usize, robot: Option<&
                 eq("5.5.5", "q_md = K⁻¹{D[J⁺(ẍ_d + β_v ė_x + β_p e_x − J̇ q̇_l) + N ξ(q_l) + κ_v(q̇_ld − q̇_l) + κ_p(q_ld − q_l)] + C + G + K q_l}", "e_x = x_d − Λ(q_l); D, C, G, J, J̇, N at the measured (q_l, q̇_l); printed D_p, e_v, K_v read as D_l, e_x, K"),
                 eq("5.5.2", "q_md as 5.5.5 with κ_p = κ_v = 0", "naive baseline (mode = 2)"),
                 eq("5.3.4", "τ = D_m(q̈_md + K_vm(q̇_md − q̇_m) + K_pm(q_md − q_m)) + K(q_m − q_l)", "gives ë_m + K_vm ė_m + K_pm e_m = 0, e_m = q_md − q_m (printed q̇_md read as q̈_md; spring term outside D_m)"),
-                eq("5.7.4", "q̈_l = D⁻¹(K(q_m − q_l) − C − G)", "model link acceleration at the measured state"),
-                eq("5.7.5", "q_l⁽³⁾ = d/dt of 5.7.4", "evaluated exactly on a first-order dual jet of (q_l, q̇_l, q_m)"),
+                eq("rigid", "τ_i = T_i = [D a* + C + G]_i, a* the bracket of 5.5.5", "a rigid joint (the project's extension): its motor gives the link level's torque directly; D with the rigid rotors (6.3.1)"),
+                eq("5.7.4", "q̈_l = D⁻¹(u − C − G), u_i = K_i(q_m,i − q_l,i) elastic, T_i rigid", "model link acceleration at the measured state"),
+                eq("5.7.5", "q_l⁽³⁾ = d/dt of 5.7.4", "evaluated exactly on a first-order dual jet of (q_l, q̇_l, q_m), with the rigid joints' Ṫ on the same jets"),
                 eq("5.8.1", "f = ½ Σ q_i², ξ = −λ ∇f = −λ q", "criterion = 2; criterion = 1: ξ = 0 (minimum joint acceleration)"),
                 eq("2.3.14", "J* = Jᵀ(J Jᵀ + αI)⁻¹, α = α₀(1 − h/h₀) for h = sqrt(det(J Jᵀ)) < h₀, else J⁺", "in place of J⁺ (and N = I − J*J) near singular configurations; h₀ = (damping.h0·R)^m, α₀ = damping.alpha0·R², R the model's reach"),
                 eq("prediction", "q, q̇, q_m, q̇_m(t) from t − h by the model's dynamics under the held τ; x_d⁽ʲ⁾(t) = Σ_{i≥j} x_d⁽ⁱ⁾(t − h) hⁱ⁻ʲ/(i − j)!", "for inputs one communication step old (input_delay_steps)"),

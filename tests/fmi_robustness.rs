@@ -948,7 +948,10 @@ fn random_call_sequences_follow_the_state_machine() {
                             steps_ok += 1;
                             let now = f.time();
                             assert!((now - (slot.time + h)).abs() <= 1e-9 * now.abs().max(1.0), "{}", ctx(&format!("time {now}")));
-                            assert!(s == OK || slot.stop_defined, "{}", ctx("warning without a stop time"));
+                            // A random tunable value (damping.h0 raised, say) may put the generator in
+                            // its singular region: that warning is the controller's documented one.
+                            let singular = f.messages().iter().any(|m| m.status == WARNING && m.message.contains("near a singular configuration"));
+                            assert!(s == OK || slot.stop_defined || singular, "{}", ctx("warning without a stop time"));
                             slot.time = now;
                         }
                         DISCARD => assert_eq!(f.time(), slot.time, "{}", ctx("discard moved the time")),

@@ -30,8 +30,12 @@ def controllers(folder):
 def started(loaded, starts=None):
     fmu = loaded.slave()
     fmu.setupExperiment(startTime=0.0)
+    integers = {v.name for v in loaded.description.modelVariables if v.type in ("Integer", "Enumeration")}
     for name, value in (starts or {}).items():
-        fmu.setReal([loaded.vr[name]], [value])
+        if name in integers:
+            fmu.setInteger([loaded.vr[name]], [int(value)])
+        else:
+            fmu.setReal([loaded.vr[name]], [value])
     fmu.enterInitializationMode()
     return fmu
 
@@ -90,7 +94,9 @@ def test_a_nan_input_is_an_error_naming_it_and_keeps_the_state(arm7, load):
             fmu.doStep(t, h)
         assert bad in loaded.log_text(), (name, loaded.messages)
         fmu.freeInstance()
-        assert np.isfinite(good).all(), name
+        # A condition number is +inf at a singular configuration (q = 0 is the stretched arm).
+        regular = [k for k, v in enumerate(o for o in loaded.description.modelVariables if o.causality == "output" and o.type == "Real") if not v.name.startswith("cond_")]
+        assert np.isfinite(good[regular]).all(), name
 
 
 def test_a_step_before_initialization_is_refused(arm7, load):
@@ -106,7 +112,9 @@ def test_a_step_before_initialization_is_refused(arm7, load):
 def test_a_saved_state_restores_bit_for_bit_in_a_fresh_instance(arm7, load):
     for name in ["FlexArm"] + controllers(arm7):
         loaded = load(arm7 / f"{name}.fmu")
-        fmu = started(loaded)
+        # The inputs are set once and then held: taken as current (no prediction of old inputs
+        # near the singular default pose, where the chapter-4 law's torques are huge).
+        fmu = started(loaded, {"input_delay_steps": 0} if "input_delay_steps" in loaded.vr else {})
         fmu.exitInitializationMode()
         inputs = [v.valueReference for v in loaded.description.modelVariables if v.causality == "input" and v.type == "Real"]
         outputs = [v.valueReference for v in loaded.description.modelVariables if v.causality == "output" and v.type == "Real"]

@@ -35,8 +35,11 @@ MACOS_MINIMUM = {lief.MachO.Header.CPU_TYPE.X86_64: (10, 12), lief.MachO.Header.
 
 # Every case of every scenario file (issue 16 names S5-line hybrid, S6-line-midmass
 # compensation and S4-impact rho = 1; the others cover every law's baselines too).
+# The planar scenarios, whose FMUs ./dev test builds for every platform (a robot's scenarios,
+# `robot = …`, run on its URDF build, built for this machine only).
 SCENARIO_CASES = [(path.stem, case) for path in sorted(SCENARIOS.glob("*.toml"))
-                  for case in tomllib.loads(path.read_text())["case"]]
+                  for spec in [tomllib.loads(path.read_text())] if "robot" not in spec
+                  for case in spec["case"]]
 
 
 def fmus(dist):

@@ -72,24 +72,9 @@ pub trait TaskArm<const N: usize, const M: usize>: Clone + std::fmt::Debug + Par
         terms.mass * ddq + terms.bias + terms.gravity
     }
 
-    /// The rate of the link accelerations under zero motor torques ([`Self::accelerations`]),
-    /// along the motion (q̇, q̈, q̇_m, q̈_m) of `state`: q_l⁽³⁾ (5.7.5). By default the
-    /// accelerations evaluated on first-order jets.
-    fn link_acceleration_rate(&self, state: &ArmState<f64, N>, ddq: &SVector<f64, N>, ddqm: &SVector<f64, N>) -> Option<SVector<f64, N>> {
-        let jet = |v: &SVector<f64, N>, rate: &SVector<f64, N>| SVector::<Dual64, N>::from_fn(|i, _| Dual64::new(v[i], rate[i]));
-        let moving = ArmState { q: jet(&state.q, &state.dq), dq: jet(&state.dq, ddq), qm: jet(&state.qm, &state.dqm), dqm: jet(&state.dqm, ddqm) };
-        self.accelerations(&self.pose(&moving.q), &moving, &SVector::zeros()).map(|(ddq, _)| ddq.map(|x| x.eps))
-    }
-
-    /// q̈_l under zero motor torques (5.7.4) and its rate q_l⁽³⁾ (5.7.5) along (q̇, q̈, q̇_m,
-    /// q̈_m): by default [`Self::accelerations`], then [`Self::link_acceleration_rate`].
-    fn link_motion(&self, state: &ArmState<f64, N>, ddqm: &SVector<f64, N>) -> Option<(SVector<f64, N>, SVector<f64, N>)> {
-        let (ddq, _) = self.accelerations(&self.pose(&state.q), state, &SVector::zeros())?;
-        Some((ddq, self.link_acceleration_rate(state, &ddq, ddqm)?))
-    }
-
-    /// As [`Self::link_motion`], under the motor torques `tau` (they reach the links of the
-    /// rigid joints only: an elastic joint's link feels its spring), whose rate τ̇ is
+    /// q̈_l (5.7.4) and its rate q_l⁽³⁾ (5.7.5) along the motion (q̇, q̈, q̇_m, q̈_m) of `state`,
+    /// under the motor torques `tau` (they reach the links of the rigid joints only: an elastic
+    /// joint's link feels its spring), whose rate τ̇ is
     /// `torque_rate(q̈)`, asked once q̈ is known (a law's torque on a rigid joint depends on the
     /// measured rates, whose own rate is q̈). By default [`Self::accelerations`] on f64, then on
     /// first-order jets.
@@ -210,19 +195,6 @@ impl<const N: usize> TaskArm<N, 3> for SpatialArm<N> {
         self.inverse_dynamics_at(&pose.q, dq, ddq)
     }
 
-    fn link_acceleration_rate(&self, state: &ArmState<f64, N>, ddq: &SVector<f64, N>, ddqm: &SVector<f64, N>) -> Option<SVector<f64, N>> {
-        let (l, inverse_diagonal) = cholesky_factor(&self.mass_matrix_at(&state.q), N)?;
-        Some(self.rate_by_newton_euler(state, ddq, ddqm, &l, &inverse_diagonal))
-    }
-
-    /// The inertia matrix factored once for q̈ and q⁽³⁾; C + G by one Newton–Euler pass.
-    fn link_motion(&self, state: &ArmState<f64, N>, ddqm: &SVector<f64, N>) -> Option<(SVector<f64, N>, SVector<f64, N>)> {
-        let (l, inverse_diagonal) = cholesky_factor(&self.mass_matrix_at(&state.q), N)?;
-        let link_torque = SVector::<f64, N>::from_fn(|i, _| self.link_torque(i, state.q[i], state.dq[i], state.qm[i], state.dqm[i]));
-        let ddq = cholesky_solve_factored(&l, &inverse_diagonal, &(link_torque - rnea::bias_torques(self, &state.q, &state.dq)));
-        Some((ddq, self.rate_by_newton_euler(state, &ddq, ddqm, &l, &inverse_diagonal)))
-    }
-
     fn jacobian_rate<T: Scalar>(&self, pose: &SpatialPose<T, N>, dq: &SVector<T, N>) -> SMatrix<T, 3, N> {
         SMatrix::from_columns(&spatial_jacobian_rate_columns(self, &pose.frames, dq))
     }
@@ -253,7 +225,10 @@ impl<const N: usize> TaskArm<N, 3> for SpatialArm<N> {
         Ok(())
     }
 
-    /// As [`Self::link_motion`]: D factored once, C + G and the rate by Newton–Euler passes.
+    /// D factored once for q̈ and q⁽³⁾, C + G by one Newton–Euler pass, and the rate from
+    /// differentiating `D q̈ + C + G = u` along the motion: `D q⁽³⁾ = u̇ − (∂/∂q (D q̈ + C + G) q̇
+    /// + ∂C/∂q̇ q̈)`, the bracket by one Newton–Euler pass on first-order jets at q⁽³⁾ = 0 — a pass
+    /// and a solve instead of the whole forward dynamics on jets.
     fn driven_link_motion(
         &self,
         state: &ArmState<f64, N>,
@@ -306,30 +281,11 @@ impl<const N: usize> SpatialArm<N> {
         torque
     }
 
-    /// Joint i's link-side torque under zero motor torque, as [`DynamicsTerms::accelerations_with`]
-    /// has it: the spring of an elastic joint, the (smoothed) friction of a rigid one.
-    fn link_torque<T: Scalar>(&self, i: usize, q: T, dq: T, qm: T, dqm: T) -> T {
-        let drive = &self.joints[i].drive;
-        if drive.elastic { drive.spring_torque_of(q, dq, qm, dqm) } else { -drive.smooth_friction_of(dq, self.coulomb_velocity) }
-    }
-
     /// Joint i's link-side torque under the motor torque `tau`: the spring of an elastic joint,
     /// `tau` less the (smoothed) friction for a rigid one.
     fn driven_link_torque<T: Scalar>(&self, i: usize, tau: T, q: T, dq: T, qm: T, dqm: T) -> T {
         let drive = &self.joints[i].drive;
         if drive.elastic { drive.spring_torque_of(q, dq, qm, dqm) } else { tau - drive.smooth_friction_of(dq, self.coulomb_velocity) }
-    }
-
-    /// Differentiating `D q̈ + C + G = u` along the motion: `D q⁽³⁾ = u̇ − (∂/∂q (D q̈ + C + G) q̇
-    /// + ∂C/∂q̇ q̈)`, the bracket by one Newton–Euler pass on first-order jets at q⁽³⁾ = 0, D (its
-    /// factor `l`, `inverse_diagonal`) on f64: a pass and a solve instead of the whole forward
-    /// dynamics on jets.
-    fn rate_by_newton_euler(&self, state: &ArmState<f64, N>, ddq: &SVector<f64, N>, ddqm: &SVector<f64, N>, l: &SMatrix<f64, N, N>, inverse_diagonal: &SVector<f64, N>) -> SVector<f64, N> {
-        let jet = |v: &SVector<f64, N>, rate: &SVector<f64, N>| SVector::<Dual64, N>::from_fn(|i, _| Dual64::new(v[i], rate[i]));
-        let (q, dq, qm, dqm) = (jet(&state.q, &state.dq), jet(&state.dq, ddq), jet(&state.qm, &state.dqm), jet(&state.dqm, ddqm));
-        let link_torque_rate = SVector::<f64, N>::from_fn(|i, _| self.link_torque(i, q[i], dq[i], qm[i], dqm[i]).eps);
-        let moving = self.inverse_dynamics_at(&q, &dq, &ddq.map(Dual64::from_re));
-        cholesky_solve_factored(l, inverse_diagonal, &(link_torque_rate - moving.map(|x| x.eps)))
     }
 }
 

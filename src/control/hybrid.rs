@@ -273,19 +273,6 @@ impl<const N: usize, const M: usize, A: TaskArm<N, M>> HybridLaw<N, M, A> {
         (0..N).any(|i| !self.model.drive(i).elastic)
     }
 
-    /// Model link acceleration (5.7.4) `q̈_l = D⁻¹(K(q_m − q_l) − C − G)` through the arm's
-    /// forward dynamics, motor torques and tip force zero (an elastic joint's motor torque does
-    /// not enter the link side; a rigid joint's does, and [`Self::command`] includes it).
-    pub fn link_acceleration<T: Scalar>(&self, q: &SVector<T, N>, dq: &SVector<T, N>, qm: &SVector<T, N>, dqm: &SVector<T, N>) -> Option<SVector<T, N>> {
-        self.link_acceleration_at(&self.model.pose(q), q, dq, qm, dqm)
-    }
-
-    /// [`Self::link_acceleration`] at the pose of q.
-    fn link_acceleration_at<T: Scalar>(&self, pose: &A::Pose<T>, q: &SVector<T, N>, dq: &SVector<T, N>, qm: &SVector<T, N>, dqm: &SVector<T, N>) -> Option<SVector<T, N>> {
-        let state = ArmState { q: *q, dq: *dq, qm: *qm, dqm: *dqm };
-        self.model.accelerations(pose, &state, &SVector::zeros()).map(|(ddq, _)| ddq)
-    }
-
     /// The whole law at one instant: measured state, controller state (q_ld, q̇_ld) and the
     /// reference `xd = [x_d, ẋ_d, ẍ_d, x_d⁽³⁾, x_d⁽⁴⁾]`. `None` at a singularity.
     pub fn command(&self, meas: &ArmState<f64, N>, q_ld: &SVector<f64, N>, dq_ld: &SVector<f64, N>, xd: &[SVector<f64, M>; 5]) -> Option<Command<N, M>> {
@@ -312,7 +299,7 @@ impl<const N: usize, const M: usize, A: TaskArm<N, M>> HybridLaw<N, M, A> {
             let (ddq, d3q) = self.model.driven_link_motion(meas, &SVector::zeros(), &rigid_tau, torque_rate)?;
             (ddq, d3q, Some(rigid_tau))
         } else {
-            let (ddq, d3q) = self.model.link_motion(meas, &SVector::zeros())?;
+            let (ddq, d3q) = self.model.driven_link_motion(meas, &SVector::zeros(), &SVector::zeros(), |_| Some(SVector::zeros()))?;
             (ddq, d3q, None)
         };
 

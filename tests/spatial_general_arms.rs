@@ -49,8 +49,9 @@ fn robot(name: &str, joints: Vec<JointDescription>, tip_xyz: [f64; 3]) -> RobotD
 /// A 6-joint arm of a UR5's kinematic layout (shoulder pan z, shoulder lift, elbow and wrist 1
 /// about y, wrist 2 about z, wrist 3 about y; upper arm 0.425 m, forearm 0.392 m), with assumed
 /// lighter links (2.5, 2.5, 1.5, 0.8, 0.8, 0.3 kg) so that the soft drives hold it, the wrist on
-/// [`WRIST`] drives: a position task of m = 3, r = 3. Measured: max |e_x| = 1.45e-5 m (on the
-/// base's drives at the wrist too, 1.4e-4 m).
+/// [`WRIST`] drives: a position task of m = 3, r = 3. Measured with S5-space's settings (the
+/// torque at mid-step): max |e_x| = 3.56e-6 m (1.45e-5 m with the torque of the step's start; on
+/// the base's drives at the wrist too, 1.4e-4 m with that torque).
 fn arm6() -> RobotDescription {
     let (z, y) = ([0.0, 0.0, 1.0], [0.0, 1.0, 0.0]);
     // A solid cylinder of radius 4 cm along the link's z.
@@ -82,13 +83,13 @@ const RIGID: JointDrive = JointDrive { elastic: false, stiffness: 0.0, damping: 
 /// them the link level's torque directly; the shoulder and elbow have the thesis' soft drives,
 /// the wrist pitch [`WRIST`]'s. A position task of m = 3, r = 2.
 ///
-/// Why these two rigid: a rigid joint's torque, held over the step, lags the law by h/2, and
-/// on a joint that carries gravity (fast-changing T) against elastic neighbours that costs far
-/// more than on an all-rigid or all-elastic arm. Measured at h = 1 ms from the start below:
-/// joints 2 and 4 rigid (the shoulder) 1.88e-4 m (1.88e-5 m at 0.1 ms: ∝ h; the same loop with
-/// the rigid torques held at their mid-step value T + Ṫh/2 gives 9.6e-6 m), 3 and 4 (the elbow)
-/// 1.89e-4 m, 1 and 5 (the wrist pitch) 4.7e-5 m; every joint elastic 1.2e-5 m, every joint
-/// rigid 3.9e-6 m.
+/// Measured at h = 1 ms from the start below, 1.16e-7 m. With the torque of the step's start
+/// instead of the mid-step one, a rigid joint's torque lags the law by h/2, and on a joint that
+/// carries gravity (fast-changing T) against elastic neighbours that costs far more than on an
+/// all-rigid or all-elastic arm: joints 1 and 4 rigid 9.7e-6 m, joints 2 and 4 (the shoulder)
+/// 1.88e-4 m (1.88e-5 m at 0.1 ms: ∝ h), 3 and 4 (the elbow) 1.89e-4 m, 1 and 5 (the wrist pitch)
+/// 4.7e-5 m; every joint elastic 1.2e-5 m, every joint rigid 3.9e-6 m. With the mid-step torque
+/// the shoulder case tracks to 2.06e-6 m.
 fn arm5_mixed() -> RobotDescription {
     let (z, y) = ([0.0, 0.0, 1.0], [0.0, 1.0, 0.0]);
     let rod = |mass: f64, length: f64| {
@@ -131,7 +132,8 @@ fn s5_space_on<const N: usize>(robot: &RobotDescription, q0: [f64; N]) -> f64 {
     // The controller's model is the robot: its table, built for it, starts at its numbers.
     let (ctrl_spec, _) = build_for::<3, Spatial>(N, Some(robot));
     let mut ctrl_values: Values = ctrl_spec.start_values();
-    for (name, value) in [("mode", 1.0), ("criterion", 2.0), ("lambda", 0.2)] {
+    // S5-space's settings (examples/scenarios/s5_space.toml).
+    for (name, value) in [("mode", 1.0), ("criterion", 2.0), ("lambda", 0.3), ("torque_hold", 1.0)] {
         ctrl_values.set(vr(&ctrl_spec, name), value);
     }
     let tip0 = model.tip(&model.pose(&q0));

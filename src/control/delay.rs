@@ -30,6 +30,23 @@ pub enum InputDelay {
     Auto,
 }
 
+/// Which torque a controller hands the master to hold over the coming step.
+///
+/// A master holds a unit's output constant over the step (zero-order hold), while the law's
+/// torque moves along the step: held at the step's start it lags the law by h/2 on average, and
+/// the tracking error it leaves is ∝ h. Extrapolated to the step's middle from the law's last two
+/// values, τ_k + (τ_k − τ_{k−1})/2, it is the step's average to O(h²), and so is the error.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum TorqueHold {
+    /// The law's torque at the communication point (the thesis' sampled law).
+    StepStart,
+    /// The law's torque extrapolated linearly to the middle of the coming step, taken as long as
+    /// the last one; the step's start value until the law has been evaluated after a step. A
+    /// reference one step old is then shifted with its next derivative estimated
+    /// ([`ReferenceHistory`]), so that a Jacobi master's error is ∝ h² too.
+    MidStep,
+}
+
 /// Which input groups the master set since the last step, and that step's size. Groups are
 /// numbered by the unit (at most 32).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -75,13 +92,18 @@ pub struct DelayState<const N: usize> {
     pub age: InputAge,
     /// The torque held over the last step.
     pub held_tau: SVector<f64, N>,
-    /// The first torque computed since the last step (or since initialization).
+    /// The first torque computed since the last step (or since initialization), as handed out.
     pub first_output: Option<SVector<f64, N>>,
+    pub hold: TorqueHold,
+    /// The law's torque behind `first_output`, and the one of the step before (for
+    /// [`TorqueHold::MidStep`]; None where the torque came from no law).
+    first_law: Option<SVector<f64, N>>,
+    previous_law: Option<SVector<f64, N>>,
 }
 
 impl<const N: usize> DelayState<N> {
-    pub fn new(delay: InputDelay) -> Self {
-        Self { delay, age: InputAge::default(), held_tau: SVector::zeros(), first_output: None }
+    pub fn new(delay: InputDelay, hold: TorqueHold) -> Self {
+        Self { delay, age: InputAge::default(), held_tau: SVector::zeros(), first_output: None, hold, first_law: None, previous_law: None }
     }
 
     /// How old the inputs of `group` are (None: current).
@@ -89,9 +111,23 @@ impl<const N: usize> DelayState<N> {
         self.age.lag(self.delay, group)
     }
 
-    /// A torque was computed for the outputs.
-    pub fn output(&mut self, tau: &SVector<f64, N>) {
+    /// The law gave `law_tau` for the outputs: the torque to hand out, by the hold.
+    pub fn output(&mut self, law_tau: &SVector<f64, N>) -> SVector<f64, N> {
+        let law_at_start = *self.first_law.get_or_insert(*law_tau);
+        let tau = match (self.hold, self.previous_law) {
+            // The slope from the last step's start to this one's, the same for every read in the step.
+            (TorqueHold::MidStep, Some(previous)) => law_tau + (law_at_start - previous) * 0.5,
+            _ => *law_tau,
+        };
+        self.first_output.get_or_insert(tau);
+        tau
+    }
+
+    /// A torque that no law gave (a fallback) was handed out: the next extrapolation starts afresh.
+    pub fn output_unheld(&mut self, tau: &SVector<f64, N>) {
         self.first_output.get_or_insert(*tau);
+        self.first_law = None;
+        self.previous_law = None;
     }
 
     /// The torque the plant holds over the step about to be taken (`last_output` if no output
@@ -104,7 +140,56 @@ impl<const N: usize> DelayState<N> {
     pub fn stepped(&mut self, step_size: f64, held: SVector<f64, N>) {
         self.held_tau = held;
         self.first_output = None;
+        self.previous_law = self.first_law.take();
         self.age.stepped(step_size);
+    }
+}
+
+/// The reference jet's highest derivative at the last two doSteps. A reference one step old is
+/// shifted by its Taylor polynomial, which lacks the next derivative: held at its old value, the
+/// highest one is off by x⁽ᴷ⁾h, an error ∝ h in what the law feeds forward. The difference of the
+/// last two estimates that next derivative, and the shift's error becomes ∝ h².
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ReferenceHistory<const M: usize> {
+    last: Option<SVector<f64, M>>,
+    before: Option<SVector<f64, M>>,
+    step: f64,
+}
+
+impl<const M: usize> Default for ReferenceHistory<M> {
+    fn default() -> Self {
+        Self { last: None, before: None, step: 0.0 }
+    }
+}
+
+impl<const M: usize> ReferenceHistory<M> {
+    /// A doStep of `step_size` from the reference whose highest derivative is `top`.
+    pub fn stepped(&mut self, top: &SVector<f64, M>, step_size: f64) {
+        self.before = self.last.replace(*top);
+        self.step = step_size;
+    }
+
+    /// The jet `lag` later: its Taylor polynomial, plus (with `estimate_next`) the estimated next
+    /// derivative's terms when the jet is the one of the last doStep (not set since).
+    pub fn shift<const K: usize>(&self, jet: &[SVector<f64, M>; K], lag: f64, estimate_next: bool) -> [SVector<f64, M>; K] {
+        let mut shifted = taylor_shift(jet, lag);
+        if !estimate_next {
+            return shifted;
+        }
+        let same = |a: &SVector<f64, M>, b: &SVector<f64, M>| a.iter().zip(b.iter()).all(|(x, y)| x.to_bits() == y.to_bits());
+        if let (Some(last), Some(before)) = (self.last, self.before)
+            && self.step > 0.0
+            && same(&last, &jet[K - 1])
+        {
+            let next = (last - before) / self.step;
+            // lagᵐ/m! for m = 1 … K.
+            let mut coefficient = 1.0;
+            for m in 1..=K {
+                coefficient *= lag / m as f64;
+                shifted[K - m] += next * coefficient;
+            }
+        }
+        shifted
     }
 }
 
@@ -171,6 +256,64 @@ mod tests {
         assert_eq!(age.lag(InputDelay::OneStep, 1), Some(2e-3), "one step means one step, set or not");
         age.stepped(1e-3);
         assert_eq!(age.lag(InputDelay::Auto, 1), Some(1e-3), "the last step's size");
+    }
+
+    /// Mid-step: for a torque linear in time the handed-out value is the law's at the middle of
+    /// the coming step, for every read in the step; a step without a read starts afresh.
+    #[test]
+    fn mid_step_hold_of_a_ramp() {
+        let law = |t: f64| Vector2::new(2.0 + 3.0 * t, -1.0 - 0.5 * t);
+        let h = 1e-3;
+        let mut state = DelayState::<2>::new(InputDelay::Current, TorqueHold::MidStep);
+        assert_eq!(state.output(&law(0.0)), law(0.0), "no slope before a step");
+        state.stepped(h, law(0.0));
+        for k in 1..4 {
+            let t = k as f64 * h;
+            let first = state.output(&law(t));
+            assert!((first - law(t + h / 2.0)).amax() < 1e-12, "{first} at step {k}");
+            // A later read (other inputs) keeps the step's slope.
+            let later = state.output(&(law(t) + Vector2::new(1.0, 0.0)));
+            assert!((later - law(t + h / 2.0) - Vector2::new(1.0, 0.0)).amax() < 1e-12);
+            assert_eq!(state.held_over_step(Vector2::zeros()), first, "the plant holds the first");
+            state.stepped(h, first);
+        }
+        state.stepped(h, Vector2::zeros());
+        let t = 5.0 * h;
+        assert_eq!(state.output(&law(t)), law(t), "no read in the last step: no slope");
+        let mut start = DelayState::<2>::new(InputDelay::Current, TorqueHold::StepStart);
+        start.output(&law(0.0));
+        start.stepped(h, law(0.0));
+        assert_eq!(start.output(&law(h)), law(h));
+    }
+
+    /// A polynomial one degree above the jet's: the plain Taylor shift misses its top term, the
+    /// shift with the estimated next derivative is exact (backward differences of a linear top
+    /// derivative are exact), and only for the jet of the last doStep.
+    #[test]
+    fn reference_shift_with_the_next_derivative() {
+        // x(t) = t⁵ (one coordinate) and 2 − t⁵ (the other), jet up to x⁽⁴⁾.
+        let jet_at = |t: f64| -> [Vector2<f64>; 5] {
+            let p = [t.powi(5), 5.0 * t.powi(4), 20.0 * t.powi(3), 60.0 * t * t, 120.0 * t];
+            std::array::from_fn(|j| Vector2::new(p[j], if j == 0 { 2.0 - p[0] } else { -p[j] }))
+        };
+        let h = 1e-2;
+        let mut history = ReferenceHistory::<2>::default();
+        history.stepped(&jet_at(0.3)[4], h);
+        history.stepped(&jet_at(0.3 + h)[4], h);
+        let old = jet_at(0.3 + h);
+        let exact = jet_at(0.3 + 2.0 * h);
+        let estimated = history.shift(&old, h, true);
+        let plain = history.shift(&old, h, false);
+        for j in 0..5 {
+            assert!((estimated[j] - exact[j]).amax() < 1e-12 * exact[j].amax().max(1.0), "x^({j})");
+            // The missing term is x⁽⁵⁾ h^(5−j)/(5−j)! = 120 h^(5−j)/(5−j)!.
+            let missing = 120.0 * h.powi(5 - j as i32) / (1..=5 - j).product::<usize>() as f64;
+            assert!(((plain[j] - exact[j]).amax() / missing - 1.0).abs() < 1e-3, "the plain shift misses the top term at x^({j})");
+        }
+        assert_eq!(plain, taylor_shift(&old, h));
+        // A jet that is not the last doStep's (the master set it since): no estimate.
+        let fresh = jet_at(0.3 + 2.0 * h);
+        assert_eq!(history.shift(&fresh, h, true), taylor_shift(&fresh, h));
     }
 
     /// Against an independent integration of the same arm: a fine explicit midpoint rule on the

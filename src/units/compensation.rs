@@ -20,7 +20,7 @@ use super::table::standard_log_categories;
 use super::{DefaultExperiment, Enumeration, LogEntry, ModelSpec, TableBuilder, Unit, UnitDoc, UnitError, Values, Variability};
 use crate::arm::spatial::RobotDescription;
 use crate::arm::{ArmParams, ArmState};
-use crate::control::delay::{DelayState, InputDelay, predict_arm, taylor_shift};
+use crate::control::delay::{DelayState, InputDelay, ReferenceHistory, TorqueHold, predict_arm};
 use crate::control::compensation::{AutoDamping, Compensation, CompensationCommand, CompensationLaw, CompensationState, Gains, JacobianDamping, MotorLaw, Options, Secondary};
 use crate::solver::SolverOptions;
 use nalgebra::SVector;
@@ -47,6 +47,7 @@ pub struct Layout<const M: usize = 2> {
     pub solver_rtol: u32,
     pub solver_atol: u32,
     pub input_delay_steps: u32,
+    pub torque_hold: u32,
     /// The controller's own copy of the arm (`model.*`).
     pub model: ModelTable,
     pub q: Vec<u32>,
@@ -155,6 +156,7 @@ pub fn build_for<const M: usize, K: ModelKind<M>>(joints: usize, robot: Option<&
     let lambda = gain(&mut b, "lambda", "1/s2", 0.0, "Gain λ of the joint-range term of the secondary criterion");
     let secondary_damping = gain(&mut b, "secondary.damping", "1/s", 5.0, "Damping κ of the remaining self-motion in the secondary criterion");
     let input_delay_steps = input_delay::add_parameter(&mut b);
+    let torque_hold = input_delay::add_hold_parameter(&mut b);
     let model = K::add(&mut b, n, robot, MODEL_ROWS);
     // The planar default is the thesis' chapter-6 arm: joints 1 … N−1 rigid, the last elastic
     // (a robot's model has the robot file's drives).
@@ -213,7 +215,7 @@ pub fn build_for<const M: usize, K: ModelKind<M>>(joints: usize, robot: Option<&
 
     let layout = Layout {
         beta_p, beta_v, k_pm, k_vm, approach: approach_vr, motor_law: motor_law_vr, compensation, alpha0, h0, jacobian_alpha0, jacobian_w0, jacobian_self_motion,
-        secondary: secondary_vr, lambda, secondary_damping, solver_rtol, solver_atol, input_delay_steps, model, q, dq, qm, dqm, reference, input_groups, tau, e_x, q_md, gamma, xi_p, coupling, damping, measure, torsion,
+        secondary: secondary_vr, lambda, secondary_damping, solver_rtol, solver_atol, input_delay_steps, torque_hold, model, q, dq, qm, dqm, reference, input_groups, tau, e_x, q_md, gamma, xi_p, coupling, damping, measure, torsion,
     };
     let eq = |n: &str, f: &str, e: &str| (n.to_string(), f.to_string(), e.to_string());
     let spec = ModelSpec {
@@ -307,14 +309,15 @@ pub struct FlexCompensation<const N: usize, const M: usize = 2, A = ArmParams<N>
     law: Option<CompensationLaw<N, M, A>>,
     state: Option<CompensationState<N>>,
     inputs: DelayState<N>,
+    reference_history: ReferenceHistory<M>,
     /// Warned about a damped J⁺ / an undamped A solve: warn again only after leaving.
     warned_jacobian: bool,
     warned_undamped: bool,
 }
 
 impl<const N: usize, const M: usize, A: ControllerModel<N, M>> FlexCompensation<N, M, A> {
-    fn read_delay(&self, values: &Values) -> Result<InputDelay, UnitError> {
-        input_delay::read(values, self.layout.input_delay_steps)
+    fn read_delay(&self, values: &Values) -> Result<DelayState<N>, UnitError> {
+        Ok(DelayState::new(input_delay::read(values, self.layout.input_delay_steps)?, input_delay::read_hold(values, self.layout.torque_hold)?))
     }
 
     fn read_law(&self, values: &Values) -> Result<CompensationLaw<N, M, A>, UnitError> {
@@ -386,13 +389,14 @@ impl<const N: usize, const M: usize, A: ControllerModel<N, M>> FlexCompensation<
                 .map_err(|e| UnitError::Error(format!("cannot predict the measured arm state across the input lag of {lag} s: {e}")))?;
         }
         if let Some(lag) = self.inputs.lag(REFERENCE) {
-            xd = taylor_shift(&xd, lag);
+            xd = self.reference_history.shift(&xd, lag, self.inputs.hold == TorqueHold::MidStep);
         }
         law.command(state, &meas, &xd).map_err(|e| UnitError::Error(format!("{e} (q = {:?})", meas.q.as_slice())))
     }
 
     fn output(&mut self, values: &mut Values, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
-        let cmd = self.command(values)?;
+        let mut cmd = self.command(values)?;
+        cmd.tau = self.inputs.output(&cmd.tau);
         let (law, _) = self.parts()?;
         let alpha0 = law.options.damping.alpha0;
         let h0 = law.options.damping.h0;
@@ -432,7 +436,6 @@ impl<const N: usize, const M: usize, A: ControllerModel<N, M>> FlexCompensation<
             });
         }
         self.warned_undamped = undamped;
-        self.inputs.output(&cmd.tau);
         Ok(())
     }
 }
@@ -446,7 +449,7 @@ impl<const N: usize, const M: usize, A: ControllerModel<N, M>> Unit for FlexComp
         build_for::<M, A::Kind>(joints, None).0
     }
     fn new() -> Self {
-        Self { layout: layout_for::<N, M, A>(), law: None, state: None, inputs: DelayState::new(InputDelay::Auto), warned_jacobian: false, warned_undamped: false }
+        Self { layout: layout_for::<N, M, A>(), law: None, state: None, inputs: DelayState::new(InputDelay::Auto, TorqueHold::StepStart), reference_history: ReferenceHistory::default(), warned_jacobian: false, warned_undamped: false }
     }
     fn initialize(&mut self, values: &mut Values, _start_time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         let law = self.read_law(values)?;
@@ -457,7 +460,8 @@ impl<const N: usize, const M: usize, A: ControllerModel<N, M>> Unit for FlexComp
             layout: self.layout.clone(),
             law: Some(law),
             state: Some(state),
-            inputs: DelayState::new(delay),
+            inputs: delay,
+            reference_history: ReferenceHistory::default(),
             warned_jacobian: false,
             warned_undamped: false,
         };
@@ -479,11 +483,13 @@ impl<const N: usize, const M: usize, A: ControllerModel<N, M>> Unit for FlexComp
     fn step(&mut self, values: &mut Values, _time: f64, step_size: f64, _log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         // At doStep the inputs are those of the step's start, for either kind of master.
         let meas = self.measured(values)?;
+        let xd = self.layout.reference.read(values)?;
         let held = self.inputs.held_over_step(SVector::from_fn(|i, _| values.get(self.layout.tau[i])));
         let (law, state) = self.parts()?;
         let next = law.advance(state, &meas, &held, step_size).map_err(|e| UnitError::Discard(format!("{e}")))?;
         self.state = Some(next);
         self.inputs.stepped(step_size, held);
+        self.reference_history.stepped(&xd[xd.len() - 1], step_size);
         Ok(())
     }
 }

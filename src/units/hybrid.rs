@@ -22,7 +22,7 @@ use super::reference::{AXES, ReferenceInputs};
 use super::singular::SingularRegion;
 use crate::arm::spatial::RobotDescription;
 use crate::arm::{ArmParams, ArmState};
-use crate::control::delay::{DelayState, InputDelay, predict_arm, taylor_shift};
+use crate::control::delay::{DelayState, InputDelay, ReferenceHistory, TorqueHold, predict_arm};
 use crate::control::hybrid::{Command, Criterion, DEFAULT_DAMPING, DEFAULT_SELF_MOTION_DAMPING, Gains, HybridLaw, Mode, integrate_generator};
 use crate::math::linalg::RelativeDamping;
 use nalgebra::SVector;
@@ -42,6 +42,7 @@ pub struct Layout<const M: usize = 2> {
     pub mode: u32,
     pub max_step: u32,
     pub input_delay_steps: u32,
+    pub torque_hold: u32,
     pub damping_h0: u32,
     pub damping_alpha0: u32,
     pub damping_self_motion: u32,
@@ -106,6 +107,7 @@ pub fn build_for<const M: usize, K: ModelKind<M>>(joints: usize, robot: Option<&
         .min(0.0)
         .vr();
     let input_delay_steps = input_delay::add_parameter(&mut b);
+    let torque_hold = input_delay::add_hold_parameter(&mut b);
     let damping_h0 = b
         .parameter(
             "damping.h0",
@@ -181,7 +183,7 @@ pub fn build_for<const M: usize, K: ModelKind<M>>(joints: usize, robot: Option<&
 
     let layout = Layout {
         beta_p, beta_v, kappa_p, kappa_v, k_pm, k_vm, criterion, lambda, mode, max_step,
-        input_delay_steps, damping_h0, damping_alpha0, damping_self_motion,
+        input_delay_steps, torque_hold, damping_h0, damping_alpha0, damping_self_motion,
         model,
         q, dq, qm, dqm, xd, input_groups, tau, e_x, q_ld, dq_ld, q_md, dq_md, d2q_md,
     };
@@ -280,6 +282,7 @@ struct Settings<const N: usize, const M: usize, A> {
     law: HybridLaw<N, M, A>,
     max_step: f64,
     delay: InputDelay,
+    hold: TorqueHold,
 }
 
 /// The generator at the state and reference of the last command (its first RK4 stage, if the
@@ -316,6 +319,7 @@ pub struct HybridCartesianJoint<const N: usize, const M: usize = 2, A = ArmParam
     dq_ld: SVector<f64, N>,
     /// The inputs' age and the torque the plant held (see [`DelayState`]).
     inputs: DelayState<N>,
+    reference_history: ReferenceHistory<M>,
     /// Singular-region state of the link level (measured links) and of the generator (q_ld).
     singular_links: SingularRegion,
     singular_generator: SingularRegion,
@@ -347,13 +351,14 @@ impl<const N: usize, const M: usize, A: ControllerModel<N, M>> HybridCartesianJo
         };
         let max_step = finite_positive(values, l.max_step, "generator.max_step")?;
         let delay = input_delay::read(values, l.input_delay_steps)?;
+        let hold = input_delay::read_hold(values, l.torque_hold)?;
         let damping = RelativeDamping {
             h0: finite_nonneg(values, l.damping_h0, "damping.h0")?,
             alpha0: finite_positive(values, l.damping_alpha0, "damping.alpha0")?,
         };
         let self_motion_damping = finite_nonneg(values, l.damping_self_motion, "damping.self_motion")?;
         let model = A::read(&l.model, values)?;
-        Ok(Settings { law: HybridLaw { model, gains, criterion, mode, damping, self_motion_damping }, max_step, delay })
+        Ok(Settings { law: HybridLaw { model, gains, criterion, mode, damping, self_motion_damping }, max_step, delay, hold })
     }
 
     /// The measured state and the reference from the inputs; a non-finite input is an error naming it.
@@ -395,7 +400,7 @@ impl<const N: usize, const M: usize, A: ControllerModel<N, M>> HybridCartesianJo
                 .map_err(|e| UnitError::Error(format!("cannot predict the measured arm state across the input lag of {lag} s: {e}")))?;
         }
         if let Some(lag) = self.inputs.lag(REFERENCE) {
-            xd = taylor_shift(&xd, lag);
+            xd = self.reference_history.shift(&xd, lag, self.inputs.hold == TorqueHold::MidStep);
         }
         let cmd = law.command(&state, &self.q_ld, &self.dq_ld, &xd).ok_or_else(|| {
             UnitError::Error(format!(
@@ -447,7 +452,8 @@ impl<const N: usize, const M: usize, A: ControllerModel<N, M>> HybridCartesianJo
             max_step: DEFAULT_GENERATOR_MAX_STEP,
             q_ld: SVector::zeros(),
             dq_ld: SVector::zeros(),
-            inputs: DelayState::new(InputDelay::Auto),
+            inputs: DelayState::new(InputDelay::Auto, TorqueHold::StepStart),
+            reference_history: ReferenceHistory::default(),
             singular_links: SingularRegion::default(),
             singular_generator: SingularRegion::default(),
             generator_start: None,
@@ -474,22 +480,22 @@ impl<const N: usize, const M: usize, A: ControllerModel<N, M>> Unit for HybridCa
         let mut next = Self::fresh(self.layout.clone());
         next.law = Some(settings.law);
         next.max_step = settings.max_step;
-        next.inputs = DelayState::new(settings.delay);
+        next.inputs = DelayState::new(settings.delay, settings.hold);
         next.q_ld = state.q;
-        let (cmd, start) = next.command(values)?;
+        let (mut cmd, start) = next.command(values)?;
         next.generator_start = Some(start);
         next.watch_links(&cmd, values, log);
+        cmd.tau = next.inputs.output(&cmd.tau);
         next.write(values, &cmd);
-        next.inputs.output(&cmd.tau);
         *self = next;
         Ok(())
     }
     fn update_outputs(&mut self, values: &mut Values, _time: f64, log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
-        let (cmd, start) = self.command(values)?;
+        let (mut cmd, start) = self.command(values)?;
         self.generator_start = Some(start);
         self.watch_links(&cmd, values, log);
+        cmd.tau = self.inputs.output(&cmd.tau);
         self.write(values, &cmd);
-        self.inputs.output(&cmd.tau);
         Ok(())
     }
     fn inputs_set(&mut self, value_references: &[u32]) {
@@ -528,6 +534,7 @@ impl<const N: usize, const M: usize, A: ControllerModel<N, M>> Unit for HybridCa
         self.q_ld = next.q_ld;
         self.dq_ld = next.dq_ld;
         self.inputs.stepped(step_size, held_tau);
+        self.reference_history.stepped(&xd[4], step_size);
         Ok(())
     }
 }

@@ -17,7 +17,7 @@ use super::table::standard_log_categories;
 use super::{DefaultExperiment, LogEntry, ModelSpec, TableBuilder, Unit, UnitDoc, UnitError, Values, Variability};
 use crate::arm::spatial::RobotDescription;
 use crate::arm::{ArmParams, ArmState};
-use crate::control::delay::{DelayState, InputDelay, predict_arm_with_force, taylor_shift};
+use crate::control::delay::{DelayState, InputDelay, TorqueHold, predict_arm_with_force, taylor_shift};
 use crate::control::impact::{Damping, ImpactCommand, ImpactGains, ImpactLaw, ImpactOptions, ImpactState};
 use nalgebra::SVector;
 use serde::{Deserialize, Serialize};
@@ -357,13 +357,13 @@ impl<const N: usize, const M: usize, A: ControllerModel<N, M>> ImpactImpedance<N
                 }
                 self.undefined = true;
                 let tau = SVector::from_fn(|i, _| values.get(self.layout.tau[i]));
-                self.inputs.output(&tau);
+                self.inputs.output_unheld(&tau);
                 return Ok(());
             }
         };
         self.undefined = false;
-        self.write(values, &cmd);
         self.inputs.output(&cmd.tau);
+        self.write(values, &cmd);
         if cmd.damped && !self.damped {
             log.push(LogEntry {
                 category: "logStatusWarning",
@@ -380,7 +380,7 @@ impl<const N: usize, const M: usize, A: ControllerModel<N, M>> ImpactImpedance<N
 
     /// The state before initialization.
     fn fresh(layout: Layout<M>) -> Self {
-        Self { layout, law: None, state: ImpactState::default(), pending: None, damped: false, undefined: false, inputs: DelayState::new(InputDelay::Auto) }
+        Self { layout, law: None, state: ImpactState::default(), pending: None, damped: false, undefined: false, inputs: DelayState::new(InputDelay::Auto, TorqueHold::StepStart) }
     }
 }
 
@@ -401,7 +401,8 @@ impl<const N: usize, const M: usize, A: ControllerModel<N, M>> Unit for ImpactIm
         // A fresh state, keeping the layout (rebuilding the table is not free).
         let mut next = Self::fresh(self.layout.clone());
         next.law = Some(next.read_law(values)?);
-        next.inputs = DelayState::new(input_delay::read(values, next.layout.input_delay_steps)?);
+        // The law's torque jumps at contact, which an extrapolated hold would overshoot.
+        next.inputs = DelayState::new(input_delay::read(values, next.layout.input_delay_steps)?, TorqueHold::StepStart);
         next.output(values, log)?;
         *self = next;
         Ok(())

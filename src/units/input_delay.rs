@@ -6,7 +6,7 @@
 //! every completed step; [`InputAge::lag`] then says, per group, how old the inputs are.
 use super::checks::item;
 use super::{Enumeration, TableBuilder, UnitError, Values};
-use crate::control::delay::{InputAge, InputDelay};
+use crate::control::delay::{InputAge, InputDelay, TorqueHold};
 use serde::{Deserialize, Serialize};
 use std::ops::Range;
 
@@ -49,6 +49,33 @@ pub fn read(values: &Values, vr: u32) -> Result<InputDelay, UnitError> {
         -1 => InputDelay::Auto,
         0 => InputDelay::Current,
         _ => InputDelay::OneStep,
+    })
+}
+
+/// The parameter that chooses the torque handed out for the master's zero-order hold.
+pub const HOLD_NAME: &str = "torque_hold";
+
+/// The enumeration type of `torque_hold`.
+pub fn hold_enumeration() -> Enumeration {
+    Enumeration::new(
+        "TorqueHold",
+        "Which torque a controller hands the master to hold over the coming communication step",
+        &[
+            ("step_start", 0, "the law's torque at the communication point (the sampled law: tracking error ∝ h)"),
+            ("mid_step", 1, "the law's torque extrapolated to the middle of the coming step, τ_k + (τ_k − τ_{k−1})/2 from the law's values at the last two step starts (equal steps assumed): the step's average to O(h²), tracking error ∝ h²; a reference one step old (Jacobi) is shifted with its next derivative estimated from the last two steps"),
+        ],
+    )
+}
+
+/// The parameter `torque_hold`, default step_start.
+pub fn add_hold_parameter(b: &mut TableBuilder) -> u32 {
+    b.enumeration_parameter(HOLD_NAME, &hold_enumeration(), 0, "Torque handed out for the master's zero-order hold over a step: the law's at the step's start, or extrapolated to the step's middle").vr()
+}
+
+pub fn read_hold(values: &Values, vr: u32) -> Result<TorqueHold, UnitError> {
+    Ok(match item(values, vr, HOLD_NAME, &hold_enumeration())? {
+        0 => TorqueHold::StepStart,
+        _ => TorqueHold::MidStep,
     })
 }
 

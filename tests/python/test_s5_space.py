@@ -3,13 +3,14 @@
 Gauss–Seidel loop of the script, the Rust master (the same numbers to the last digit), libcosim from
 the SSP package of the arm7 build (Jacobi) and fmpy's SSP runner.
 
-Measured at h = 1 ms (fmpy loop; docs/verification.md, S5-space): hybrid max |e_x| = 7.13e-6 m,
-naive 1.27e-5 m; link-side self-motion error |N(q_ld − q_l)| hybrid 1.26e-3 rad, naive 0.145 rad at
-the end. Two of the issue's figures are not reached, and the tests hold what is measured instead:
-final |e_x| ≤ 1e-8 m (measured 7.1e-6 m) and final hybrid self-motion error ≤ 1e-6 rad (1.3e-3
-rad). Both are first order in h (halving h halves them), because the self-motion under ξ = −λq is
-undamped and does not stop after the circle (|q̇| = 0.49 rad/s at the end): the torques held over
-each step keep a tracking error ∝ h while the arm moves. See the closing note of issue 18.
+Measured at h = 1 ms (fmpy loop; docs/spatial-controllers.md, S5-space), both laws with
+torque_hold = mid_step: hybrid max |e_x| = 1.69e-6 m, final 6.5e-8 m; link-side self-motion error
+|N(q_ld − q_l)| at the end hybrid 2.1e-6 rad, naive 0.071 rad. Two of the issue's figures are not
+reached, and the tests hold what is measured instead: final |e_x| ≤ 1e-8 m and final hybrid
+self-motion error ≤ 1e-6 rad. Both are second order in h (halving h quarters them: 1.6e-8 m at
+0.5 ms, 4.0e-9 m at 0.25 ms), because the self-motion under ξ = −λq is undamped and does not stop
+after the circle: the torques held over each step leave a tracking error ∝ h² while the arm moves
+(∝ h with the torque of the step's start, 7.7e-6 m). See the closing note of issue 18.
 """
 import json
 import pathlib
@@ -25,7 +26,7 @@ sys.path.insert(0, str(ROOT / "examples"))
 
 import masters  # noqa: E402
 import s5_space  # noqa: E402
-from _scenario import load_scenario  # noqa: E402
+from _scenario import load_scenario, scenario_simulation, start_values  # noqa: E402
 from conftest import robot_folder  # noqa: E402
 
 SCENARIO = load_scenario("s5_space")
@@ -54,25 +55,41 @@ def test_hybrid_tracks_the_circle_and_naive_drifts_in_the_null_space(summary):
     hybrid, naive = s["hybrid"], s["naive"]
     print(json.dumps(s, indent=1))
     assert hybrid["max_abs_ex_m"] <= 1e-5
-    # The thesis' chapter-5 claim in space: without the link-level feedback the self-motion drifts.
+    # The thesis' chapter-5 claim in space: without the link-level feedback the self-motion drifts
+    # (from the initial overshoot, whatever the step: 0.071 rad at 1, 0.5 and 0.25 ms).
     assert naive["final_null_space_err_rad"] >= 0.05
-    assert hybrid["final_null_space_err_rad"] <= naive["final_null_space_err_rad"] / 50
-    # Not the issue's 1e-8 m and 1e-6 rad: see the module's words (first order in h, measured below).
-    assert hybrid["final_abs_ex_m"] <= 1e-5
-    assert hybrid["final_null_space_err_rad"] <= 3e-3
+    assert hybrid["final_null_space_err_rad"] <= naive["final_null_space_err_rad"] / 1e4
+    # Not the issue's 1e-8 m and 1e-6 rad: see the module's words (second order in h, measured below).
+    assert hybrid["final_abs_ex_m"] <= 1e-7
+    assert hybrid["final_null_space_err_rad"] <= 5e-6
     for case in ("hybrid", "naive"):
         for name in (f"{case}_path.png", f"{case}_errors.png", f"{case}.csv"):
             assert (out / name).stat().st_size > 1000, name
 
 
-def test_the_final_errors_are_first_order_in_the_step(arm7, tmp_path):
-    """Why the issue's final figures are not reached: at h/2 the final |e_x| and self-motion error halve."""
+def test_the_final_errors_are_second_order_in_the_step(arm7, tmp_path):
+    """Why the issue's final figures are not reached: at h/2 the final |e_x| and self-motion error quarter."""
     at = {h: s5_space.run_scenario(str(arm7), str(tmp_path / f"h{h}"), step=h, cases=["hybrid"], plots=False, csv=False)["hybrid"]
           for h in (1e-3, 5e-4)}
     for key in ("final_abs_ex_m", "final_null_space_err_rad"):
         ratio = at[1e-3][key] / at[5e-4][key]
         print(f"{key}: {at[1e-3][key]:.3e} at 1 ms, {at[5e-4][key]:.3e} at 0.5 ms, ratio {ratio:.2f}")
-        assert 1.6 <= ratio <= 2.5, (key, ratio)
+        assert 3.2 <= ratio <= 5.0, (key, ratio)
+
+
+def test_the_torque_of_the_steps_start_leaves_a_first_order_error(arm7, summary):
+    """torque_hold = step_start (the sampled law) on the same run: max |e_x| 2.16e-5 m, over the
+    issue's 1e-5 m, and the final 7.7e-6 m; the mid-step torque lowers them 12.8× and 119×."""
+    _, s = summary
+    starts = start_values(SCENARIO, "hybrid", False)
+    starts["ctrl"]["torque_hold"] = 0
+    data = scenario_simulation(SCENARIO, str(arm7), case="hybrid", starts=starts).run(SCENARIO["stop_time"], s5_space.record_list(7, 3))
+    xd = np.column_stack([data[f"traj.xd[{i}]"] for i in (1, 2, 3)])
+    tip = np.column_stack([data[f"plant.tip[{i}]"] for i in (1, 2, 3)])
+    error = np.linalg.norm(xd - tip, axis=1)
+    print(f"step_start: max |e_x| {error.max():.3e} m, final {error[-1]:.3e} m; mid_step {s['hybrid']['max_abs_ex_m']:.3e}, {s['hybrid']['final_abs_ex_m']:.3e}")
+    assert error.max() >= 5 * s["hybrid"]["max_abs_ex_m"]
+    assert error[-1] >= 50 * s["hybrid"]["final_abs_ex_m"]
 
 
 @pytest.mark.parametrize("case", ["hybrid", "naive"])

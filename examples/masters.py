@@ -10,7 +10,7 @@ Masters:
   libcosim      libcosimpy's CosimExecution.from_ssp_file on <dist>/ssp/<slug>_<case>.ssp (Jacobi),
                 in a subprocess: an FMU error aborts libcosim's process
   fmpy-ssp      fmpy.ssp.simulation.simulate_ssp on the same file (Jacobi; all inputs 0.0 in its first step)
-  rust          `cargo run --release --example s5_master -- <toml> <case> --dist D --step H --csv F` (Gauss–Seidel)
+  rust          `cargo run --release -p flexarm-master -- <toml> <case> --dist D --step H --csv F` (Gauss–Seidel)
 
 Variants: "as built" (the .ssp with its [jacobi] overrides for the SSP masters, the case alone for the
 others), and the controller's input_delay_steps forced to 0 (inputs current) and to 1 (inputs one step
@@ -214,7 +214,7 @@ def _toml_value(value) -> str:
 
 
 def rust_master_available() -> bool:
-    return os.path.isfile(os.path.join(ROOT, 'examples', 's5_master.rs'))
+    return os.path.isfile(os.path.join(ROOT, 'examples', 'master', 's5_master.rs'))
 
 
 def run_rust(scenario: dict, dist: str, case: str, step: float, overrides: dict | None = None) -> dict:
@@ -237,7 +237,7 @@ def run_rust(scenario: dict, dist: str, case: str, step: float, overrides: dict 
             with open(source) as f, open(toml_path, 'w') as g:
                 g.write(f.read() + '\n'.join(lines) + '\n')
         csv = os.path.join(tmp, 'out.csv')
-        cmd = ['cargo', 'run', '--release', '-q', '--example', 's5_master', '--', toml_path, run_case,
+        cmd = ['cargo', 'run', '--release', '-q', '-p', 'flexarm-master', '--', toml_path, run_case,
                '--dist', dist, '--step', repr(step), '--csv', csv]
         proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
         if proc.returncode != 0:
@@ -303,7 +303,7 @@ def main(argv=None):
         print(f"{'master':13s} {'case':7s} {'h [ms]':>6s}  " + '  '.join(f'{name:>20s}' for name, _ in variants))
         for master in a.masters:
             if master == 'rust' and not rust_master_available():
-                print(f"{master:13s} (examples/s5_master.rs does not exist yet)")
+                print(f"{master:13s} (examples/master/s5_master.rs does not exist yet)")
                 continue
             for case in a.cases or list(scenario['case']):
                 for step in a.steps:

@@ -1,4 +1,4 @@
-//! The Rust master of `examples/master` (used by `examples/s5_master.rs`) on the packed FMUs:
+//! The Rust master of `examples/master` (used by `examples/master/s5_master.rs`) on the packed FMUs:
 //! the S5-line figures of `tests/python/test_ch5.py` with its Gauss–Seidel loop, what a Jacobi
 //! master changes, and the scenario loader.
 //!

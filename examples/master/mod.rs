@@ -1,4 +1,4 @@
-//! A small FMI 2.0 Co-Simulation master over the `fmi` crate, shared by `examples/s5_master.rs`
+//! A small FMI 2.0 Co-Simulation master over the `fmi` crate, shared by `examples/master/s5_master.rs`
 //! and `tests/rust_master.rs` (both include it with `#[path]`).
 //!
 //! - [`scenario`]: the scenario files `examples/scenarios/<family>.toml` (units in evaluation

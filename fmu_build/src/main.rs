@@ -4,8 +4,8 @@
 //! (`<out>/ssp/<slug>_<case>.ssp`, see ssp.rs).
 //!
 //! `cargo run --release -p fmu_build -- [--out DIR] [--joints N] [--platforms LIST] [--write-model-descriptions]`
-//! `cargo run --release -p fmu_build -- --example NAME --platforms LIST` builds an example
-//! program (a master) for those platforms instead, and prints where each is.
+//! `cargo run --release -p fmu_build -- --program NAME --platforms LIST` builds a program of the
+//! master package (examples/master: s5_master) for those platforms instead, and prints where each is.
 //! `cargo run --release -p fmu_build -- --urdf FILE --tip LINK [--base LINK] [--tip-offset X,Y,Z] [--robot FILE]`
 //! reads a serial chain from a URDF (urdf.rs, robot_file.rs) for the spatial FMUs.
 use std::io::Write;
@@ -36,16 +36,16 @@ struct Args {
     /// (universal: x86_64 and arm64), aarch64-linux, or all.
     #[arg(long, default_value = "linux64", value_parser = Platform::parse_list)]
     platforms: std::vec::Vec<Platform>,
-    /// Build this example program (a master, from examples/) for the platforms instead of the
-    /// FMUs, and print the path of each.
+    /// Build this program of the master package (examples/master, e.g. s5_master) for the
+    /// platforms instead of the FMUs, and print the path of each.
     #[arg(long)]
-    example: Option<String>,
+    program: Option<String>,
     /// Also write modelDescription/<id>.xml (the committed copies, always for 3 joints).
     #[arg(long)]
     write_model_descriptions: bool,
     /// Build the spatial FMUs of a robot from this URDF: the serial chain from --base to --tip
     /// (the number of joints is the chain's).
-    #[arg(long, requires = "tip", conflicts_with_all = ["joints", "example", "write_model_descriptions"])]
+    #[arg(long, requires = "tip", conflicts_with_all = ["joints", "program", "write_model_descriptions"])]
     urdf: Option<PathBuf>,
     /// The URDF link at the end of the chain (its frame is the tip frame).
     #[arg(long, requires = "urdf")]
@@ -233,9 +233,9 @@ fn run(args: Args) -> Result<(), String> {
     let tools = platforms::Tools::new(&root)?;
     tools.check(&args.platforms)?; // before a long build that could not be finished
     let default_joints = args.joints == DEFAULT_JOINTS;
-    if let Some(example) = &args.example {
+    if let Some(name) = &args.program {
         for &platform in &args.platforms {
-            let program = tools.build(platform, args.joints, default_joints, Some(example), None)?;
+            let program = tools.build(platform, args.joints, default_joints, Some(name), None)?;
             println!("{} {}", platform.folder(), program.display());
         }
         return Ok(());

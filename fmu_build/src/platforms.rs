@@ -100,15 +100,18 @@ impl Platform {
         }
     }
 
-    /// The file cargo writes for the library (or the example program `example`).
-    fn artifact(self, example: Option<&str>) -> String {
-        match (example, self) {
-            (Some(name), _) => format!("examples/{name}{}", self.executable_suffix()),
+    /// The file cargo writes for the library (or the master's program `program`).
+    fn artifact(self, program: Option<&str>) -> String {
+        match (program, self) {
+            (Some(name), _) => format!("{name}{}", self.executable_suffix()),
             (None, Platform::Win64) => "flexarm.dll".into(),
             (None, _) => format!("libflexarm{}", self.library_suffix()),
         }
     }
 }
+
+/// The package of the Rust master's programs (examples/master).
+const MASTER_PACKAGE: &str = "flexarm-master";
 
 /// A library build for a robot read from a URDF (`fmu_build --urdf`): the file of its
 /// description (`RobotDescription::to_bytes`), which the build embeds through `FLEXARM_ROBOT`.
@@ -195,27 +198,30 @@ impl Tools {
         if missing.is_empty() { Ok(()) } else { Err(format!("missing build tools: {}; {}", missing.join(", "), setup_hint())) }
     }
 
-    /// Builds the FMU library (or the example program `example`) for `platform` and `joints`,
+    /// Builds the FMU library (or the program `program` of the master package, which needs no
+    /// flexarm) for `platform` and `joints`,
     /// and for `robot` if given (the spatial build); returns the file (for darwin64 the
     /// universal binary).
-    pub fn build(&self, platform: Platform, joints: usize, default_joints: bool, example: Option<&str>, robot: Option<&RobotBuild>) -> Result<PathBuf, String> {
+    pub fn build(&self, platform: Platform, joints: usize, default_joints: bool, program: Option<&str>, robot: Option<&RobotBuild>) -> Result<PathBuf, String> {
         let base = target_base(&self.root, joints, default_joints, robot);
         let target_dir = if platform == Platform::Linux64 { base } else { base.join("cross") };
         let mut outputs = Vec::new();
         for slice in platform.slices() {
             let mut command = self.cargo(platform, slice, &target_dir, joints, default_joints, robot)?;
-            match example {
-                Some(name) => command.args(["--example", name]),
-                None => command.arg("--lib"),
+            match program {
+                Some(name) => command.args(["-p", MASTER_PACKAGE, "--bin", name]),
+                // `-p fmu_build` too: the same package set as `cargo run -p fmu_build`, hence the
+                // same feature unification: the library's dependencies get the features the host rlib has.
+                None => command.args(["-p", "flexarm", "-p", "fmu_build", "--lib"]),
             };
-            let what = example.map_or("libflexarm".to_string(), |e| format!("example {e}"));
+            let what = program.map_or("libflexarm".to_string(), |e| format!("program {e}"));
             let robot_name = robot.map_or(String::new(), |r| format!(" of robot {}", r.name));
             eprintln!("building {what} for {joints} joints{robot_name}, {} ({}), in {}", platform.folder(), slice.target, target_dir.display());
             let status = command.status().map_err(|e| format!("cannot run the build of {}: {e}", slice.target))?;
             if !status.success() {
                 return Err(format!("the build for {} failed ({status})", slice.target));
             }
-            let built = target_dir.join(slice.triple()).join("release").join(platform.artifact(example));
+            let built = target_dir.join(slice.triple()).join("release").join(platform.artifact(program));
             if !built.is_file() {
                 return Err(format!("{} was not produced", built.display()));
             }
@@ -225,7 +231,7 @@ impl Tools {
             return Ok(outputs.pop().expect("one output"));
         }
         // darwin64: one universal binary of the x86_64 and arm64 slices.
-        let universal = target_dir.join("universal-apple-darwin").join(platform.artifact(example).replace("examples/", ""));
+        let universal = target_dir.join("universal-apple-darwin").join(platform.artifact(program));
         std::fs::create_dir_all(universal.parent().expect("a file in a folder")).map_err(|e| format!("cannot create {}: {e}", universal.display()))?;
         let lipo = llvm_tool("llvm-lipo").ok_or("llvm-lipo is missing (Debian package llvm)")?;
         let status = Command::new(lipo)
@@ -241,7 +247,7 @@ impl Tools {
         Ok(universal)
     }
 
-    /// The cargo invocation of one slice, with everything but `--lib`/`--example`.
+    /// The cargo invocation of one slice, with everything but the packages and `--lib`/`--bin`.
     fn cargo(&self, platform: Platform, slice: &Slice, target_dir: &Path, joints: usize, default_joints: bool, robot: Option<&RobotBuild>) -> Result<Command, String> {
         let manifest = self.root.join("Cargo.toml");
         let python = self.venv_bin.join("python");
@@ -259,9 +265,7 @@ impl Tools {
         // directory when they lie below it (.venv/lib/...), and cargo-zigbuild hands them so to
         // bindgen, which runs in fmi-sys's source directory and then cannot find stddef.h.
         command.current_dir(self.root.join("fmu_build"));
-        // `-p fmu_build` too: the same package set as `cargo run -p fmu_build`, hence the same
-        // feature unification: the library's dependencies get the features the host rlib has.
-        command.args(["--release", "-p", "flexarm", "-p", "fmu_build", "--target", slice.target]).arg("--manifest-path").arg(&manifest);
+        command.args(["--release", "--target", slice.target]).arg("--manifest-path").arg(&manifest);
         command.env("CARGO_TARGET_DIR", target_dir);
         if let Some(robot) = robot {
             // Its own target directory: FLEXARM_JOINTS set even to 3 costs no rebuild there.

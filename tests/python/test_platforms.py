@@ -2,7 +2,7 @@
 
 - What each library is (machine, slices), what it exports (exactly the FMI 2.0 functions), what it
   needs at run time (only the operating system's own libraries), and for macOS its lowest version.
-- The Windows and ARM Linux binaries run: the Rust master (examples/s5_master.rs), built for
+- The Windows and ARM Linux binaries run: the Rust master (examples/master/s5_master.rs), built for
   Windows and for aarch64 Linux by fmu_build, runs three scenarios under wine and under
   qemu-aarch64, and its CSVs equal the x86_64 Linux run's bit for bit.
 
@@ -134,8 +134,8 @@ def test_macos_library_is_universal_exports_the_fmi2_functions_needs_only_libsys
 
 
 def build_cross_masters():
-    """examples/s5_master.rs for win64 and aarch64-linux, by fmu_build's toolchains."""
-    run = subprocess.run(["cargo", "run", "--release", "-q", "-p", "fmu_build", "--", "--example", "s5_master",
+    """examples/master/s5_master.rs for win64 and aarch64-linux, by fmu_build's toolchains."""
+    run = subprocess.run(["cargo", "run", "--release", "-q", "-p", "fmu_build", "--", "--program", "s5_master",
                           "--platforms", "win64,aarch64-linux"], cwd=ROOT, check=True, capture_output=True, text=True)
     programs = dict(line.split(" ", 1) for line in run.stdout.splitlines() if line.strip())
     assert set(programs) == {"win64", "aarch64-linux"}, run.stdout
@@ -144,14 +144,14 @@ def build_cross_masters():
 
 @pytest.fixture(scope="module")
 def masters(tmp_path_factory):
-    subprocess.run(["cargo", "build", "--release", "-q", "--example", "s5_master"], cwd=ROOT, check=True)
+    subprocess.run(["cargo", "build", "--release", "-q", "-p", "flexarm-master"], cwd=ROOT, check=True)
     cross = build_cross_masters()
     # The Windows master next to the stand-in for bcryptprimitives.dll (Wine 8.0 lacks it).
     windows = tmp_path_factory.mktemp("win64")
     shutil.copy(cross["win64"], windows / "s5_master.exe")
     subprocess.run(["x86_64-w64-mingw32-gcc", "-shared", "-O2", "-o", str(windows / "bcryptprimitives.dll"),
                     str(ROOT / "tests" / "platforms" / "bcryptprimitives.c"), "-ladvapi32"], check=True)
-    return {"linux64": ROOT / "target" / "release" / "examples" / "s5_master",
+    return {"linux64": ROOT / "target" / "release" / "s5_master",
             "win64": windows / "s5_master.exe", "aarch64-linux": cross["aarch64-linux"]}
 
 

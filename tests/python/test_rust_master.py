@@ -1,4 +1,4 @@
-"""The Rust master (examples/s5_master.rs over examples/master) against the fmpy master loop of
+"""The Rust master (examples/master/s5_master.rs over examples/master) against the fmpy master loop of
 examples/_scenario.py: the same scenario file at h = 1 ms, every recorded output of s5_line.record_list."""
 import pathlib
 import re
@@ -44,9 +44,9 @@ def fmpy_simulation(path, case, dist):
 
 
 def rust_csv(dist, tmp_path, scenario, case, jacobi=False):
-    subprocess.run(["cargo", "build", "--release", "-q", "--example", "s5_master"], cwd=ROOT, check=True)
+    subprocess.run(["cargo", "build", "--release", "-q", "-p", "flexarm-master"], cwd=ROOT, check=True)
     out = tmp_path / "rust.csv"
-    run = subprocess.run([str(ROOT / "target" / "release" / "examples" / "s5_master"), str(scenario), case,
+    run = subprocess.run([str(ROOT / "target" / "release" / "s5_master"), str(scenario), case,
                           "--dist", str(dist), "--csv", str(out)] + (["--jacobi"] if jacobi else []),
                          cwd=ROOT, check=True, capture_output=True, text=True)
     print(run.stdout)

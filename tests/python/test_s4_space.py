@@ -74,10 +74,10 @@ def test_the_scaled_impedance_baselines_hit_at_least_twice_as_hard(summary, k):
 @pytest.mark.parametrize("case", ["rho1_k1e5", "rho10_scaled_k1e6"])
 def test_the_rust_master_equals_the_fmpy_loop_to_the_last_digit(panda_like, summary, tmp_path, case):
     out, _ = summary
-    subprocess.run(["cargo", "build", "--release", "-q", "--example", "s5_master"], cwd=ROOT, check=True)
+    subprocess.run(["cargo", "build", "--release", "-q", "-p", "flexarm-master"], cwd=ROOT, check=True)
     csv = tmp_path / "rust.csv"
     step = s4_space.step_of(case)
-    subprocess.run([str(ROOT / "target" / "release" / "examples" / "s5_master"), str(ROOT / "examples" / "scenarios" / "s4_space.toml"),
+    subprocess.run([str(ROOT / "target" / "release" / "s5_master"), str(ROOT / "examples" / "scenarios" / "s4_space.toml"),
                     case, "--dist", str(panda_like), "--step", repr(step), "--csv", str(csv)], cwd=ROOT, check=True, capture_output=True)
     rust = csv.read_text().splitlines()
     fmpy = (out / f"{case}.csv").read_text().splitlines()

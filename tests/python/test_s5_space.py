@@ -95,9 +95,9 @@ def test_the_torque_of_the_steps_start_leaves_a_first_order_error(arm7, summary)
 @pytest.mark.parametrize("case", ["hybrid", "naive"])
 def test_the_rust_master_equals_the_fmpy_loop_to_the_last_digit(arm7, summary, tmp_path, case):
     out, _ = summary
-    subprocess.run(["cargo", "build", "--release", "-q", "--example", "s5_master"], cwd=ROOT, check=True)
+    subprocess.run(["cargo", "build", "--release", "-q", "-p", "flexarm-master"], cwd=ROOT, check=True)
     csv = tmp_path / "rust.csv"
-    subprocess.run([str(ROOT / "target" / "release" / "examples" / "s5_master"), str(ROOT / "examples" / "scenarios" / "s5_space.toml"),
+    subprocess.run([str(ROOT / "target" / "release" / "s5_master"), str(ROOT / "examples" / "scenarios" / "s5_space.toml"),
                     case, "--dist", str(arm7), "--csv", str(csv)], cwd=ROOT, check=True, capture_output=True)
     assert csv.read_text() == (out / f"{case}.csv").read_text()
 

@@ -70,9 +70,9 @@ def test_the_compensation_lowers_the_peak_torsion_of_the_spatial_arm(summary):
 @pytest.mark.parametrize("case", CASES)
 def test_the_rust_master_equals_the_fmpy_loop_to_the_last_digit(arm4s6, summary, tmp_path, case):
     out, _ = summary
-    subprocess.run(["cargo", "build", "--release", "-q", "--example", "s5_master"], cwd=ROOT, check=True)
+    subprocess.run(["cargo", "build", "--release", "-q", "-p", "flexarm-master"], cwd=ROOT, check=True)
     csv = tmp_path / "rust.csv"
-    run = subprocess.run([str(ROOT / "target" / "release" / "examples" / "s5_master"), str(ROOT / "examples" / "scenarios" / "s6_space.toml"),
+    run = subprocess.run([str(ROOT / "target" / "release" / "s5_master"), str(ROOT / "examples" / "scenarios" / "s6_space.toml"),
                           case, "--dist", str(arm4s6), "--csv", str(csv)], cwd=ROOT, check=True, capture_output=True, text=True)
     print(run.stdout)
     assert csv.read_text() == (out / f"{case}.csv").read_text()

@@ -5,7 +5,7 @@
 //! when the controller is FlexCompensation).
 //!
 //! ```sh
-//! cargo run --release --example s5_master -- examples/scenarios/s5_line.toml hybrid \
+//! cargo run --release -p flexarm-master -- examples/scenarios/s5_line.toml hybrid \
 //!     [--dist dist] [--step 1e-3] [--start-time 0] [--csv out.csv] [--jacobi] [--all-outputs] [--exact]
 //! ```
 //!
@@ -14,7 +14,7 @@
 //! `--all-outputs` runs any scenario file (S4, S6 too): it records every Real output of every
 //! unit and prints no chapter-5 summary. `--exact` writes the CSV's numbers in the shortest form
 //! that reads back to the same double, so that runs on two platforms compare bit for bit.
-#[path = "master/mod.rs"]
+#[path = "mod.rs"]
 mod master;
 
 use std::path::PathBuf;

@@ -148,34 +148,34 @@ impl<const N: usize> DelayState<N> {
 /// The reference jet's highest derivative at the last two doSteps. A reference one step old is
 /// shifted by its Taylor polynomial, which lacks the next derivative: held at its old value, the
 /// highest one is off by x⁽ᴷ⁾h, an error ∝ h in what the law feeds forward. The difference of the
-/// last two estimates that next derivative, and the shift's error becomes ∝ h².
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+/// last two estimates that next derivative, and the shift's error becomes ∝ h². Kept only with
+/// [`TorqueHold::MidStep`] (`estimate_next`); otherwise the shift is the plain Taylor polynomial.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ReferenceHistory<const M: usize> {
+    estimate_next: bool,
     last: Option<SVector<f64, M>>,
     before: Option<SVector<f64, M>>,
     step: f64,
 }
 
-impl<const M: usize> Default for ReferenceHistory<M> {
-    fn default() -> Self {
-        Self { last: None, before: None, step: 0.0 }
-    }
-}
-
 impl<const M: usize> ReferenceHistory<M> {
-    /// A doStep of `step_size` from the reference whose highest derivative is `top`.
-    pub fn stepped(&mut self, top: &SVector<f64, M>, step_size: f64) {
-        self.before = self.last.replace(*top);
-        self.step = step_size;
+    pub fn new(hold: TorqueHold) -> Self {
+        Self { estimate_next: hold == TorqueHold::MidStep, ..Self::default() }
     }
 
-    /// The jet `lag` later: its Taylor polynomial, plus (with `estimate_next`) the estimated next
-    /// derivative's terms when the jet is the one of the last doStep (not set since).
-    pub fn shift<const K: usize>(&self, jet: &[SVector<f64, M>; K], lag: f64, estimate_next: bool) -> [SVector<f64, M>; K] {
-        let mut shifted = taylor_shift(jet, lag);
-        if !estimate_next {
-            return shifted;
+    /// A doStep of `step_size` from the reference whose highest derivative is `top()` (asked
+    /// only when the history is kept).
+    pub fn stepped(&mut self, top: impl FnOnce() -> SVector<f64, M>, step_size: f64) {
+        if self.estimate_next {
+            self.before = self.last.replace(top());
+            self.step = step_size;
         }
+    }
+
+    /// The jet `lag` later: its Taylor polynomial, plus the estimated next derivative's terms
+    /// when the jet is the one of the last doStep (not set since).
+    pub fn shift<const K: usize>(&self, jet: &[SVector<f64, M>; K], lag: f64) -> [SVector<f64, M>; K] {
+        let mut shifted = taylor_shift(jet, lag);
         let same = |a: &SVector<f64, M>, b: &SVector<f64, M>| a.iter().zip(b.iter()).all(|(x, y)| x.to_bits() == y.to_bits());
         if let (Some(last), Some(before)) = (self.last, self.before)
             && self.step > 0.0
@@ -297,13 +297,16 @@ mod tests {
             std::array::from_fn(|j| Vector2::new(p[j], if j == 0 { 2.0 - p[0] } else { -p[j] }))
         };
         let h = 1e-2;
-        let mut history = ReferenceHistory::<2>::default();
-        history.stepped(&jet_at(0.3)[4], h);
-        history.stepped(&jet_at(0.3 + h)[4], h);
+        let mut history = ReferenceHistory::<2>::new(TorqueHold::MidStep);
+        let mut plain_history = ReferenceHistory::<2>::new(TorqueHold::StepStart);
+        for t in [0.3, 0.3 + h] {
+            history.stepped(|| jet_at(t)[4], h);
+            plain_history.stepped(|| unreachable!("no history kept for step_start"), h);
+        }
         let old = jet_at(0.3 + h);
         let exact = jet_at(0.3 + 2.0 * h);
-        let estimated = history.shift(&old, h, true);
-        let plain = history.shift(&old, h, false);
+        let estimated = history.shift(&old, h);
+        let plain = plain_history.shift(&old, h);
         for j in 0..5 {
             assert!((estimated[j] - exact[j]).amax() < 1e-12 * exact[j].amax().max(1.0), "x^({j})");
             // The missing term is x⁽⁵⁾ h^(5−j)/(5−j)! = 120 h^(5−j)/(5−j)!.
@@ -313,7 +316,7 @@ mod tests {
         assert_eq!(plain, taylor_shift(&old, h));
         // A jet that is not the last doStep's (the master set it since): no estimate.
         let fresh = jet_at(0.3 + 2.0 * h);
-        assert_eq!(history.shift(&fresh, h, true), taylor_shift(&fresh, h));
+        assert_eq!(history.shift(&fresh, h), taylor_shift(&fresh, h));
     }
 
     /// Against an independent integration of the same arm: a fine explicit midpoint rule on the

@@ -389,7 +389,7 @@ impl<const N: usize, const M: usize, A: ControllerModel<N, M>> FlexCompensation<
                 .map_err(|e| UnitError::Error(format!("cannot predict the measured arm state across the input lag of {lag} s: {e}")))?;
         }
         if let Some(lag) = self.inputs.lag(REFERENCE) {
-            xd = self.reference_history.shift(&xd, lag, self.inputs.hold == TorqueHold::MidStep);
+            xd = self.reference_history.shift(&xd, lag);
         }
         law.command(state, &meas, &xd).map_err(|e| UnitError::Error(format!("{e} (q = {:?})", meas.q.as_slice())))
     }
@@ -460,8 +460,8 @@ impl<const N: usize, const M: usize, A: ControllerModel<N, M>> Unit for FlexComp
             layout: self.layout.clone(),
             law: Some(law),
             state: Some(state),
+            reference_history: ReferenceHistory::new(delay.hold),
             inputs: delay,
-            reference_history: ReferenceHistory::default(),
             warned_jacobian: false,
             warned_undamped: false,
         };
@@ -483,13 +483,13 @@ impl<const N: usize, const M: usize, A: ControllerModel<N, M>> Unit for FlexComp
     fn step(&mut self, values: &mut Values, _time: f64, step_size: f64, _log: &mut Vec<LogEntry>) -> Result<(), UnitError> {
         // At doStep the inputs are those of the step's start, for either kind of master.
         let meas = self.measured(values)?;
-        let xd = self.layout.reference.read(values)?;
         let held = self.inputs.held_over_step(SVector::from_fn(|i, _| values.get(self.layout.tau[i])));
         let (law, state) = self.parts()?;
         let next = law.advance(state, &meas, &held, step_size).map_err(|e| UnitError::Discard(format!("{e}")))?;
         self.state = Some(next);
         self.inputs.stepped(step_size, held);
-        self.reference_history.stepped(&xd[xd.len() - 1], step_size);
+        let reference = &self.layout.reference;
+        self.reference_history.stepped(|| reference.top(values), step_size);
         Ok(())
     }
 }

@@ -400,7 +400,7 @@ impl<const N: usize, const M: usize, A: ControllerModel<N, M>> HybridCartesianJo
                 .map_err(|e| UnitError::Error(format!("cannot predict the measured arm state across the input lag of {lag} s: {e}")))?;
         }
         if let Some(lag) = self.inputs.lag(REFERENCE) {
-            xd = self.reference_history.shift(&xd, lag, self.inputs.hold == TorqueHold::MidStep);
+            xd = self.reference_history.shift(&xd, lag);
         }
         let cmd = law.command(&state, &self.q_ld, &self.dq_ld, &xd).ok_or_else(|| {
             UnitError::Error(format!(
@@ -481,6 +481,7 @@ impl<const N: usize, const M: usize, A: ControllerModel<N, M>> Unit for HybridCa
         next.law = Some(settings.law);
         next.max_step = settings.max_step;
         next.inputs = DelayState::new(settings.delay, settings.hold);
+        next.reference_history = ReferenceHistory::new(settings.hold);
         next.q_ld = state.q;
         let (mut cmd, start) = next.command(values)?;
         next.generator_start = Some(start);
@@ -534,7 +535,7 @@ impl<const N: usize, const M: usize, A: ControllerModel<N, M>> Unit for HybridCa
         self.q_ld = next.q_ld;
         self.dq_ld = next.dq_ld;
         self.inputs.stepped(step_size, held_tau);
-        self.reference_history.stepped(&xd[4], step_size);
+        self.reference_history.stepped(|| xd[4], step_size);
         Ok(())
     }
 }

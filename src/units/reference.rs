@@ -31,6 +31,11 @@ impl<const M: usize> ReferenceInputs<M> {
         self.0.iter().flatten().copied()
     }
 
+    /// x_d⁽⁴⁾ as set, unchecked (a non-finite one fails the next [`Self::read`]).
+    pub fn top(&self, values: &Values) -> SVector<f64, M> {
+        SVector::from_fn(|k, _| values.get(self.0[4][k]))
+    }
+
     /// `[x_d, ẋ_d, ẍ_d, x_d⁽³⁾, x_d⁽⁴⁾]`; a non-finite input is an error naming it.
     pub fn read(&self, values: &Values) -> Result<[SVector<f64, M>; 5], UnitError> {
         for (d, row) in self.0.iter().enumerate() {
